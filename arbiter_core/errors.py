@@ -1,0 +1,47 @@
+"""Errors raised by arbiter.
+
+Every error a user can cause by bad input derives from :class:`ArbiterInputError`
+(itself a :class:`ValueError`), so the CLI can print it on one line and exit with
+code 2. Anything else is a bug or an environment failure and exits with code 1.
+"""
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+class ArbiterError(Exception):
+    """Base class of every error arbiter raises on purpose."""
+
+
+class ArbiterInputError(ArbiterError, ValueError):
+    """Bad input: a value, a file, a key or a name that is not what was expected."""
+
+
+class UnknownComponentError(ArbiterInputError, KeyError):
+    """A component name that no plugin registered."""
+
+    def __init__(self, kind: str, name: str, available: Iterable[str]):
+        self.kind, self.name = kind, name
+        self.available = sorted(available)
+        close = difflib.get_close_matches(name, self.available, n=1, cutoff=0.6)
+        sep = f"; did you mean {close[0]!r}? " if close else "; "
+        listing = ", ".join(self.available) if self.available else "none"
+        super().__init__(f"unknown {kind} {name!r}{sep}available: {listing}")
+
+    def __str__(self) -> str:  # KeyError would otherwise quote the message
+        return self.args[0]
+
+
+class DuplicateComponentError(ArbiterError):
+    """Two plugins registered a component of the same kind under the same name."""
+
+
+class PluginError(ArbiterError):
+    """A plugin failed while being loaded or while one of its hooks ran."""
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """Return ``"; did you mean 'x'?"`` for the closest choice, or an empty string."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""

@@ -1,0 +1,87 @@
+"""The hooks a plugin can implement: this module is the plugin author's guide.
+
+A plugin is any module or object with functions marked ``@arbiter_core.hookimpl``
+and named after a hook below; make it discoverable with an entry point in group
+``arbiter`` of your distribution::
+
+    [project.entry-points.arbiter]
+    my_plugin = "my_package.plugin"
+
+A misspelt hook name (``arbiter_registr``) is an error when the plugin loads.
+Every hook is called with keyword arguments; implement only the arguments you
+need, in any order (pluggy matches them by name).
+
+Registration
+    :func:`arbiter_register` adds components of every kind to the registry.
+
+Observation
+    The ``arbiter_experiment_*``, ``arbiter_episode_*`` and ``arbiter_iteration``
+    hooks see an experiment as it runs, without touching the core: a logging or
+    live-plotting plugin implements them. They run in the process that runs the
+    episode (a worker process with the local or Dask executor, which loads the same
+    entry points). They must not change what they are given.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import pluggy
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .episode import EpisodeInfo, EpisodeResult, IterationRecord
+    from .registry import Registry
+
+PROJECT = "arbiter"
+hookspec = pluggy.HookspecMarker(PROJECT)
+hookimpl = pluggy.HookimplMarker(PROJECT)
+
+
+@hookspec
+def arbiter_register(register: "Registry") -> None:
+    """Add your components to ``register``. Called once per process, when the
+    registry is first built.
+
+    ``register.add_arbiter(cls)``, ``add_antibody(cls)``, ``add_detector(cls)``,
+    ``add_sensor(cls)``, ``add_reinforcer(cls)`` and ``add_executor(cls)`` take a
+    class with a class-level ``name``; ``add_robot(spec)`` takes a
+    :class:`~arbiter_core.RobotSpec`; ``add_world(name, factory)`` takes a callable
+    returning a :class:`~arbiter_core.protocols.Simulation`, and
+    ``add_world_format(suffix, loader)`` a callable ``loader(path, **options)`` for
+    world files ending in ``suffix``. A name another plugin already registered for
+    the same kind is an error that names both plugins.
+
+    Example::
+
+        @hookimpl
+        def arbiter_register(register):
+            register.add_arbiter(SoftmaxArbiter)
+    """
+
+
+@hookspec
+def arbiter_experiment_start(experiment: Any) -> None:
+    """Called once before the first run of an experiment, in the process that
+    drives it. ``experiment`` is the validated :class:`~arbiter_core.experiment.Experiment`."""
+
+
+@hookspec
+def arbiter_experiment_end(experiment: Any, summary: dict) -> None:
+    """Called once after the last run of an experiment, with the summary that
+    was written to ``summary.json``."""
+
+
+@hookspec
+def arbiter_episode_start(episode: "EpisodeInfo") -> None:
+    """Called at the start of every episode, after the world, robot and arbiter
+    are reset and before the first iteration."""
+
+
+@hookspec
+def arbiter_iteration(episode: "EpisodeInfo", record: "IterationRecord") -> None:
+    """Called after every iteration with what happened in it: the presentation,
+    alpha, the chosen antibody, tau, the pose, collisions and concentrations."""
+
+
+@hookspec
+def arbiter_episode_end(episode: "EpisodeInfo", result: "EpisodeResult") -> None:
+    """Called when an episode ends (completed or out of time) with its result."""

@@ -1,0 +1,114 @@
+"""The immune-network maths of Whitbrook, Aickelin and Garibaldi (Eqs. 3 and 6-14).
+
+:func:`idiotypic_step` is one step of the idiotypic network, Eqs. 6-13 line by
+line; :func:`strength_of_match` (Eq. 6) and :func:`ranked` are shared with the
+probabilistic arbiters; :func:`reinforce` is Eq. 14.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ArbiterInputError
+from .network import ImmuneNetwork, Presentation, Selection
+
+#: G's value for the dominant antigen where P[i, d] > 0 (Eq. 3).
+DOMINANT_WEIGHT = 2.0
+#: G's value for every other presenting antigen (Eq. 3).
+PRESENTING_WEIGHT = 0.25
+
+
+def antigen_array(paratope: np.ndarray, presentation: Presentation) -> np.ndarray:
+    """G of Eq. 3: 2 for the dominant antigen where P[i, d] > 0 (else 0), 0.25 for
+    the other presenting antigens, 0 for antigens not presenting."""
+    G = np.zeros_like(paratope)
+    others = [j for j in presentation.presenting if j != presentation.dominant]
+    if others:
+        G[:, others] = PRESENTING_WEIGHT
+    d = presentation.dominant
+    G[:, d] = np.where(paratope[:, d] > 0, DOMINANT_WEIGHT, 0.0)
+    return G
+
+
+def strength_of_match(paratope: np.ndarray, presentation: Presentation) -> np.ndarray:
+    """S1 of Eq. 6: sum_j P[i, j] G[i, j], the match of each antibody to the antigens."""
+    return (paratope * antigen_array(paratope, presentation)).sum(axis=1)
+
+
+def ranked(scores: np.ndarray) -> np.ndarray:
+    """Antibody indices by descending score, lowest index first on ties (rank 0 = alpha)."""
+    return np.argsort(-scores, kind="stable")
+
+
+@dataclass(frozen=True, slots=True)
+class IdiotypicStep:
+    """Every intermediate of one idiotypic step, for inspection and tests."""
+
+    S1: np.ndarray
+    alpha: int
+    H: np.ndarray
+    S2: np.ndarray
+    S3: np.ndarray
+    Sg: np.ndarray
+    concentrations: np.ndarray
+    beta: int
+
+
+def idiotypic_step(network: ImmuneNetwork, presentation: Presentation,
+                   b: float, k1: float, k2: float) -> IdiotypicStep:
+    """One step of the idiotypic network (Eqs. 6-13); does not modify ``network``.
+
+    Concentrations are kept scaled to sum to N; S2 and S3 use those from before
+    this step's update.
+    """
+    P, I, C = network.paratope, network.idiotope, network.concentrations
+    N = P.shape[0]
+    S1 = strength_of_match(P, presentation)              # Eq. 6 (with G of Eq. 3)
+    alpha = int(np.argmax(S1))                           # Eq. 6: alpha, lowest index on ties
+    H = S1 > 0                                           # competing antibodies: nonzero match ...
+    H[alpha] = False                                     # ... other than alpha
+    cc = H * C * C[alpha]                                # H_i C(x_i) C(x_alpha)
+    S2 = (I @ P[alpha]) * cc                             # Eq. 7: sum_m P[alpha, m] I[i, m] H_i C_i C_alpha
+    S3 = ((1.0 - P) @ I[alpha]) * cc                     # Eq. 8: sum_p (1 - P[i, p]) I[alpha, p] H_i C_i C_alpha
+    Sg = S1 - k1 * S2 + S3                               # Eq. 9
+    C_next = C + b * Sg - k2 * C                         # Eq. 11
+    np.maximum(C_next, 0.0, out=C_next)                  # a concentration cannot be negative
+    total = C_next.sum()
+    if total > 0:
+        C_next *= N / total                              # Eq. 13, scaled so the total stays N
+    else:
+        C_next = np.ones(N)
+    beta = int(np.argmax(C_next))                        # Eq. 12: beta, lowest index on ties
+    return IdiotypicStep(S1, alpha, H, S2, S3, Sg, C_next, beta)
+
+
+def check_presentation(network: ImmuneNetwork, presentation: Presentation) -> None:
+    """Raise :class:`ArbiterInputError` unless ``presentation`` fits ``network``."""
+    L = network.paratope.shape[1]
+    for j in presentation.presenting:
+        if not 0 <= j < L:
+            raise ArbiterInputError(f"presentation: antigen index {j} out of range, expected 0..{L - 1}")
+
+
+def reinforce(network: ImmuneNetwork, selection: Selection | int, dominant: int, tau: float,
+              *, p_max: float = 1.0) -> float:
+    """Eq. 14: P[chosen, d] <- min(p_max, max(0, P[chosen, d] + tau)); returns the new value.
+
+    Also records ``tau`` as ``network.last_tau`` so the next selection can see the
+    previous iteration's RL outcome.
+    """
+    chosen = selection.chosen if isinstance(selection, Selection) else int(selection)
+    N, L = network.paratope.shape
+    if not 0 <= chosen < N:
+        raise ArbiterInputError(f"chosen: antibody index {chosen} out of range, expected 0..{N - 1}")
+    if not 0 <= dominant < L:
+        raise ArbiterInputError(f"dominant: antigen index {dominant} out of range, expected 0..{L - 1}")
+    tau = float(tau)
+    if not math.isfinite(tau):
+        raise ArbiterInputError(f"tau: expected a finite number, got {tau}")
+    value = min(p_max, max(0.0, network.paratope[chosen, dominant] + tau))
+    network.paratope[chosen, dominant] = value
+    network.last_tau = tau
+    return value

@@ -1,0 +1,160 @@
+"""The component interfaces a plugin implements.
+
+Each component class has a class-level ``name`` under which it is registered and
+looked up. Only the one method the episode loop cannot do without is abstract;
+every lifecycle method has a no-op default. Constructors take keyword parameters
+only; those are what a YAML experiment or :func:`arbiter_core.create` passes.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .network import ImmuneNetwork, Presentation, Selection
+
+#: Sensor readings of one moment, keyed by sensor name.
+Readings = Mapping[str, Any]
+
+
+class Sensor(ABC):
+    """A sensor model: turns what the world offers (a core protocol) into a reading.
+
+    ``requires`` lists the protocols of :mod:`arbiter_core.protocols` the world must
+    implement for this sensor to work.
+    """
+
+    name: ClassVar[str] = ""
+    requires: ClassVar[tuple[type, ...]] = ()
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Called once at the start of every episode, before the first read.
+
+        Keep ``rng`` if the sensor is noisy; reset any internal state.
+        """
+
+    @abstractmethod
+    def read(self, world: Any) -> Any:
+        """Called at the start of every iteration, and at every physics step for
+        the sensors a running antibody ``needs``. Return the reading (any object
+        the detectors, antibodies and reinforcer of the same robot understand)."""
+
+
+class AntigenDetector(ABC):
+    """Turns readings into the antigens presenting (Table 1) and the dominant one.
+
+    ``antigens`` names antigen 0..L-1; ``priorities`` ranks them (higher is more
+    urgent); ``stall_antigens`` are those that mean the robot is stalled, which the
+    episode loop uses to count stalls (sigma).
+    """
+
+    name: ClassVar[str] = ""
+    antigens: ClassVar[tuple[str, ...]] = ()
+    priorities: ClassVar[tuple[int, ...]] = ()
+    stall_antigens: ClassVar[frozenset[int]] = frozenset()
+
+    def reset(self) -> None:
+        """Called at the start of every episode."""
+
+    @abstractmethod
+    def detect(self, readings: Readings) -> Presentation:
+        """Called once per iteration with the readings taken at its start.
+
+        Return the presenting antigens and the dominant one; at least one antigen
+        must always present (use :meth:`Presentation.by_priority`).
+        """
+
+
+class Antibody(ABC):
+    """A behaviour: the action component of an antibody (Table 2).
+
+    ``needs`` names the sensors whose fresh readings :meth:`command` uses at every
+    physics step (a reactive behaviour such as 'wander max'); fixed-speed
+    behaviours need none and are read once per iteration.
+    """
+
+    name: ClassVar[str] = ""
+    needs: ClassVar[tuple[str, ...]] = ()
+
+    def start(self, readings: Readings) -> None:
+        """Called when the antibody is chosen, before its first command."""
+
+    @abstractmethod
+    def command(self, readings: Readings) -> tuple[float, float]:
+        """Called at every physics step while the antibody runs.
+
+        Return ``(v, omega)``: linear speed in m/s and angular speed in rad/s
+        (counter-clockwise positive).
+        """
+
+
+class Arbiter(ABC):
+    """Chooses which antibody runs, given the network and the presenting antigens.
+
+    ``uses_concentrations`` says whether the arbiter maintains the network's
+    concentrations (the idiotypic one does), so that reports know whether the
+    concentration trace means anything.
+    """
+
+    name: ClassVar[str] = ""
+    uses_concentrations: ClassVar[bool] = False
+
+    def reset(self, network: ImmuneNetwork, rng: np.random.Generator) -> None:
+        """Called at the start of every episode; forget any per-episode state."""
+
+    @abstractmethod
+    def select(self, network: ImmuneNetwork, presentation: Presentation,
+               rng: np.random.Generator) -> Selection:
+        """Called once per iteration. Return alpha (the best match, Eq. 6) and the
+        antibody chosen to run. ``network.last_tau`` holds the RL score of the
+        previous iteration (None on the first). May update ``network.concentrations``
+        in place; must not change the paratope (that is the reinforcer's job)."""
+
+
+@dataclass(frozen=True, slots=True)
+class IterationOutcome:
+    """What happened while the chosen antibody ran, for the reinforcer."""
+
+    chosen: int
+    collided: bool
+    doors_crossed: int
+    distance: float
+    duration: float
+
+
+class Reinforcer(ABC):
+    """Scores the result of an iteration's action (the tau of Eq. 14)."""
+
+    name: ClassVar[str] = ""
+
+    def reset(self) -> None:
+        """Called at the start of every episode."""
+
+    @abstractmethod
+    def score(self, before: Readings, after: Readings, presentation: Presentation,
+              outcome: IterationOutcome) -> float:
+        """Called at the end of every iteration. ``before`` are the readings the
+        antigens were detected from, ``after`` those taken when the action ended.
+        Return tau: positive for success, negative for failure."""
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """A robot: which registered sensors, detector, antibodies and reinforcer make it.
+
+    ``antibodies`` is ordered: its index is the antibody index i of P[i, j].
+    ``delta`` is the iteration length (s): how long a chosen antibody runs before
+    its result is scored.
+    """
+
+    name: str
+    sensors: tuple[str, ...]
+    detector: str
+    antibodies: tuple[str, ...]
+    reinforcer: str
+    radius: float = 0.25
+    delta: float = 0.5
+    description: str = ""
