@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 
 from .errors import ArbiterInputError
-from .immune import check_presentation, reinforce
+from .immune import check_presentation, reinforce, strength_of_match
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
-from .network import ImmuneNetwork, Presentation, Selection, as_matrix
-from .registry import Registry, get_registry
+from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as_matrix
+from .registry import Registry, check_params, get_registry
 
 
 @dataclass(frozen=True)
@@ -120,153 +120,217 @@ def _seed_streams(seed: int) -> dict[str, np.random.Generator]:
             "arbiter": np.random.default_rng(arbiter_ss)}
 
 
-def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *,
-                robot: str = "pioneer3dx", idiotope: Any | None = None,
-                arbiter_params: Mapping[str, Any] | None = None,
-                time_limit: float | None = None, delta: float | None = None,
-                world_options: Mapping[str, Any] | None = None,
-                components: Mapping[str, Mapping[str, Any]] | None = None,
-                p_max: float = 1.0, record_trace: bool = True,
-                run_id: str | None = None, registry: Registry | None = None,
-                notify: bool = True) -> EpisodeResult:
-    """Run one episode of ``arbiter`` driving ``robot`` in ``world``.
+class Episode:
+    """One episode, stepped one iteration at a time (:func:`run_episode` runs it to the end).
+
+    Build it with the same arguments as :func:`run_episode`. :meth:`step` runs one
+    iteration: the arbiter selects (or, with ``chosen``, the caller forces an
+    antibody, as a Gymnasium agent does), the antibody runs for ``delta``, the
+    reinforcer scores it and P is reinforced. With ``arbiter=None`` every step
+    must be given ``chosen`` and there is no network to reinforce.
+    """
+
+    def __init__(self, world: Any, arbiter: str | Arbiter | None, paratope: Any | None, seed: int, *,
+                 robot: str = "pioneer3dx", idiotope: Any | None = None,
+                 arbiter_params: Mapping[str, Any] | None = None,
+                 time_limit: float | None = None, delta: float | None = None,
+                 world_options: Mapping[str, Any] | None = None,
+                 components: Mapping[str, Mapping[str, Any]] | None = None,
+                 p_max: float = 1.0, record_trace: bool = True,
+                 run_id: str | None = None, registry: Registry | None = None,
+                 notify: bool = True):
+        reg = registry or get_registry()
+        spec: RobotSpec = reg.get("robot", robot)
+        components = dict(components or {})
+        delta = spec.delta if delta is None else delta
+        _check_positive("delta", delta)
+        if time_limit is not None:
+            _check_positive("time_limit", time_limit)
+        seed = _check_seed(seed)
+
+        wopts = dict(world_options or {})
+        wopts.setdefault("robot_radius", spec.radius)
+        if time_limit is not None:
+            wopts["time_limit"] = time_limit
+        if isinstance(world, (str, os.PathLike)):
+            world_name = os.fspath(world)
+            sim = reg.open_world(world_name, **wopts)
+        else:
+            sim, world_name = world, getattr(world, "name", type(world).__name__)
+            if time_limit is not None:
+                sim.time_limit = time_limit
+        dt = float(sim.dt)
+        _check_positive("dt", dt)
+        steps = delta / dt
+        if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+            raise ArbiterInputError(f"delta: expected a multiple of the world's dt={dt:g} s, got {delta:g}")
+
+        unknown = set(components) - set(spec.sensors) - {spec.detector, spec.reinforcer} - set(spec.antibodies)
+        if unknown:
+            raise ArbiterInputError(
+                f"components: unknown component {sorted(unknown)[0]!r} of robot {spec.name!r}")
+
+        def make(kind: str, name: str) -> Any:
+            return reg.create(kind, name, **dict(components.get(name, {})))
+
+        self.sensors = {name: make("sensor", name) for name in spec.sensors}
+        self.detector = make("detector", spec.detector)
+        self.antibodies = [make("antibody", name) for name in spec.antibodies]
+        self.reinforcer = make("reinforcer", spec.reinforcer)
+        if isinstance(arbiter, str):
+            arbiter_name = arbiter
+            self.arbiter: Arbiter | None = reg.create("arbiter", arbiter, **dict(arbiter_params or {}))
+        else:
+            self.arbiter = arbiter
+            arbiter_name = getattr(arbiter, "name", type(arbiter).__name__) if arbiter is not None else "external"
+
+        N, L = len(self.antibodies), len(self.detector.antigens)
+        self.network: ImmuneNetwork | None = None
+        if paratope is not None:
+            P0 = as_matrix("paratope", paratope, shape=(N, L), low=0.0, high=p_max)
+            if idiotope is None:
+                idiotope = TABLE3_IDIOTOPE if (N, L) == TABLE3_IDIOTOPE.shape else np.zeros((N, L))
+            self.network = ImmuneNetwork(P0.copy(), idiotope, p_max=p_max)
+        elif self.arbiter is not None:
+            raise ArbiterInputError("paratope: expected an N x L matrix when an arbiter selects")
+
+        self.spec, self.sim, self.seed, self.p_max = spec, sim, seed, p_max
+        self.world_name, self.arbiter_name = world_name, arbiter_name
+        self.n_steps = int(round(steps))
+        self.record_trace = record_trace
+        streams = _seed_streams(seed)
+        sim.reset(seed=streams["world"])
+        for s in self.sensors.values():
+            s.reset(streams["sensors"])
+        self.detector.reset()
+        self.reinforcer.reset()
+        self.rng = streams["arbiter"]
+        if self.arbiter is not None:
+            self.arbiter.reset(self.network, self.rng)
+
+        self._hooks = reg.plugin_manager.hook if (notify and reg.plugin_manager is not None) else None
+        self._observe = self._hooks is not None and bool(self._hooks.arbiter_iteration.get_hookimpls())
+        self.info = EpisodeInfo(world_name, arbiter_name, spec.name, seed, run_id, tuple(spec.antibodies),
+                                tuple(self.detector.antigens))
+        if self._hooks is not None:
+            self._hooks.arbiter_episode_start(episode=self.info)
+
+        self._stall_antigens = self.detector.stall_antigens
+        self._keep_conc = bool(self.arbiter is not None and self.arbiter.uses_concentrations)
+        self.readings: dict[str, Any] = {name: s.read(sim) for name, s in self.sensors.items()}
+        self.presentation: Presentation = self.detector.detect(self.readings)
+        self.trace: list[IterationRecord] = []
+        self.usage = [0] * N
+        self.iterations = self.mu = self.stalls = self.stall_iters = self.stall_diffs = self.collisions = 0
+        self._was_stalled = False
+        self._ended = False
+
+    @property
+    def done(self) -> bool:
+        """True once the world is completed or out of time."""
+        return self.sim.done
+
+    def step(self, chosen: int | None = None) -> IterationRecord:
+        """Run one iteration and return its record."""
+        sim, readings, presentation = self.sim, self.readings, self.presentation
+        N = len(self.antibodies)
+        t0, pose0, doors0, odo0 = sim.time, sim.pose, sim.doors_crossed, sim.odometer
+        if self.network is not None:
+            check_presentation(self.network, presentation)
+        if chosen is None:
+            if self.arbiter is None:
+                raise ArbiterInputError("chosen: expected an antibody index when the episode has no arbiter")
+            selection: Selection = self.arbiter.select(self.network, presentation, self.rng)
+        else:
+            alpha = int(np.argmax(strength_of_match(self.network.paratope, presentation))) \
+                if self.network is not None else int(chosen)
+            selection = Selection(alpha, int(chosen))
+        chosen = selection.chosen
+        if not 0 <= chosen < N:
+            raise ArbiterInputError(f"arbiter {self.arbiter_name!r} chose antibody {chosen}, expected 0..{N - 1}")
+        antibody = self.antibodies[chosen]
+        antibody.start(readings)
+        fresh = dict(readings)
+        collided = False
+        for k in range(self.n_steps):
+            if k and antibody.needs:
+                for name in antibody.needs:
+                    fresh[name] = self.sensors[name].read(sim)
+            v, omega = antibody.command(fresh)
+            collided |= bool(sim.step(v, omega))
+            if sim.done:
+                break
+        after = {name: s.read(sim) for name, s in self.sensors.items()}
+        outcome = IterationOutcome(chosen, collided, sim.doors_crossed - doors0,
+                                   sim.odometer - odo0, sim.time - t0)
+        tau = float(self.reinforcer.score(readings, after, presentation, outcome))
+        if self.network is not None:
+            reinforce(self.network, selection, presentation.dominant, tau, p_max=self.p_max)
+
+        stalled = not self._stall_antigens.isdisjoint(presentation.presenting)
+        if stalled and not self._was_stalled:
+            self.stalls += 1
+        self._was_stalled = stalled
+        self.iterations += 1
+        self.usage[chosen] += 1
+        differs = chosen != selection.alpha
+        self.mu += differs
+        if stalled:
+            self.stall_iters += 1
+            self.stall_diffs += differs
+        self.collisions += collided
+        record = IterationRecord(
+            self.iterations - 1, t0, pose0, tuple(sorted(presentation.presenting)), presentation.dominant,
+            selection.alpha, chosen, tau, collided, stalled,
+            tuple(self.network.concentrations.tolist()) if self._keep_conc else None)
+        if self.record_trace:
+            self.trace.append(record)
+        if self._observe:
+            self._hooks.arbiter_iteration(episode=self.info, record=record)
+        self.readings = after
+        if not sim.done:
+            self.presentation = self.detector.detect(after)
+        return record
+
+    def run(self) -> EpisodeResult:
+        """Step until the episode is done and return its result."""
+        while not self.sim.done:
+            self.step()
+        return self.result()
+
+    def result(self) -> EpisodeResult:
+        """The result so far (call once done); notifies ``arbiter_episode_end`` the first time."""
+        sim = self.sim
+        paratope = self.network.paratope.copy() if self.network is not None else np.zeros((0, 0))
+        result = EpisodeResult(
+            world=self.world_name, arbiter=self.arbiter_name, seed=self.seed,
+            T=float(sim.time), stalls=self.stalls, completed=bool(sim.completed), iterations=self.iterations,
+            mu_count=self.mu, stall_iterations=self.stall_iters, stall_differences=self.stall_diffs,
+            collisions=self.collisions, doors_crossed=int(sim.doors_crossed), antibody_usage=list(self.usage),
+            final_paratope=paratope, trace=self.trace)
+        if self._hooks is not None and not self._ended:
+            self._ended = True
+            self._hooks.arbiter_episode_end(episode=self.info, result=result)
+        return result
+
+
+def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, **options: Any) -> EpisodeResult:
+    """Run one episode of ``arbiter`` driving a robot in ``world`` to its end.
 
     ``world`` is a registered world name, a world file path or a ready Simulation;
     ``arbiter`` a registered name (with ``arbiter_params``) or an instance.
     ``paratope`` is the initial P (N x L, values in [0, 1]); it is copied, never
     modified. ``idiotope`` defaults to Table 3 when the shape is 16 x 8, else zeros.
-    ``components`` gives constructor parameters per component name, e.g.
-    ``{"laser": {"noise": 0.0}}``. The seed fixes everything random: sensor noise,
-    actuation noise and the arbiter's draws.
+    Keyword options: ``robot`` (default "pioneer3dx"), ``idiotope``,
+    ``arbiter_params``, ``time_limit``, ``delta`` (iteration length, a multiple of
+    the world's dt), ``world_options``, ``components`` (constructor parameters per
+    component name, e.g. ``{"laser": {"noise": 0.0}}``), ``p_max``,
+    ``record_trace``, ``run_id``, ``registry``, ``notify`` (call observer hooks).
+    The seed fixes everything random: sensor noise, actuation noise and the
+    arbiter's draws.
     """
-    reg = registry or get_registry()
-    spec: RobotSpec = reg.get("robot", robot)
-    components = dict(components or {})
-    delta = spec.delta if delta is None else delta
-    _check_positive("delta", delta)
-    if time_limit is not None:
-        _check_positive("time_limit", time_limit)
-    seed = _check_seed(seed)
-
-    wopts = dict(world_options or {})
-    wopts.setdefault("robot_radius", spec.radius)
-    if time_limit is not None:
-        wopts["time_limit"] = time_limit
-    if isinstance(world, (str, os.PathLike)):
-        world_name = os.fspath(world)
-        sim = reg.open_world(world_name, **wopts)
-    else:
-        sim, world_name = world, getattr(world, "name", type(world).__name__)
-        if time_limit is not None:
-            sim.time_limit = time_limit
-    dt = float(sim.dt)
-    _check_positive("dt", dt)
-    steps = delta / dt
-    if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
-        raise ArbiterInputError(f"delta: expected a multiple of the world's dt={dt:g} s, got {delta:g}")
-    steps = int(round(steps))
-
-    def make(kind: str, name: str) -> Any:
-        return reg.create(kind, name, **dict(components.get(name, {})))
-
-    sensors = {name: make("sensor", name) for name in spec.sensors}
-    detector = make("detector", spec.detector)
-    antibodies = [make("antibody", name) for name in spec.antibodies]
-    reinforcer = make("reinforcer", spec.reinforcer)
-    if isinstance(arbiter, str):
-        arbiter_name = arbiter
-        arb = reg.create("arbiter", arbiter, **dict(arbiter_params or {}))
-    else:
-        arb, arbiter_name = arbiter, getattr(arbiter, "name", type(arbiter).__name__)
-
-    N, L = len(antibodies), len(detector.antigens)
-    P0 = as_matrix("paratope", paratope, shape=(N, L), low=0.0, high=p_max)
-    if idiotope is None:
-        from .network import TABLE3_IDIOTOPE
-        idiotope = TABLE3_IDIOTOPE if (N, L) == TABLE3_IDIOTOPE.shape else np.zeros((N, L))
-    net = ImmuneNetwork(P0.copy(), idiotope, p_max=p_max)
-
-    streams = _seed_streams(seed)
-    sim.reset(seed=streams["world"])
-    for s in sensors.values():
-        s.reset(streams["sensors"])
-    detector.reset()
-    reinforcer.reset()
-    arb.reset(net, streams["arbiter"])
-    rng = streams["arbiter"]
-
-    hooks = reg.plugin_manager.hook if (notify and reg.plugin_manager is not None) else None
-    observe = hooks is not None and bool(hooks.arbiter_iteration.get_hookimpls())
-    info = EpisodeInfo(world_name, arbiter_name, spec.name, seed, run_id, tuple(spec.antibodies),
-                       tuple(detector.antigens))
-    if hooks is not None:
-        hooks.arbiter_episode_start(episode=info)
-
-    stall_antigens = detector.stall_antigens
-    keep_conc = arb.uses_concentrations
-    readings = {name: s.read(sim) for name, s in sensors.items()}
-    trace: list[IterationRecord] = []
-    usage = [0] * N
-    iterations = mu = stalls = stall_iters = stall_diffs = collisions = 0
-    was_stalled = False
-    while not sim.done:
-        t0, pose0, doors0, odo0 = sim.time, sim.pose, sim.doors_crossed, sim.odometer
-        presentation: Presentation = detector.detect(readings)
-        check_presentation(net, presentation)
-        selection: Selection = arb.select(net, presentation, rng)
-        chosen = selection.chosen
-        if not 0 <= chosen < N:
-            raise ArbiterInputError(f"arbiter {arbiter_name!r} chose antibody {chosen}, expected 0..{N - 1}")
-        antibody = antibodies[chosen]
-        antibody.start(readings)
-        fresh = dict(readings)
-        collided = False
-        for k in range(steps):
-            if k and antibody.needs:
-                for name in antibody.needs:
-                    fresh[name] = sensors[name].read(sim)
-            v, omega = antibody.command(fresh)
-            collided |= bool(sim.step(v, omega))
-            if sim.done:
-                break
-        after = {name: s.read(sim) for name, s in sensors.items()}
-        outcome = IterationOutcome(chosen, collided, sim.doors_crossed - doors0,
-                                   sim.odometer - odo0, sim.time - t0)
-        tau = float(reinforcer.score(readings, after, presentation, outcome))
-        reinforce(net, selection, presentation.dominant, tau, p_max=p_max)
-
-        stalled = not stall_antigens.isdisjoint(presentation.presenting)
-        if stalled and not was_stalled:
-            stalls += 1
-        was_stalled = stalled
-        iterations += 1
-        usage[chosen] += 1
-        differs = chosen != selection.alpha
-        mu += differs
-        if stalled:
-            stall_iters += 1
-            stall_diffs += differs
-        collisions += collided
-        if record_trace or observe:
-            record = IterationRecord(
-                iterations - 1, t0, pose0, tuple(sorted(presentation.presenting)), presentation.dominant,
-                selection.alpha, chosen, tau, collided, stalled,
-                tuple(net.concentrations.tolist()) if keep_conc else None)
-            if record_trace:
-                trace.append(record)
-            if observe:
-                hooks.arbiter_iteration(episode=info, record=record)
-        readings = after
-
-    result = EpisodeResult(
-        world=world_name, arbiter=arbiter_name, seed=seed,
-        T=float(sim.time), stalls=stalls, completed=bool(sim.completed), iterations=iterations,
-        mu_count=mu, stall_iterations=stall_iters, stall_differences=stall_diffs,
-        collisions=collisions, doors_crossed=int(sim.doors_crossed), antibody_usage=usage,
-        final_paratope=net.paratope.copy(), trace=trace)
-    if hooks is not None:
-        hooks.arbiter_episode_end(episode=info, result=result)
-    return result
+    check_params("run_episode", Episode.__init__, options)
+    return Episode(world, arbiter, paratope, seed, **options).run()
 
 
 def _check_positive(name: str, value: Any) -> None:

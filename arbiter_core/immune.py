@@ -7,7 +7,7 @@ probabilistic arbiters; :func:`reinforce` is Eq. 14.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -34,7 +34,7 @@ def antigen_array(paratope: np.ndarray, presentation: Presentation) -> np.ndarra
 
 def strength_of_match(paratope: np.ndarray, presentation: Presentation) -> np.ndarray:
     """S1 of Eq. 6: sum_j P[i, j] G[i, j], the match of each antibody to the antigens."""
-    return (paratope * antigen_array(paratope, presentation)).sum(axis=1)
+    return _match(paratope, presentation)
 
 
 def ranked(scores: np.ndarray) -> np.ndarray:
@@ -42,8 +42,7 @@ def ranked(scores: np.ndarray) -> np.ndarray:
     return np.argsort(-scores, kind="stable")
 
 
-@dataclass(frozen=True, slots=True)
-class IdiotypicStep:
+class IdiotypicStep(NamedTuple):
     """Every intermediate of one idiotypic step, for inspection and tests."""
 
     S1: np.ndarray
@@ -65,11 +64,11 @@ def idiotypic_step(network: ImmuneNetwork, presentation: Presentation,
     """
     P, I, C = network.paratope, network.idiotope, network.concentrations
     N = P.shape[0]
-    S1 = strength_of_match(P, presentation)              # Eq. 6 (with G of Eq. 3)
-    alpha = int(np.argmax(S1))                           # Eq. 6: alpha, lowest index on ties
+    S1 = _match(P, presentation)                         # Eq. 6 (with G of Eq. 3)
+    alpha = _argmax(S1)                                  # Eq. 6: alpha, lowest index on ties
     H = S1 > 0                                           # competing antibodies: nonzero match ...
     H[alpha] = False                                     # ... other than alpha
-    cc = H * C * C[alpha]                                # H_i C(x_i) C(x_alpha)
+    cc = H * (C * C[alpha])                              # H_i C(x_i) C(x_alpha)
     S2 = (I @ P[alpha]) * cc                             # Eq. 7: sum_m P[alpha, m] I[i, m] H_i C_i C_alpha
     S3 = ((1.0 - P) @ I[alpha]) * cc                     # Eq. 8: sum_p (1 - P[i, p]) I[alpha, p] H_i C_i C_alpha
     Sg = S1 - k1 * S2 + S3                               # Eq. 9
@@ -80,8 +79,30 @@ def idiotypic_step(network: ImmuneNetwork, presentation: Presentation,
         C_next *= N / total                              # Eq. 13, scaled so the total stays N
     else:
         C_next = np.ones(N)
-    beta = int(np.argmax(C_next))                        # Eq. 12: beta, lowest index on ties
+    beta = _argmax(C_next)                               # Eq. 12: beta, lowest index on ties
     return IdiotypicStep(S1, alpha, H, S2, S3, Sg, C_next, beta)
+
+
+def _match(P: np.ndarray, presentation: Presentation) -> np.ndarray:
+    """S1 = sum_j P[i, j] G[i, j] without building G (the hot path of Eq. 6).
+
+    G[i, d] P[i, d] is 2 P[i, d] where P[i, d] > 0 and 0 where P[i, d] = 0, i.e.
+    2 P[i, d] either way since P >= 0; the other presenting columns weigh 0.25.
+    """
+    d = presentation.dominant
+    S1 = DOMINANT_WEIGHT * P[:, d]
+    others = [j for j in presentation.presenting if j != d]
+    if len(others) == 1:
+        S1 += PRESENTING_WEIGHT * P[:, others[0]]
+    elif others:
+        S1 += PRESENTING_WEIGHT * P[:, others].sum(axis=1)
+    return S1
+
+
+def _argmax(values: np.ndarray) -> int:
+    """Index of the largest value, lowest index on ties (faster than np.argmax on 16 values)."""
+    as_list = values.tolist()
+    return as_list.index(max(as_list))
 
 
 def check_presentation(network: ImmuneNetwork, presentation: Presentation) -> None:

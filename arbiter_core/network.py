@@ -7,9 +7,9 @@ combinations of Table 3) and concentrations C (N).
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -153,8 +153,10 @@ class Presentation:
                 f"presenting: antigen index {bad[0]} out of range, expected 0..{n_antigens - 1}")
 
 
-@dataclass(frozen=True, slots=True)
-class Selection:
+_NO_RECORD: Mapping[str, Any] = MappingProxyType({})
+
+
+class Selection(NamedTuple):
     """What an arbiter chose in one iteration.
 
     ``alpha`` is the antibody of best match to the antigens (Eq. 6); ``chosen`` the
@@ -164,7 +166,7 @@ class Selection:
 
     alpha: int
     chosen: int
-    record: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    record: Mapping[str, Any] = _NO_RECORD
 
     @property
     def differs(self) -> bool:

@@ -167,8 +167,8 @@ class Registry:
         formats = ", ".join(self.names("world_format")) or "none"
         raise ArbiterInputError(
             f"unknown world {key!r}{did_you_mean(key, self._entries['world'])} "
-            f"expected a registered world ({', '.join(self.names('world')) or 'none'}) "
-            f"or a file ending in {formats}")
+            f"(expected a registered world: {', '.join(self.names('world')) or 'none'}; "
+            f"or a world file ending in {formats})")
 
     def as_table(self) -> list[tuple[str, str, str, str]]:
         """(kind, name, plugin, description) for every component, for ``arbiter plugins``."""
@@ -193,7 +193,7 @@ def check_params(what: str, target: Callable[..., Any], params: dict[str, Any]) 
         if key not in accepted:
             raise ArbiterInputError(
                 f"{what}: unknown parameter {key!r}{did_you_mean(key, accepted)} "
-                f"expected one of: {', '.join(accepted) or 'none'}")
+                f"(expected one of: {', '.join(accepted) or 'none'})")
 
 
 # -- plugin discovery -----------------------------------------------------------
