@@ -177,6 +177,12 @@ class Episode:
         self.detector = make("detector", spec.detector)
         self.antibodies = [make("antibody", name) for name in spec.antibodies]
         self.reinforcer = make("reinforcer", spec.reinforcer)
+        for name, antibody in zip(spec.antibodies, self.antibodies):
+            missing = [n for n in antibody.needs if n not in self.sensors]
+            if missing:
+                raise ArbiterInputError(
+                    f"robot {spec.name!r}: antibody {name!r} needs sensor {missing[0]!r}, "
+                    f"which the robot does not have (sensors: {', '.join(spec.sensors)})")
         if isinstance(arbiter, str):
             arbiter_name = arbiter
             self.arbiter: Arbiter | None = reg.create("arbiter", arbiter, **dict(arbiter_params or {}))
@@ -208,12 +214,12 @@ class Episode:
         if self.arbiter is not None:
             self.arbiter.reset(self.network, self.rng)
 
-        self._hooks = reg.plugin_manager.hook if (notify and reg.plugin_manager is not None) else None
-        self._observe = self._hooks is not None and bool(self._hooks.arbiter_iteration.get_hookimpls())
+        self._registry = reg if notify else None
+        self._observe = notify and reg.observed("arbiter_iteration")
         self.info = EpisodeInfo(world_name, arbiter_name, spec.name, seed, run_id, tuple(spec.antibodies),
                                 tuple(self.detector.antigens))
-        if self._hooks is not None:
-            self._hooks.arbiter_episode_start(episode=self.info)
+        if self._registry is not None:
+            self._registry.notify("arbiter_episode_start", episode=self.info)
 
         self._stall_antigens = self.detector.stall_antigens
         self._keep_conc = bool(self.arbiter is not None and self.arbiter.uses_concentrations)
@@ -231,7 +237,7 @@ class Episode:
         return self.sim.done
 
     def step(self, chosen: int | None = None) -> IterationRecord:
-        """Run one iteration and return its record."""
+        """Run one iteration and return its record (kept in the trace if ``record_trace``)."""
         sim, readings, presentation = self.sim, self.readings, self.presentation
         N = len(self.antibodies)
         t0, pose0, doors0, odo0 = sim.time, sim.pose, sim.doors_crossed, sim.odometer
@@ -250,11 +256,12 @@ class Episode:
             raise ArbiterInputError(f"arbiter {self.arbiter_name!r} chose antibody {chosen}, expected 0..{N - 1}")
         antibody = self.antibodies[chosen]
         antibody.start(readings)
-        fresh = dict(readings)
+        needs = antibody.needs
+        fresh = dict(readings) if needs else readings
         collided = False
         for k in range(self.n_steps):
-            if k and antibody.needs:
-                for name in antibody.needs:
+            if k and needs:
+                for name in needs:
                     fresh[name] = self.sensors[name].read(sim)
             v, omega = antibody.command(fresh)
             collided |= bool(sim.step(v, omega))
@@ -286,7 +293,7 @@ class Episode:
         if self.record_trace:
             self.trace.append(record)
         if self._observe:
-            self._hooks.arbiter_iteration(episode=self.info, record=record)
+            self._registry.notify("arbiter_iteration", episode=self.info, record=record)
         self.readings = after
         if not sim.done:
             self.presentation = self.detector.detect(after)
@@ -308,9 +315,9 @@ class Episode:
             mu_count=self.mu, stall_iterations=self.stall_iters, stall_differences=self.stall_diffs,
             collisions=self.collisions, doors_crossed=int(sim.doors_crossed), antibody_usage=list(self.usage),
             final_paratope=paratope, trace=self.trace)
-        if self._hooks is not None and not self._ended:
+        if self._registry is not None and not self._ended:
             self._ended = True
-            self._hooks.arbiter_episode_end(episode=self.info, result=result)
+            self._registry.notify("arbiter_episode_end", episode=self.info, result=result)
         return result
 
 

@@ -75,10 +75,15 @@ def idiotypic_step(network: ImmuneNetwork, presentation: Presentation,
     C_next = C + b * Sg - k2 * C                         # Eq. 11
     np.maximum(C_next, 0.0, out=C_next)                  # a concentration cannot be negative
     total = C_next.sum()
-    if total > 0:
-        C_next *= N / total                              # Eq. 13, scaled so the total stays N
+    if total > 0 and total != np.inf:
+        C_next /= total                                  # Eq. 13 ...
+        C_next *= N                                      # ... scaled so the total stays N
+    elif total == 0:
+        C_next = np.ones(N)                              # every antibody died out: start again
     else:
-        C_next = np.ones(N)
+        raise ArbiterInputError(
+            "idiotypic step: concentrations became NaN or inf; expected finite paratope, "
+            "idiotope and concentrations (and b small enough not to overflow)")
     beta = _argmax(C_next)                               # Eq. 12: beta, lowest index on ties
     return IdiotypicStep(S1, alpha, H, S2, S3, Sg, C_next, beta)
 

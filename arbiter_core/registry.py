@@ -170,6 +170,24 @@ class Registry:
             f"(expected a registered world: {', '.join(self.names('world')) or 'none'}; "
             f"or a world file ending in {formats})")
 
+    # -- observer hooks -------------------------------------------------------
+    def observed(self, hook: str) -> bool:
+        """True if some plugin implements the observer ``hook``."""
+        pm = self.plugin_manager
+        return pm is not None and bool(getattr(pm.hook, hook).get_hookimpls())
+
+    def notify(self, hook: str, **kwargs: Any) -> None:
+        """Call every implementation of the observer ``hook``; one that raises is
+        reported as a :class:`PluginError` naming its plugin."""
+        if self.plugin_manager is None:
+            return
+        for impl in reversed(getattr(self.plugin_manager.hook, hook).get_hookimpls()):
+            try:
+                impl.function(*[kwargs[a] for a in impl.argnames])
+            except Exception as exc:  # noqa: BLE001 - reported by plugin name
+                raise PluginError(
+                    f"plugin {impl.plugin_name!r} failed in {hook}: {type(exc).__name__}: {exc}") from exc
+
     def as_table(self) -> list[tuple[str, str, str, str]]:
         """(kind, name, plugin, description) for every component, for ``arbiter plugins``."""
         return [(e.kind, e.name, e.plugin, e.description) for k in KINDS for e in self.entries(k)]
@@ -205,12 +223,29 @@ def make_plugin_manager() -> pluggy.PluginManager:
     return pm
 
 
-def _entry_points() -> list[metadata.EntryPoint]:
-    eps = metadata.entry_points(group=ENTRY_POINT_GROUP)
-    seen: dict[str, metadata.EntryPoint] = {}
-    for ep in eps:
-        seen.setdefault(ep.name, ep)
-    return sorted(seen.values(), key=lambda e: (e.dist.name != DISTRIBUTION if e.dist else True, e.name))
+def _dist_name(ep: metadata.EntryPoint) -> str:
+    return ep.dist.name if getattr(ep, "dist", None) is not None else "?"
+
+
+def _entry_points(autoload: bool = True) -> list[metadata.EntryPoint]:
+    """The ``arbiter`` entry points to load, this distribution's first.
+
+    The same entry point seen twice (one distribution on two path entries) loads
+    once; one name provided by two distributions is an error naming both.
+    """
+    chosen: dict[str, metadata.EntryPoint] = {}
+    for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
+        dist = _dist_name(ep)
+        if not autoload and dist != DISTRIBUTION:
+            continue
+        prev = chosen.get(ep.name)
+        if prev is None:
+            chosen[ep.name] = ep
+        elif _dist_name(prev) != dist:
+            raise PluginError(
+                f"plugin name {ep.name!r} (entry point group {ENTRY_POINT_GROUP!r}) is provided by both "
+                f"{_dist_name(prev)} and {dist}; rename one of the entry points")
+    return sorted(chosen.values(), key=lambda e: (_dist_name(e) != DISTRIBUTION, e.name))
 
 
 def load_entry_point_plugins(pm: pluggy.PluginManager, *, autoload: bool | None = None) -> None:
@@ -221,10 +256,8 @@ def load_entry_point_plugins(pm: pluggy.PluginManager, *, autoload: bool | None 
     """
     if autoload is None:
         autoload = os.environ.get(AUTOLOAD_ENV, "") in ("", "0")
-    for ep in _entry_points():
-        dist = ep.dist.name if ep.dist else "?"
-        if not autoload and dist != DISTRIBUTION:
-            continue
+    for ep in _entry_points(autoload):
+        dist = _dist_name(ep)
         if pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name):
             continue
         try:

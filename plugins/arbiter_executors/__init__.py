@@ -1,1 +1,2 @@
-"""arbiter_executors plugin."""
+"""Built-in executors: ``local`` (a process pool on this machine) and ``dask``
+(an existing dask.distributed cluster)."""

@@ -7,6 +7,10 @@ from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation
 from arbiter_core.immune import check_presentation, idiotypic_step
 
 
+#: Largest accepted b: beyond it b * Sg can overflow a float (the paper's optimum is 40-160).
+MAX_B = 1e100
+
+
 class IdiotypicArbiter(Arbiter):
     """Idiotypic network arbitration (I_D): the antibody of highest concentration runs.
 
@@ -21,8 +25,8 @@ class IdiotypicArbiter(Arbiter):
         self.b = _number("b", b)
         self.k1 = _number("k1", k1)
         self.k2 = _number("k2", k2)
-        if self.b <= 0:
-            raise ArbiterInputError(f"b: expected a number > 0, got {b!r}")
+        if not 0 < self.b <= MAX_B:
+            raise ArbiterInputError(f"b: expected a number in (0, {MAX_B:g}], got {b!r}")
         if self.k1 < 0:
             raise ArbiterInputError(f"k1: expected a number >= 0, got {k1!r}")
         if not 0 <= self.k2 < 1:

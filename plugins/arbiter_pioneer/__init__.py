@@ -1,1 +1,17 @@
-"""arbiter_pioneer plugin."""
+"""arbiter_pioneer: the simulated Pioneer 3-DX of Whitbrook, Aickelin and Garibaldi.
+
+Sensor models (laser, rear sonars, blob camera, odometry), the eight antigens of
+Table 1, the sixteen antibodies of Table 2, the RL scores and the ``pioneer3dx`` robot.
+"""
+from .antibodies import ANTIBODIES, MAX_SPEED, REVERSE_ANTIBODIES, TABLE2
+from .detector import ANTIGENS, PRIORITIES, PioneerDetector
+from .reinforcer import PioneerReinforcer
+from .robot import PIONEER3DX
+from .sensors import (P3DX_REAR_SONAR, Blob, BlobCamera, BlobView, LaserScan, LaserSensor, Odometry,
+                      OdometrySensor, SonarScan, SonarSensor)
+
+__all__ = [
+    "ANTIBODIES", "MAX_SPEED", "REVERSE_ANTIBODIES", "TABLE2", "ANTIGENS", "PRIORITIES",
+    "PioneerDetector", "PioneerReinforcer", "PIONEER3DX", "P3DX_REAR_SONAR", "Blob", "BlobCamera",
+    "BlobView", "LaserScan", "LaserSensor", "Odometry", "OdometrySensor", "SonarScan", "SonarSensor",
+]

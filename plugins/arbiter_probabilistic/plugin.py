@@ -1,7 +1,11 @@
-"""Entry point of the arbiter_probabilistic plugin."""
+"""Entry point of the arbiter_probabilistic plugin: registers ``probabilistic``,
+its presets ``R1`` ... ``R9`` (Table 4) and ``rl-only``."""
 from arbiter_core import hookimpl
+
+from .arbiter import ARBITERS
 
 
 @hookimpl
 def arbiter_register(register):
-    pass
+    for cls in ARBITERS:
+        register.add_arbiter(cls)

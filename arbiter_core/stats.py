@@ -1,0 +1,183 @@
+"""The paper's metrics (Section 4) and its Tables 5 and 6.
+
+Per stage (each stage runs in one world; the paper's two stages are its worlds M1
+and M2), over all the stage's runs:
+
+* phi = mean T / mean sigma (Eq. 17); 0 when no run stalled (then phi * sigma = 0
+  whatever phi is);
+* per run F = (T + phi * sigma) / 2 (Eq. 16), lower is better; T of a run that
+  did not finish is the time limit;
+* a run is *good* when its F is below the stage's mean F, and *bad* when its F is
+  among the worst 10 % of the stage's runs: the ceil(0.1 n) highest values of F,
+  ties with the last of them included.
+
+Table 5 gives, per stage and system, the means of T, sigma, F and the mu rate (%)
+and the percentages of good and bad runs. Table 6 compares each system with the
+reference (idiotypic) system of the same stage by a one-tailed Welch two-sample
+t-test (``scipy.stats.ttest_ind(x, ref, equal_var=False, alternative="greater")``,
+H1: the system's mean is greater, i.e. worse, than the reference's) for T, sigma
+and F, reported as the significance level 100 * (1 - p).
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+#: How Table 6's test is done, for reports.
+TTEST_VARIANT = ("one-tailed Welch two-sample t-test (unequal variances), "
+                 "scipy.stats.ttest_ind(system, reference, equal_var=False, alternative='greater'); "
+                 "level = 100 * (1 - p)")
+BAD_SHARE = 0.10
+
+
+def phi_of(T: np.ndarray, stalls: np.ndarray) -> float:
+    """Eq. 17: mean T over mean sigma (0 when the mean sigma is 0)."""
+    ms = float(np.mean(stalls)) if len(stalls) else 0.0
+    return float(np.mean(T)) / ms if ms > 0 else 0.0
+
+
+def fitness(T: np.ndarray, stalls: np.ndarray, phi: float) -> np.ndarray:
+    """Eq. 16: F = (T + phi * sigma) / 2."""
+    return (np.asarray(T, float) + phi * np.asarray(stalls, float)) / 2.0
+
+
+def bad_mask(F: np.ndarray, share: float = BAD_SHARE) -> np.ndarray:
+    """The runs whose F is among the worst ``share`` of all: the ceil(share * n)
+    largest values, ties with the last of them included."""
+    F = np.asarray(F, float)
+    if F.size == 0:
+        return np.zeros(0, bool)
+    k = max(1, math.ceil(share * F.size - 1e-9))
+    threshold = np.sort(F)[-k]
+    return F >= threshold
+
+
+def _mean(values: Iterable[Any]) -> float | None:
+    vals = [float(v) for v in values if v is not None]
+    return float(np.mean(vals)) if vals else None
+
+
+def _sd(values: Iterable[Any]) -> float | None:
+    vals = [float(v) for v in values if v is not None]
+    return float(np.std(vals, ddof=1)) if len(vals) > 1 else None
+
+
+def _pct(x: float | None) -> float | None:
+    return None if x is None else 100.0 * x
+
+
+def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | None = None) -> dict[str, Any]:
+    """phi, F per run, good/bad runs and the per-system means of one stage's records."""
+    records = list(records)
+    T = np.array([float(r["T"]) for r in records])
+    S = np.array([float(r["stalls"]) for r in records])
+    phi = phi_of(T, S)
+    F = fitness(T, S, phi)
+    mean_F = float(F.mean()) if F.size else float("nan")
+    good = F < mean_F
+    bad = bad_mask(F)
+    labels = list(order) if order else []
+    for r in records:
+        if r["system"] not in labels:
+            labels.append(r["system"])
+    systems: dict[str, dict[str, Any]] = {}
+    for label in labels:
+        idx = [i for i, r in enumerate(records) if r["system"] == label]
+        if not idx:
+            continue
+        rs = [records[i] for i in idx]
+        systems[label] = {
+            "n": len(idx),
+            "T": float(T[idx].mean()), "stalls": float(S[idx].mean()), "F": float(F[idx].mean()),
+            "T_sd": _sd(T[idx]), "stalls_sd": _sd(S[idx]), "F_sd": _sd(F[idx]),
+            "mu_pct": _pct(_mean(r["mu_rate"] for r in rs)),
+            "good_pct": 100.0 * float(good[idx].mean()), "bad_pct": 100.0 * float(bad[idx].mean()),
+            "completed_pct": 100.0 * float(np.mean([bool(r["completed"]) for r in rs])),
+            "mu_stall_pct": _pct(_mean(r.get("mu_rate_stall") for r in rs)),
+            "mu_free_pct": _pct(_mean(r.get("mu_rate_free") for r in rs)),
+            "idiotypic_difference_stall_pct": _pct(_mean(r.get("idiotypic_difference_stall") for r in rs)),
+            "idiotypic_difference_free_pct": _pct(_mean(r.get("idiotypic_difference_free") for r in rs)),
+            "antibody_usage": np.sum([r.get("antibody_usage") or [] for r in rs], axis=0).tolist()
+            if all(r.get("antibody_usage") for r in rs) else None,
+        }
+    return {
+        "n_runs": len(records), "phi": phi, "mean_T": float(T.mean()) if T.size else None,
+        "mean_stalls": float(S.mean()) if S.size else None, "mean_F": mean_F,
+        "bad_threshold_F": float(F[bad].min()) if bad.any() else None,
+        "systems": systems,
+        "runs": [{"run_id": r["run_id"], "system": r["system"], "F": float(f), "good": bool(g), "bad": bool(b)}
+                 for r, f, g, b in zip(records, F, good, bad)],
+    }
+
+
+def significance(x: Sequence[float], ref: Sequence[float]) -> float | None:
+    """100 * (1 - p) of the one-tailed Welch test that mean(x) > mean(ref); None
+    when undefined (fewer than 2 values on a side, or both without variance)."""
+    from scipy import stats
+    x, ref = np.asarray(x, float), np.asarray(ref, float)
+    if x.size < 2 or ref.size < 2:
+        return None
+    def flat(a: np.ndarray) -> bool:  # no variance, up to float noise (e.g. runs stopped at the time limit)
+        return float(np.ptp(a)) <= 1e-9 * max(1.0, float(np.abs(a).max()))
+
+    if flat(x) and flat(ref):
+        if abs(x.mean() - ref.mean()) <= 1e-9 * max(1.0, abs(float(ref.mean()))):
+            return None
+        return 100.0 if x.mean() > ref.mean() else 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        p = float(stats.ttest_ind(x, ref, equal_var=False, alternative="greater").pvalue)
+    return None if math.isnan(p) else 100.0 * (1.0 - p)
+
+
+def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str, str]] | None = None,
+            reference: str | None = None, order: Sequence[str] | None = None) -> dict[str, Any]:
+    """Metrics of every stage, and Tables 5 and 6 as lists of rows.
+
+    ``stages`` is ``[(stage, world), ...]`` in order (default: as first seen in the
+    records); ``reference`` the system Table 6 compares against (default: the
+    first system of the first stage); ``order`` the preferred order of systems.
+    """
+    records = list(records)
+    if stages is None:
+        seen: dict[str, str] = {}
+        for r in records:
+            seen.setdefault(r["stage"], r["world"])
+        stages = list(seen.items())
+    out_stages = []
+    table5: list[dict[str, Any]] = []
+    table6: list[dict[str, Any]] = []
+    for stage, world in stages:
+        rs = [r for r in records if r["stage"] == stage]
+        if not rs:
+            continue
+        m = stage_metrics(rs, order)
+        if reference is None:
+            reference = next(iter(m["systems"]))
+        m.update(stage=stage, world=world)
+        out_stages.append(m)
+        for label, s in m["systems"].items():
+            table5.append({"stage": stage, "world": world, "system": label, "n": s["n"],
+                           "T": s["T"], "stalls": s["stalls"], "F": s["F"], "mu_pct": s["mu_pct"],
+                           "good_pct": s["good_pct"], "bad_pct": s["bad_pct"],
+                           "completed_pct": s["completed_pct"]})
+        if reference not in m["systems"]:
+            continue
+        F_of = {run["run_id"]: run["F"] for run in m["runs"]}
+        ref_rs = [r for r in rs if r["system"] == reference]
+        for label in m["systems"]:
+            if label == reference:
+                continue
+            sys_rs = [r for r in rs if r["system"] == label]
+            row = {"stage": stage, "world": world, "system": label, "reference": reference,
+                   "n": len(sys_rs), "n_reference": len(ref_rs)}
+            for key in ("T", "stalls"):
+                row[key] = significance([r[key] for r in sys_rs], [r[key] for r in ref_rs])
+            row["F"] = significance([F_of[r["run_id"]] for r in sys_rs], [F_of[r["run_id"]] for r in ref_rs])
+            table6.append(row)
+    return {"reference": reference, "ttest": TTEST_VARIANT, "stages": out_stages,
+            "table5": table5, "table6": table6}

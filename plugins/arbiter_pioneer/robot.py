@@ -1,0 +1,27 @@
+"""The ``pioneer3dx`` robot: which sensors, detector, antibodies and reinforcer make it."""
+from __future__ import annotations
+
+from arbiter_core import RobotSpec
+
+from .antibodies import ANTIBODIES
+from .detector import PioneerDetector
+from .reinforcer import PioneerReinforcer
+from .sensors import BlobCamera, LaserSensor, OdometrySensor, SonarSensor
+
+SENSORS = (LaserSensor, SonarSensor, BlobCamera, OdometrySensor)
+
+PIONEER3DX = RobotSpec(
+    name="pioneer3dx",
+    sensors=tuple(c.name for c in SENSORS),
+    detector=PioneerDetector.name,
+    antibodies=tuple(c.name for c in ANTIBODIES),
+    reinforcer=PioneerReinforcer.name,
+    radius=0.25,
+    delta=0.5,
+    description="Pioneer 3-DX: SICK laser, 8 rear sonars, blob camera, odometry; Tables 1 and 2",
+)
+
+
+def components():
+    """(sensor classes, detector class, antibody classes in Table 2 order, reinforcer class)."""
+    return SENSORS, PioneerDetector, ANTIBODIES, PioneerReinforcer

@@ -1,0 +1,197 @@
+"""Range scans: rays from a point against a fixed set of one-sided edges.
+
+The fast path (evenly spaced bearings over at most 180 degrees, i.e. any laser) works
+per *edge*, not per ray:
+
+1. Back-face and range culling. An edge is seen only from its free (right) side and
+   only if its line is within range: ``s = n . (o - a)`` (the signed distance of the
+   origin from the edge's line along its free-side normal) must lie in (0, max_range].
+   Seen from the front, an edge subtends a bearing interval narrower than 180 degrees.
+2. Angular culling. The interval's ends, in units of the beam spacing, give the first
+   and last beam that can hit the edge, so only those (beam, edge) pairs are formed:
+   on average a few per beam instead of one per beam and edge.
+3. For a pair, the hit distance along unit ray u is ``s / -(u . n)``; the nearest per
+   beam wins (``np.minimum.at``).
+
+Everything is a handful of numpy calls on arrays of a few hundred elements; points and
+directions are complex numbers so that a rotation or a dot product is one call.
+Bearings that are not evenly spaced, wider than 180 degrees or few (a sonar's cone, a
+line of sight) use the dense exact ray-segment test instead.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+#: Smallest line distance for which an edge is considered (the origin on an edge's
+#: line sees it edge-on: zero width).
+S_MIN = 1e-12
+#: Widening of each edge's bearing interval, in beam spacings, so that a beam through a
+#: shared vertex is tested against both edges despite rounding (1e-9 of 1 degree is
+#: 1.7e-11 rad: a hit at most 1.4e-10 m beyond a vertex at 8 m).
+EPS_BEAM = 1e-9
+#: Above this many edges, cull to the candidates before the angular step.
+CULL_ABOVE = 400
+
+
+class _UniformPlan:
+    """Precomputed data for evenly spaced bearings over at most 180 degrees."""
+
+    __slots__ = ("n", "inv_step", "offsets", "centre", "m_dirs", "reverse")
+
+    def __init__(self, b: np.ndarray, step: float):
+        self.reverse = step < 0
+        if self.reverse:
+            b, step = b[::-1], -step
+        n = len(b)
+        self.n = n
+        self.inv_step = 1.0 / step
+        half = 0.5 * (n - 1)
+        # row 0 (the interval's top) is widened up, row 1 (its bottom) down
+        self.offsets = np.array([[half + EPS_BEAM], [half - EPS_BEAM]])
+        self.centre = 0.5 * (float(b[0]) + float(b[-1]))
+        m = -np.exp(1j * b)                      # minus the robot-frame ray directions
+        self.m_dirs = np.concatenate([m, m])     # per slot (see _scan_uniform)
+
+
+#: Fewer rays than this are cast densely (cheaper than the per-edge set-up).
+DENSE_BELOW = 16
+
+
+def _make_plan(b: np.ndarray):
+    if b.ndim != 1 or len(b) < DENSE_BELOW:
+        return None
+    d = np.diff(b)
+    step = float(d[0])
+    if step == 0.0 or not np.all(np.abs(d - step) <= 1e-12) or abs(float(b[-1] - b[0])) > math.pi + 1e-12:
+        return None
+    return _UniformPlan(b, step)
+
+
+class RayCaster:
+    """Ray casts against ``edges`` (``E x 2 x 2``, solid on the left of a->b)."""
+
+    def __init__(self, edges: np.ndarray):
+        edges = np.asarray(edges, dtype=float).reshape(-1, 2, 2)
+        e = edges[:, 1] - edges[:, 0]
+        length = np.hypot(e[:, 0], e[:, 1])
+        keep = length > 0
+        edges, e, length = edges[keep], e[keep], length[keep]
+        self.edges = edges
+        nx, ny = e[:, 1] / length, -e[:, 0] / length       # right-hand normal: the free side
+        self._pts = np.ascontiguousarray((edges[:, :, 0] + 1j * edges[:, :, 1]).T)  # 2 x E
+        self._vec = self._pts[1] - self._pts[0]                # edge vectors a -> b
+        self._ncj = nx - 1j * ny                              # conj(n)
+        self._mncj = -self._ncj
+        self._plans: dict[bytes, _UniformPlan | None] = {}
+
+    def __len__(self) -> int:
+        return len(self.edges)
+
+    def _plan(self, b: np.ndarray) -> _UniformPlan | None:
+        key = b.tobytes()
+        try:
+            return self._plans[key]
+        except KeyError:
+            if len(self._plans) > 64:
+                self._plans.clear()
+            plan = self._plans[key] = _make_plan(b)
+            return plan
+
+    def scan(self, ox: float, oy: float, heading: float, bearings: np.ndarray, max_range: float) -> np.ndarray:
+        """Distances from (ox, oy) along ``heading + bearings`` to the first edge, at most ``max_range``."""
+        b = np.asarray(bearings, dtype=float)
+        plan = self._plan(b) if b.ndim == 1 else None
+        if plan is None:
+            return self.cast(ox, oy, b.ravel() + heading, max_range).reshape(b.shape)
+        out = self._scan_uniform(ox, oy, heading, plan, float(max_range))
+        return out[::-1].copy() if plan.reverse else out
+
+    def _scan_uniform(self, ox: float, oy: float, heading: float, plan: _UniformPlan, R: float) -> np.ndarray:
+        n = plan.n
+        out = np.full(2 * n, R)             # beam k is slot k or k + n (intervals round the back)
+        if not len(self.edges):
+            return out[:n]
+        z = self._pts - complex(ox, oy)                      # end points relative to the origin
+        s = (self._mncj * z[0]).real                          # origin's distance from each line, free side > 0
+        ncj = self._ncj
+        if len(s) > CULL_ABOVE:
+            sel = np.flatnonzero((s > S_MIN) & (s <= R))
+            z, s, ncj, mask = z[:, sel], s[sel], ncj[sel], None
+        else:
+            mask = (s > S_MIN) & (s <= R)
+        a = heading + plan.centre
+        z *= complex(math.cos(a), -math.sin(a))               # scan centre along +x
+        B = np.arctan2(z.imag, z.real)                        # in (-pi, pi]; row 0 = end a, row 1 = end b
+        top, bot = B[0], B[1]                                 # seen from the free side, a is CCW of b
+        behind = top < bot                                    # the interval wraps round the back
+        B *= plan.inv_step
+        B += plan.offsets                                     # beam units: beam k at k
+        np.floor(B, out=B)
+        np.maximum(B, -1.0, out=B)
+        np.minimum(B, n - 1.0, out=B)
+        # beams floor(bot)+1 .. floor(top); round the back: floor(bot)+1 .. n-1, then 0 .. floor(top)
+        cnt = top - bot
+        cnt += behind * n
+        if mask is not None:
+            cnt *= mask
+        cnt = cnt.astype(np.intp)
+        total = int(cnt.sum())
+        if not total:
+            return out[:n]
+        first = cnt.cumsum()
+        first -= cnt
+        first -= bot.astype(np.intp)
+        slot = np.arange(1, total + 1)
+        slot -= first.repeat(cnt)
+        wgt = ncj * complex(math.cos(heading), math.sin(heading))   # conj(n) in the robot frame
+        dist = s.repeat(cnt)
+        dist /= (plan.m_dirs[slot] * wgt.repeat(cnt)).real          # s / -(u . n)
+        np.minimum.at(out, slot, dist)
+        return np.minimum(out[:n], out[n:])
+
+    def cast(self, ox: float, oy: float, angles: np.ndarray, max_range: float) -> np.ndarray:
+        """Exact dense ray casts from (ox, oy) along world ``angles`` (any spacing)."""
+        angles = np.asarray(angles, dtype=float).ravel()
+        R = float(max_range)
+        if not len(self.edges) or not len(angles):
+            return np.full(angles.shape, R)
+        z = self._pts[0] - complex(ox, oy)
+        s = (self._mncj * z).real
+        sel = np.flatnonzero((s > S_MIN) & (s <= R))
+        z1, e = z[sel], self._vec[sel]
+        # seen from the free side cross(z1, e) < 0, so a hit needs cross(u, e) < 0 and the
+        # hit's position along the edge, cross(z1, u) / cross(u, e), in [0, 1]
+        cu = np.exp(-1j * angles)[:, None]
+        den = (cu * e).imag                                   # cross(u, e)
+        lam = (np.conj(z1) / cu).imag                         # cross(z1, u)
+        hit = (den < 0) & (lam <= 0) & (lam >= den)
+        t = np.divide((np.conj(z1) * e).imag, den, out=np.full(den.shape, np.inf), where=hit)
+        return np.minimum(t.min(axis=1, initial=np.inf), R)
+
+    def cast_from(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
+        """Exact dense ray casts, one origin (complex x + iy) per world angle."""
+        o = np.asarray(origins, dtype=complex).ravel()[:, None]
+        angles = np.asarray(angles, dtype=float).ravel()
+        R = float(max_range)
+        if not len(self.edges) or not len(angles):
+            return np.full(angles.shape, R)
+        z1 = self._pts[0][None, :] - o                        # rays x edges
+        e = self._vec[None, :]
+        cu = np.exp(-1j * angles)[:, None]
+        den = (cu * e).imag
+        cross_ze = (np.conj(z1) * e).imag                     # < 0: the ray's origin sees the free side
+        lam = (np.conj(z1) / cu).imag
+        hit = (cross_ze < 0) & (den < 0) & (lam <= 0) & (lam >= den)
+        t = np.divide(cross_ze, den, out=np.full(den.shape, np.inf), where=hit)
+        return np.minimum(t.min(axis=1, initial=np.inf), R)
+
+    def clear(self, ox: float, oy: float, tx: float, ty: float, slack: float = 1e-9) -> bool:
+        """Whether the straight line from (ox, oy) to (tx, ty) reaches it without a hit."""
+        d = math.hypot(tx - ox, ty - oy)
+        if d <= slack:
+            return True
+        hit = self.cast(ox, oy, np.array([math.atan2(ty - oy, tx - ox)]), d)[0]
+        return hit >= d - slack

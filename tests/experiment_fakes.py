@@ -1,0 +1,217 @@
+"""A tiny world, robot and arbiter for the experiment and CLI tests: a plugin module.
+
+Experiment configs load it with ``plugins: [experiment_fakes]`` (the tests put
+this folder on ``sys.path``/``PYTHONPATH``), so it also works in worker processes
+of the local and Dask executors.
+
+``fake-line`` is a 1-D corridor from x = 0 to ``length`` with a door every metre;
+every physics step the robot bumps (a collision: it does not move) with
+probability ``bump``; ``sleep`` slows each step down for the kill tests. The
+``fakebot`` robot has 16 antibodies (constant speeds) and 8 antigens like the
+Pioneer, so the shipped 16 x 8 paratopes fit.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from arbiter_core import (AntigenDetector, Antibody, Arbiter, ArbiterInputError, Presentation,
+                          Reinforcer, RobotSpec, Selection, Sensor, hookimpl)
+from arbiter_core.immune import ranked, strength_of_match
+from arbiter_core.protocols import Door, WorldMap
+
+SPEEDS = [-0.15, 0.06, 0.06, 1.0, 1.0, 1.0, 0.06, 0.06, 1.0, 1.0, -0.15, 2.0, 1.0, 2.0, -0.15, -0.15]
+
+
+class LineWorld:
+    """A corridor with a door every metre; random bumps."""
+
+    def __init__(self, time_limit: float = 60.0, robot_radius: float = 0.25, dt: float = 0.1,
+                 length: float = 3.0, bump: float = 0.05, sleep: float = 0.0, name: str = "fake-line"):
+        if not length > 0:
+            raise ArbiterInputError(f"length: expected a number > 0, got {length!r}")
+        if not 0 <= bump < 1:
+            raise ArbiterInputError(f"bump: expected a number in [0, 1), got {bump!r}")
+        self.name, self.dt, self.time_limit = name, dt, float(time_limit)
+        self.length, self.bump, self.sleep, self.radius = float(length), bump, sleep, robot_radius
+        self.reset(0)
+
+    def reset(self, seed: int | None = None) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.x, self.theta, self.steps, self._odo, self._doors, self._collided = 0.0, 0.0, 0, 0.0, 0, False
+
+    @property
+    def time(self) -> float:
+        return self.steps * self.dt
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        return (self.x, 0.5, self.theta)
+
+    @property
+    def n_doors(self) -> int:
+        return max(1, int(math.floor(self.length)))
+
+    @property
+    def doors_crossed(self) -> int:
+        return self._doors
+
+    @property
+    def completed(self) -> bool:
+        return self._doors >= self.n_doors
+
+    @property
+    def done(self) -> bool:
+        return self.completed or self.time >= self.time_limit - 1e-9
+
+    @property
+    def odometer(self) -> float:
+        return self._odo
+
+    @property
+    def collided(self) -> bool:
+        return self._collided
+
+    def step(self, v: float, omega: float) -> bool:
+        if self.sleep:
+            time.sleep(self.sleep)
+        self.steps += 1
+        nx = self.x + v * self.dt
+        self._collided = bool(self.rng.random() < self.bump) or nx < 0
+        if not self._collided:
+            self._odo += abs(nx - self.x)
+            self.x = nx
+            self.theta = (self.theta + omega * self.dt) % (2 * math.pi)
+            self._doors = max(self._doors, min(self.n_doors, int(math.floor(self.x))))
+        return self._collided
+
+    def range_scan(self, bearings, max_range, *, offset=(0.0, 0.0)):
+        return np.full(np.shape(bearings), float(max_range))
+
+    def visible_markers(self, fov, max_range, *, offset=(0.0, 0.0)):
+        return []
+
+    def world_map(self) -> WorldMap:
+        L = self.length
+        walls = np.array([[[0, 0], [L + 0.5, 0]], [[0, 1], [L + 0.5, 1]], [[0, 0], [0, 1]]], float)
+        doors = [Door(np.array([[k, 0], [k, 1]], float), np.array([[k - .05, .9], [k + .05, .9], [k + .05, 1], [k - .05, 1]]))
+                 for k in range(1, self.n_doors + 1)]
+        return WorldMap(self.name, (-0.2, -0.2, L + 0.7, 1.2), walls, [], doors, (0.0, 0.5, 0.0), self.radius)
+
+
+class FakeOdo(Sensor):
+    """Position and bump flag."""
+
+    name = "fake-odo"
+
+    def read(self, world):
+        return (world.x, world.collided)
+
+
+class FakeDetector(AntigenDetector):
+    """Antigen 3 always; 5 (stalled) after a bump; 7 near a door."""
+
+    name = "fake-detector"
+    antigens = ("left", "centre", "right", "far", "near", "stalled", "blocked", "door")
+    priorities = (2, 2, 2, 0, 3, 4, 5, 1)
+    stall_antigens = frozenset({5, 6})
+
+    def detect(self, readings):
+        x, bumped = readings["fake-odo"]
+        pres = {3}
+        if bumped:
+            pres.add(5)
+        if x % 1.0 > 0.7:
+            pres.add(7)
+        return Presentation.by_priority(pres, self.priorities)
+
+
+def _antibody(i: int) -> type:
+    def command(self, readings):
+        return SPEEDS[i], 0.0
+    return type(f"FakeAntibody{i}", (Antibody,), {"name": f"fake-ab{i}", "command": command,
+                                                   "__doc__": f"Constant speed {SPEEDS[i]} m/s."})
+
+
+ANTIBODIES = [_antibody(i) for i in range(16)]
+
+
+class FakeReinforcer(Reinforcer):
+    """+0.05 for moving forward, -0.1 otherwise."""
+
+    name = "fake-rl"
+
+    def score(self, before, after, presentation, outcome):
+        return 0.05 if after["fake-odo"][0] > before["fake-odo"][0] else -0.1
+
+
+class FakeRandomArbiter(Arbiter):
+    """Alpha, or with probability p the second best."""
+
+    name = "fake-random"
+
+    def __init__(self, p: float = 0.2):
+        if not 0 <= p <= 1:
+            raise ArbiterInputError(f"p: expected a number in [0, 1], got {p!r}")
+        self.p = p
+
+    def select(self, network, presentation, rng):
+        order = ranked(strength_of_match(network.paratope, presentation))
+        alpha = int(order[0])
+        return Selection(alpha, int(order[1]) if rng.random() < self.p else alpha)
+
+
+FAKEBOT = RobotSpec("fakebot", sensors=("fake-odo",), detector="fake-detector",
+                    antibodies=tuple(a.name for a in ANTIBODIES), reinforcer="fake-rl",
+                    description="A test robot for the fake-line world.")
+
+
+@hookimpl
+def arbiter_register(register):
+    register.add_world("fake-line", LineWorld, "A corridor with a door every metre (tests).")
+    register.add_sensor(FakeOdo)
+    register.add_detector(FakeDetector)
+    for a in ANTIBODIES:
+        register.add_antibody(a)
+    register.add_reinforcer(FakeReinforcer)
+    register.add_arbiter(FakeRandomArbiter)
+    register.add_robot(FAKEBOT)
+
+
+#: A small valid experiment on the fakes: 3 systems, 2 stages, 20 runs.
+CONFIG = """\
+name: tiny
+seed: 7
+robot: fakebot
+plugins: [experiment_fakes]
+time_limit: 30
+systems:
+  I_D: {arbiter: idiotypic, params: {b: 80, k1: 0.65, k2: 0.05}}
+  FR1: {arbiter: fake-random, params: {p: 0.2}}
+  FR2: {arbiter: fake-random, params: {p: 0.5}}
+stages:
+  - name: s1
+    world: fake-line
+    systems: [I_D, FR1, FR2]
+    runs: {D1: 2, D2: 2}
+  - name: s2
+    world: fake-line
+    world_options: {length: 2}
+    systems: [I_D, {best: all, in: s1}]
+    runs: {D1: 2, D3: 2}
+report: {plots: false}
+"""
+
+
+def die_once(task):
+    """For executor tests: the first call for a task with a ``marker`` path kills its
+    worker process outright (as SIGKILL or an OOM kill would); later calls return."""
+    import os
+    marker = task.get("marker")
+    if marker and not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(17)
+    time.sleep(task.get("sleep", 0.0))
+    return task["i"]
