@@ -35,8 +35,10 @@ class RangeScanner(Protocol):
                    offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
         """Distances along each robot-frame bearing from the point ``offset`` (robot frame).
 
-        Returns a float array shaped like ``bearings``; a ray that hits nothing within
-        ``max_range`` reads exactly ``max_range``.
+        ``offset`` is one ``(x, y)`` point for every ray, or, where the world sets
+        ``supports_ray_origins = True``, an ``n x 2`` array with one origin per bearing
+        (a sonar ring in one call). Returns a float array shaped like ``bearings``; a
+        ray that hits nothing within ``max_range`` reads exactly ``max_range``.
         """
         ...
 

@@ -147,7 +147,7 @@ def test_duplicate_key(tmp_path):
      r"exp\.yaml:8:\d+: systems\.FR1\.params: p: expected a number in \[0, 1\], got 2"),
     ("{arbiter: fake-random, params: {p: 0.2}}", "{arbiter: fake-random, params: {q: 2}}",
      r"systems\.FR1\.params: arbiter 'fake-random': unknown parameter 'q'"),
-    ("params: {b: 80, k1: 0.65, k2: 0.05}", "params: {b: -80}", r"systems\.I_D\.params: b: expected a number > 0"),
+    ("params: {b: 80, k1: 0.65, k2: 0.05}", "params: {b: -80}", r"systems\.I_D\.params: b: expected a number in \(0, "),
     ("{arbiter: fake-random, params: {p: 0.2}}", "{arbiter: fake-random, param: {p: 2}}",
      r"systems\.FR1\.param: unknown key 'param'; did you mean 'params'\?"),
     ("world_options: {length: 2}", "world_options: {length: -2}", r"stages\[1\]\.world: length: expected a number > 0"),

@@ -80,6 +80,18 @@ def test_obstacle_box_in_front():
     assert rc.scan(3.0, 0.0, 0.0, np.array([0.0]), 8.0)[0] == pytest.approx(3.0, abs=1e-9)
 
 
+def test_a_ray_along_a_wall_reads_its_end():
+    from arbiter_maze.geometry import end_caps
+    wall = np.array([[[2.0, 0.0], [5.0, 0.0]]])              # an isolated wall on the x axis
+    rc = RayCaster(np.concatenate([two_sided(wall), end_caps(wall, np.zeros((0, 2, 2)))]))
+    assert rc.scan(0.0, 0.0, 0.0, LASER, 8.0)[90] == pytest.approx(2.0, abs=1e-9)
+    assert rc.scan(7.0, 0.0, math.pi, LASER, 8.0)[90] == pytest.approx(2.0, abs=1e-9)
+    assert rc.cast(0.0, 0.0, np.array([0.0]), 8.0)[0] == pytest.approx(2.0, abs=1e-9)
+    assert RayCaster(two_sided(wall)).scan(0.0, 0.0, 0.0, LASER, 8.0)[90] == 8.0   # uncapped: end-on, unseen
+    # a ray a hair beside the line misses
+    assert rc.scan(0.0, 1e-6, 0.0, LASER, 8.0)[90] == 8.0
+
+
 def test_bearing_order_and_shapes_are_kept():
     rc = RayCaster(two_sided(SQUARE))
     fwd = rc.scan(0.3, 0.2, 0.4, LASER, 8.0)
@@ -104,8 +116,14 @@ segment = st.tuples(coord, coord, coord, coord).filter(lambda s: math.hypot(s[2]
 def scenes(draw):
     segs = np.array(draw(st.lists(segment, min_size=1, max_size=25)), float).reshape(-1, 2, 2)
     ox, oy = draw(coord), draw(coord)
-    # a scan starts off every segment (in the simulator: inside the robot's free disc)
+    # a scan starts off every segment (in the simulator: inside the robot's free disc), and,
+    # here, off every segment's line: a ray along a line through the origin grazes the
+    # segment end-on, where the answer hinges on rounding (the simulator caps free wall
+    # ends for that case; see test_a_ray_along_a_wall_reads_its_end)
     assume(_on_some_segment(np.array([[ox, oy]]), segs) > 1e-6)
+    e = segs[:, 1] - segs[:, 0]
+    line = np.abs(e[:, 0] * (oy - segs[:, 0, 1]) - e[:, 1] * (ox - segs[:, 0, 0])) / np.hypot(e[:, 0], e[:, 1])
+    assume(line.min() > 1e-6)
     heading = draw(st.floats(-4, 4))
     n = draw(st.sampled_from([16, 31, 181]))
     span = draw(st.floats(0.1, math.pi))
@@ -142,9 +160,15 @@ def test_scan_properties(scene, cull):
     # no ray passes through a wall: nothing is crossed (strictly inside) before the reading
     first = brute(segs, ox, oy, angles, R, interior=True)
     assert np.all(r <= first + 1e-9)
-    # and, away from grazing vertices, the reading is exactly the first crossing
+    # and, for rays that pass no vertex within 1e-7 m, the reading is exactly the first
+    # crossing (rays through a vertex count as hits; see raycast.EPS_BEAM)
     exact = brute(segs, ox, oy, angles, R)
-    assert np.all(np.abs(r - exact) < 1e-9)
+    ends = segs.reshape(-1, 2) - (ox, oy)
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    along = u @ ends.T
+    beside = np.abs(u[:, :1] * ends[:, 1] - u[:, 1:] * ends[:, 0])
+    clean = ~np.any((along > 0) & (beside < 1e-7), axis=1)
+    assert np.all(np.abs(r - exact)[clean] < 1e-9)
 
 
 @settings(max_examples=60, deadline=None)

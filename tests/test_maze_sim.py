@@ -23,7 +23,7 @@ TWO_ROOMS = {
     "walls": [[[0, 0], [10, 0], [10, 4], [0, 4], [0, 0]],
               [[4, 0], [4, 1.3]], [[4, 2.7], [4, 4]],
               [[8, 0], [8, 1.4]], [[8, 2.6], [8, 4]]],
-    "obstacles": [{"center": [6.0, 3.4], "size": [0.4, 0.4]}],
+    "obstacles": [{"center": [6.0, 2.8], "size": [0.4, 0.4]}],
     "doors": [{"line": [[4, 1.3], [4, 2.7]], "marker": {"size": 0.5}},
               {"line": [[8, 1.4], [8, 2.6]], "marker": {"size": 0.5, "height": 0.3}}],
 }
@@ -69,7 +69,7 @@ def test_straight_line_and_arc_kinematics():
 
 def test_a_move_into_a_wall_does_not_happen():
     sim = make()
-    sim.set_pose(0.5, 2.0, math.pi)                            # facing the west wall, 0.25 m gap
+    sim.set_pose(0.3, 2.0, math.pi)                            # facing the west wall, 0.05 m gap
     before = sim.pose
     assert sim.step(1.0, 0.3) is True                          # 0.1 m would overlap
     assert sim.collided and sim.pose == before and sim.odometer == 0.0
@@ -77,9 +77,16 @@ def test_a_move_into_a_wall_does_not_happen():
     assert sim.step(0.0, 0.5) is False                         # turning on the spot is free
     assert sim.step(-0.5, 0.0) is False and not sim.collided   # backing away is free
     # a move ending exactly in contact is allowed; only overlap is refused
-    sim.set_pose(0.5, 2.0, math.pi)
-    assert sim.step(2.5, 0.0) is True
-    assert sim.step(2.4, 0.0) is False and sim.pose[0] == pytest.approx(0.26)
+    sim.set_pose(0.375, 2.0, math.pi)
+    assert sim.step(2.0, 0.0) is True
+    assert sim.step(1.25, 0.0) is False and sim.pose[0] == 0.25
+
+
+def test_a_ray_along_a_wall_sees_its_end():
+    sim = make()
+    sim.set_pose(4.0, 2.0, math.pi / 2)                        # in the doorway, on the wall's line
+    assert sim.range_scan(LASER, 8.0)[90] == pytest.approx(0.7, abs=1e-9)   # the jamb end (4, 2.7)
+    assert sim.range_scan(np.array([math.pi]), 8.0)[0] == pytest.approx(0.7, abs=1e-9)
 
 
 def test_fast_moves_cannot_tunnel_through_a_wall():
@@ -96,7 +103,6 @@ def test_the_robot_never_ends_a_step_overlapping_geometry(commands, seed):
     sim = make(actuation_noise=0.2)
     sim.reset(seed=seed)
     world = sim.world
-    closed = []
     for v, w in commands:
         for _ in range(5):
             if sim.done:
@@ -109,8 +115,6 @@ def test_the_robot_never_ends_a_step_overlapping_geometry(commands, seed):
                     (ax, ay), (bx, by) = door.line
                     t = np.clip(((x - ax) * (bx - ax) + (y - ay) * (by - ay)) / door.width ** 2, 0, 1)
                     assert math.hypot(x - ax - t * (bx - ax), y - ay - t * (by - ay)) >= sim.robot_radius - 1e-9
-            closed = list(sim.doors_closed)
-    assert len(closed) in (0, 2)
 
 
 def _through_first_door(sim: MazeSim) -> None:
@@ -126,17 +130,18 @@ def test_a_crossed_door_closes_and_then_blocks_scans_and_motion():
     sim = make()
     sim.set_pose(3.0, 2.0, 0.0)
     through = sim.range_scan(np.array([math.pi]), 8.0)[0]
-    assert sim.range_scan(np.array([0.0]), 8.0)[0] == pytest.approx(5.0, abs=1e-9)  # through both doors? no: wall x = 8 gap
+    assert through == pytest.approx(3.0, abs=1e-9)                # west wall, 3 m behind
+    assert sim.range_scan(np.array([0.0]), 8.0)[0] == pytest.approx(7.0, abs=1e-9)  # through both doorways
     _through_first_door(sim)
     x = sim.pose[0]
     assert sim.doors_closed == (True, False) and not sim.completed
-    assert x >= 4.25 - 1e-9 and x < 4.25 + 0.05                # closed as soon as the disc cleared the line
+    assert 4.25 - 1e-9 <= x < 4.30 + 1e-9                      # closed as soon as the disc cleared the line
     # the doorway now reads as a wall behind the robot
     assert sim.range_scan(np.array([math.pi]), 8.0)[0] == pytest.approx(x - 4.0, abs=1e-9)
     assert through > x - 4.0
     # and blocks motion back
-    sim.set_pose(4.5, 2.0, math.pi)
-    assert sim.step(0.5, 0.0) is True
+    sim.set_pose(4.3, 2.0, math.pi)
+    assert sim.step(1.0, 0.0) is True
     # its marker is no longer reported, the next door's is
     sim.set_pose(4.5, 2.0, 0.0)
     seen = sim.visible_markers(math.radians(60), 8.0)
@@ -145,30 +150,31 @@ def test_a_crossed_door_closes_and_then_blocks_scans_and_motion():
 
 def test_backing_out_of_a_doorway_does_not_cross_it():
     sim = make()
-    sim.set_pose(3.6, 2.0, 0.0)
-    drive(sim, 0.5, 0.0, 2)                                     # centre just past the line
-    assert sim.pose[0] > 4.0 and sim.doors_crossed == 0
-    drive(sim, -0.5, 0.0, 4)                                    # and back again
-    assert sim.pose[0] < 3.75 and sim.doors_crossed == 0 and sim.doors_closed == (False, False)
-    drive(sim, 0.5, 0.0, 12)
-    assert sim.doors_crossed == 1
+    sim.set_pose(3.9, 2.0, 0.0)
+    drive(sim, 0.5, 0.0, 4)                                     # centre just past the line
+    assert sim.pose[0] == pytest.approx(4.1) and sim.doors_crossed == 0
+    drive(sim, -0.5, 0.0, 8)                                    # and back again
+    assert sim.pose[0] == pytest.approx(3.7) and sim.doors_crossed == 0
+    assert sim.doors_closed == (False, False)
+    drive(sim, 0.5, 0.0, 14)
+    assert sim.doors_crossed == 1 and sim.doors_closed == (True, False)
 
 
 def test_the_last_door_completes_the_episode_at_its_crossing_time():
     sim = make()
     _through_first_door(sim)
-    sim.set_pose(7.0, 2.0, 0.0)
+    sim.set_pose(7.02, 2.0, 0.0)
     t0 = sim.time
     while not sim.done:
         sim.step(0.5, 0.0)
     assert sim.completed and sim.doors_crossed == 2
-    # centre from 7.0 to 8.25 (the disc clear of the line x = 8) at 0.05 m per step
+    # the centre from 7.02 past 8.25 (the disc clear of the line x = 8) at 0.05 m per step
     assert sim.time - t0 == pytest.approx(2.5, abs=1e-9)
     with pytest.raises(RuntimeError, match="reset"):
         sim.step(0.1, 0.0)
     sim.reset()
     assert sim.doors_crossed == 0 and sim.doors_closed == (False, False) and not sim.done
-    assert sim.range_scan(np.array([0.0]), 8.0)[0] == pytest.approx(9.0 - 0.0, abs=1e-9)
+    assert sim.range_scan(np.array([0.0]), 10.0)[0] == pytest.approx(9.0, abs=1e-9)   # doors open again
 
 
 def test_the_time_limit_ends_an_incomplete_episode():
@@ -183,7 +189,7 @@ def test_the_time_limit_ends_an_incomplete_episode():
 def test_camera_sightings():
     sim = make()
     sim.set_pose(1.0, 2.0, 0.0)
-    (m,) = sim.visible_markers(math.radians(60), 8.0)
+    m = sim.visible_markers(math.radians(60), 8.0)[0]
     assert m.marker == 0 and m.bearing == pytest.approx(0.0, abs=1e-12) and m.distance == pytest.approx(3.0)
     # the square's near and far corners: (3.75, 2 +- 0.25) and (4.25, 2 +- 0.25); widest = near ones
     assert m.angular_width == pytest.approx(2 * math.atan2(0.25, 2.75), abs=1e-12)
@@ -199,16 +205,18 @@ def test_camera_sightings():
     assert sim.visible_markers(math.radians(60), 8.0) == []
     sim.set_pose(2.0, 3.5, 0.0)                                  # marker 1 behind the wall x = 4
     assert [s.marker for s in sim.visible_markers(math.radians(170), 8.0)] == [0]
-    sim.set_pose(5.0, 3.3, 0.0)                                  # the obstacle at (6, 3.4) hides nothing
-    bearing = sim.visible_markers(math.radians(90), 8.0)[0].bearing
-    assert bearing == pytest.approx(math.atan2(2.0 - 3.3, 3.0), abs=1e-12)
+    _through_first_door(sim)
+    sim.set_pose(4.5, 3.5, 0.0)                                  # the obstacle at (6, 2.8) hides marker 1
+    assert sim.visible_markers(math.radians(170), 8.0) == []
+    sim.set_pose(4.5, 2.0, 0.0)
+    assert [s.marker for s in sim.visible_markers(math.radians(170), 8.0)] == [1]
 
 
 def test_camera_and_scanner_offsets():
     sim = make()
-    sim.set_pose(1.0, 2.0, math.pi / 2)                          # facing north
+    sim.set_pose(1.0, 3.5, math.pi / 2)                          # facing north
     # a sensor 0.2 m ahead of the centre sees the wall y = 4 0.2 m closer
-    assert sim.range_scan(np.array([0.0]), 8.0, offset=(0.2, 0.0))[0] == pytest.approx(1.8, abs=1e-9)
+    assert sim.range_scan(np.array([0.0]), 8.0, offset=(0.2, 0.0))[0] == pytest.approx(0.3, abs=1e-9)
     # one origin per bearing: 0.2 m to the left and right, looking outwards
     r = sim.range_scan(np.array([math.pi / 2, -math.pi / 2]), 8.0, offset=np.array([[0, 0.2], [0, -0.2]]))
     assert r == pytest.approx([0.8, 2.8], abs=1e-9)

@@ -189,7 +189,7 @@ def test_rear_sonars_see_a_wall_behind_and_not_one_in_front(tmp_path):
     # turned round on the spot the wall is 0.4 m in front: the laser sees it, the sonars do not
     for sim in sims:
         sim.set_pose(0.4, 1.0, math.pi)
-    assert laser.read(sims[0]).ranges[90] == pytest.approx(0.4)
+    assert laser.read(sims[0]).ranges[90] == pytest.approx(0.4 - 0.15)    # from the laser at the front
     assert laser.read(sims[1]).ranges[90] == 8.0
     # (the two side transducers at +-90 degrees have cones reaching 15 degrees forward, so one
     # grazes the wall 2 m along it; the six rear-facing ones are blind to it)

@@ -147,10 +147,10 @@ def test_detector_on_a_scan_of_the_fake_world():
     from arbiter_core import get_registry
     reg = get_registry()
     w = FakeWorld(radius=3.0)
-    w.set_pose(2.6, 0.0, 0.0)                 # 0.4 m from the wall, facing it
+    w.set_pose(2.6, 0.0, 0.0)                 # 0.4 m from the wall (0.25 from the laser), facing it
     sensors = {n: reg.create("sensor", n) for n in ("laser", "sonar", "camera", "odometry")}
     for s in sensors.values():
         s.reset(np.random.default_rng(0))
     p = PioneerDetector().detect({n: s.read(w) for n, s in sensors.items()})
     assert 1 in p.presenting and 7 in p.presenting    # wall dead ahead, marker 0 on it
-    assert math.isclose(sensors["laser"].read(w).z_min, 0.4, abs_tol=0.05)
+    assert math.isclose(sensors["laser"].read(w).z_min, 0.25, abs_tol=0.05)

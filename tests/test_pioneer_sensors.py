@@ -29,7 +29,7 @@ def test_laser_geometry_181_samples_over_180_degrees():
 
 def test_laser_reads_exact_ranges_without_noise():
     w = SegmentWorld(box(-1, -2, 3, 2))
-    laser = LaserSensor(noise=0.0)
+    laser = LaserSensor(noise=0.0, offset=(0, 0))
     laser.reset(rng())
     scan = laser.read(w)
     r = scan.ranges
@@ -61,6 +61,8 @@ def test_laser_noise_is_gaussian_seeded_and_clipped():
 
 def test_laser_offset_and_max_range():
     w = SegmentWorld(box(-1, -20, 3, 20))
+    assert LaserSensor().offset == (0.15, 0.0)               # at the front of the robot
+    assert LaserSensor(noise=0).read(w).ranges[90] == pytest.approx(2.85)
     assert LaserSensor(noise=0, offset=(0.5, 0)).read(w).ranges[90] == pytest.approx(2.5)
     assert LaserSensor(noise=0, max_range=2.0).read(w).ranges[90] == pytest.approx(2.0)
 

@@ -258,9 +258,11 @@ class LaserSensor(Sensor):
 
     Parameters: ``fov`` (deg, 180), ``samples`` (181), ``max_range`` (m, 8.0), ``noise``
     (sigma of the Gaussian range noise, m, 0.01; 0 turns it off), ``offset`` (the
-    laser's (x, y) on the robot, m, (0, 0)), ``noise_on_max`` (also perturb rays that hit
-    nothing, default False: those read exactly ``max_range``, as the LMS200 reports no
-    return), ``left_first`` (sector numbering, default True: sectors 1-2 are the left).
+    laser's (x, y) on the robot, m, (0.15, 0): "a laser sensor at the front", the
+    LMS200's scan centre 0.1 m behind the front of the 0.25 m disc), ``noise_on_max``
+    (also perturb rays that hit nothing, default False: those read exactly
+    ``max_range``, as the LMS200 reports no return), ``left_first`` (sector numbering,
+    default True: sectors 1-2 are the left).
     Noisy ranges are clipped to [0, max_range]. ``reuse_when_still`` (True): in a
     Simulation, reuse the last exact scan while the pose and the doors crossed are
     unchanged (fresh noise is still added); see :class:`_Memo`.
@@ -270,7 +272,7 @@ class LaserSensor(Sensor):
     requires = (RangeScanner,)
 
     def __init__(self, fov: float = 180.0, samples: int = 181, max_range: float = 8.0,
-                 noise: float = 0.01, offset: Sequence[float] = (0.0, 0.0),
+                 noise: float = 0.01, offset: Sequence[float] = (0.15, 0.0),
                  noise_on_max: bool = False, left_first: bool = True, reuse_when_still: bool = True):
         self.fov = _number("fov", fov, low=0.0, high=360.0, strict_low=True)
         self.samples = _count("samples", samples, 1)

@@ -88,6 +88,24 @@ def segments_cross(p: tuple[float, float], q: tuple[float, float],
     return 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0
 
 
+def crosses_line(p: tuple[float, float], q: tuple[float, float],
+                 a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Whether moving from ``p`` to ``q`` takes a point from one side of segment a-b to
+    the other through the segment. A point on the line counts as being on its right, so
+    a move that ends on the line and a move that starts there are one crossing, not two."""
+    sp = side_of(p, a, b) > 0.0
+    sq = side_of(q, a, b) > 0.0
+    if sp == sq:
+        return False
+    d1x, d1y = q[0] - p[0], q[1] - p[1]
+    d2x, d2y = b[0] - a[0], b[1] - a[1]
+    den = d1x * d2y - d1y * d2x
+    if den == 0.0:
+        return False
+    u = ((a[0] - p[0]) * d1y - (a[1] - p[1]) * d1x) / den     # position along a-b
+    return 0.0 <= u <= 1.0
+
+
 def side_of(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
     """Cross product sign: > 0 when ``p`` is left of the directed line a->b."""
     return (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
@@ -163,8 +181,8 @@ CAP = 1e-10
 
 
 def end_caps(walls: np.ndarray, others: np.ndarray) -> np.ndarray:
-    """Tiny two-sided caps across the free ends of ``walls`` (end points that no other
-    wall or edge touches), ``2C x 2 x 2``.
+    """Tiny caps across the free ends of ``walls`` (end points that no other wall or
+    edge touches), as one-sided edges facing away from their wall, ``C x 2 x 2``.
 
     A ray running exactly along a wall's line sees the wall end-on, with zero width; the
     cap, perpendicular to the wall and ``CAP`` long each way, gives that ray the wall's
@@ -176,14 +194,14 @@ def end_caps(walls: np.ndarray, others: np.ndarray) -> np.ndarray:
     everything = np.concatenate([walls, np.asarray(others, dtype=float).reshape(-1, 2, 2)])
     caps = []
     for i, (a, b) in enumerate(walls):
-        d = (b - a) / np.hypot(*(b - a))
-        perp = np.array([-d[1], d[0]]) * CAP
-        for p in (a, b):
+        for p, inward in ((a, b - a), (b, a - b)):
             dist = point_segment_distance(p, everything)
             dist[i] = np.inf
             if dist.min() > 1e-9:
-                caps.append([p - perp, p + perp])
-    return two_sided(np.array(caps)) if caps else np.zeros((0, 2, 2))
+                d = inward / np.hypot(*inward)
+                perp = np.array([-d[1], d[0]]) * CAP
+                caps.append([p + perp, p - perp])         # solid (left) side towards the wall
+    return np.array(caps) if caps else np.zeros((0, 2, 2))
 
 
 def bounds_of(points: Iterable[np.ndarray]) -> tuple[float, float, float, float]:

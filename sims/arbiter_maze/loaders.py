@@ -7,6 +7,7 @@ standard deviation of v and omega, default 0).
 """
 from __future__ import annotations
 
+import functools
 import os
 from importlib import resources
 from pathlib import Path
@@ -46,8 +47,15 @@ def load_yaml_file(path: str | os.PathLike, **options: Any) -> MazeSim:
 
 
 def load_stage_file(path: str | os.PathLike, **options: Any) -> MazeSim:
-    """A simulation of the Player/Stage world file ``path``."""
+    """A simulation of the Player/Stage world file ``path`` (parsed once per process and
+    modification time; its notes are warned about the first time)."""
+    check_params(f"world {os.fspath(path)!r}", MazeSim, options)
+    p = Path(path)
+    return MazeSim(_stage_world(str(p.resolve()), p.stat().st_mtime_ns), **options)
+
+
+@functools.lru_cache(maxsize=16)
+def _stage_world(resolved: str, mtime: int):
     from .stage import load_stage_world
 
-    check_params(f"world {os.fspath(path)!r}", MazeSim, options)
-    return MazeSim(load_stage_world(path), **options)
+    return load_stage_world(resolved)

@@ -3,10 +3,11 @@
 The fast path (evenly spaced bearings over at most 180 degrees, i.e. any laser) works
 per *edge*, not per ray:
 
-1. Back-face and range culling. An edge is seen only from its free (right) side and
-   only if its line is within range: ``s = n . (o - a)`` (the signed distance of the
-   origin from the edge's line along its free-side normal) must lie in (0, max_range].
-   Seen from the front, an edge subtends a bearing interval narrower than 180 degrees.
+1. Back-face culling. An edge is seen only from its free (right) side: ``s = n . (o - a)``
+   (the signed distance of the origin from the edge's line along its free-side normal)
+   must be positive; in big worlds (more than ``CULL_ABOVE`` edges) the edges are also
+   culled to those whose line is within range. Seen from the front, an edge subtends a
+   bearing interval narrower than 180 degrees.
 2. Angular culling. The interval's ends, in units of the beam spacing, give the first
    and last beam that can hit the edge, so only those (beam, edge) pairs are formed:
    on average a few per beam instead of one per beam and edge.
@@ -24,7 +25,6 @@ import math
 
 import numpy as np
 
-TWO_PI = 2.0 * math.pi
 #: Smallest line distance for which an edge is considered (the origin on an edge's
 #: line sees it edge-on: zero width).
 S_MIN = 1e-12
@@ -39,7 +39,7 @@ CULL_ABOVE = 400
 class _UniformPlan:
     """Precomputed data for evenly spaced bearings over at most 180 degrees."""
 
-    __slots__ = ("n", "inv_step", "offsets", "centre", "m_dirs", "reverse")
+    __slots__ = ("n", "inv_step", "offsets", "centre", "m_dirs", "reverse", "_template")
 
     def __init__(self, b: np.ndarray, step: float):
         self.reverse = step < 0
@@ -54,6 +54,13 @@ class _UniformPlan:
         self.centre = 0.5 * (float(b[0]) + float(b[-1]))
         m = -np.exp(1j * b)                      # minus the robot-frame ray directions
         self.m_dirs = np.concatenate([m, m])     # per slot (see _scan_uniform)
+        self._template = np.zeros(2 * n)
+
+    def full(self, value: float) -> np.ndarray:
+        """A fresh array of 2n slots holding ``value``."""
+        if self._template[0] != value:
+            self._template = np.full(2 * self.n, value)
+        return self._template.copy()
 
 
 #: Fewer rays than this are cast densely (cheaper than the per-edge set-up).
@@ -83,6 +90,7 @@ class RayCaster:
         nx, ny = e[:, 1] / length, -e[:, 0] / length       # right-hand normal: the free side
         self._pts = np.ascontiguousarray((edges[:, :, 0] + 1j * edges[:, :, 1]).T)  # 2 x E
         self._vec = self._pts[1] - self._pts[0]                # edge vectors a -> b
+        self._vec_conj = self._vec.conj()
         self._ncj = nx - 1j * ny                              # conj(n)
         self._mncj = -self._ncj
         self._plans: dict[bytes, _UniformPlan | None] = {}
@@ -111,44 +119,45 @@ class RayCaster:
 
     def _scan_uniform(self, ox: float, oy: float, heading: float, plan: _UniformPlan, R: float) -> np.ndarray:
         n = plan.n
-        out = np.full(2 * n, R)             # beam k is slot k or k + n (intervals round the back)
         if not len(self.edges):
-            return out[:n]
+            return np.full(n, R)
         z = self._pts - complex(ox, oy)                      # end points relative to the origin
         s = (self._mncj * z[0]).real                          # origin's distance from each line, free side > 0
         ncj = self._ncj
         if len(s) > CULL_ABOVE:
             sel = np.flatnonzero((s > S_MIN) & (s <= R))
-            z, s, ncj, mask = z[:, sel], s[sel], ncj[sel], None
+            z, s, ncj = z[:, sel], s[sel], ncj[sel]
+            mask = None
         else:
-            mask = (s > S_MIN) & (s <= R)
+            mask = s > S_MIN                                  # hits beyond R are clipped below
         a = heading + plan.centre
         z *= complex(math.cos(a), -math.sin(a))               # scan centre along +x
         B = np.arctan2(z.imag, z.real)                        # in (-pi, pi]; row 0 = end a, row 1 = end b
-        top, bot = B[0], B[1]                                 # seen from the free side, a is CCW of b
-        behind = top < bot                                    # the interval wraps round the back
-        B *= plan.inv_step
+        behind = B[0] < B[1]                                  # seen from the free side a is CCW of b, so
+        B *= plan.inv_step                                    # a < b means the interval wraps round the back
         B += plan.offsets                                     # beam units: beam k at k
         np.floor(B, out=B)
         np.maximum(B, -1.0, out=B)
         np.minimum(B, n - 1.0, out=B)
-        # beams floor(bot)+1 .. floor(top); round the back: floor(bot)+1 .. n-1, then 0 .. floor(top)
+        K = B.astype(np.intp)
+        top, bot = K[0], K[1]
+        # beams bot+1 .. top; round the back: bot+1 .. n-1, then n .. n+top (slot k+n is beam k)
         cnt = top - bot
         cnt += behind * n
         if mask is not None:
             cnt *= mask
-        cnt = cnt.astype(np.intp)
-        total = int(cnt.sum())
-        if not total:
-            return out[:n]
         first = cnt.cumsum()
+        total = int(first[-1]) if len(first) else 0
+        if not total:
+            return np.full(n, R)
         first -= cnt
-        first -= bot.astype(np.intp)
+        first -= bot
         slot = np.arange(1, total + 1)
         slot -= first.repeat(cnt)
         wgt = ncj * complex(math.cos(heading), math.sin(heading))   # conj(n) in the robot frame
         dist = s.repeat(cnt)
         dist /= (plan.m_dirs[slot] * wgt.repeat(cnt)).real          # s / -(u . n)
+        out = plan.full(R)
         np.minimum.at(out, slot, dist)
         return np.minimum(out[:n], out[n:])
 
@@ -188,10 +197,15 @@ class RayCaster:
         t = np.divide(cross_ze, den, out=np.full(den.shape, np.inf), where=hit)
         return np.minimum(t.min(axis=1, initial=np.inf), R)
 
-    def clear(self, ox: float, oy: float, tx: float, ty: float, slack: float = 1e-9) -> bool:
-        """Whether the straight line from (ox, oy) to (tx, ty) reaches it without a hit."""
-        d = math.hypot(tx - ox, ty - oy)
-        if d <= slack:
+    def clear(self, ox: float, oy: float, tx: float, ty: float) -> bool:
+        """Whether the straight line from (ox, oy) to (tx, ty) crosses no edge (touching
+        an edge's end or ending on an edge does not count as crossing)."""
+        if not len(self.edges):
             return True
-        hit = self.cast(ox, oy, np.array([math.atan2(ty - oy, tx - ox)]), d)[0]
-        return hit >= d - slack
+        d = complex(tx - ox, ty - oy)
+        z = self._pts - complex(ox, oy)
+        side = (d.conjugate() * z).imag                      # each end point's side of the sight line
+        k = (self._vec_conj * z[0]).imag                      # cross(e, z1): the origin's side of each edge
+        m = (self._vec_conj * d).imag                         # cross(e, d)
+        # the sight line and an edge cross when each one's ends lie strictly either side of the other
+        return not np.any((side[0] * side[1] < 0) & (k * (m - k) > 0))

@@ -23,7 +23,7 @@ import numpy as np
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.protocols import MarkerSighting, WorldMap
 
-from .geometry import SegmentGrid, dist_point_segment, end_caps, segments_cross, two_sided
+from .geometry import SegmentGrid, crosses_line, dist_point_segment, end_caps, two_sided
 from .raycast import RayCaster
 from .world import MazeWorld
 
@@ -94,7 +94,7 @@ class MazeSim:
         world.check_robot(self.robot_radius)
         self._static = _static(world, self.robot_radius)
         self._doors = [(tuple(map(float, d.line[0])), tuple(map(float, d.line[1]))) for d in world.doors]
-        self._marker_pts = [d.marker for d in world.doors]
+        self._marker_pts = [[(float(x), float(y)) for x, y in d.marker] for d in world.doors]
         self.reset()
 
     # -- state ------------------------------------------------------------------------
@@ -220,7 +220,7 @@ class MazeSim:
                     or min(a[1], b[1]) - reach > y or y > max(a[1], b[1]) + reach):
                 continue
             for p, q in zip(path, path[1:]):
-                if segments_cross(p, q, a, b):
+                if crosses_line(p, q, a, b):
                     self._transit[i] = not self._transit[i]
             if self._transit[i] and dist_point_segment(x, y, a, b) >= self.robot_radius:
                 self._close(i)
@@ -288,10 +288,8 @@ class MazeSim:
                 continue
             if not self._caster.clear(ox, oy, cx, cy):
                 continue
-            pts = self._marker_pts[i]
-            rel = np.arctan2(pts[:, 1] - oy, pts[:, 0] - ox) - centre
-            rel = (rel + math.pi) % TWO_PI - math.pi
-            width = float(rel.max() - rel.min())
+            rel = [_wrap(math.atan2(py - oy, px - ox) - centre) for px, py in self._marker_pts[i]]
+            width = max(rel) - min(rel)
             height = 2.0 * math.atan2(0.5 * door.marker_height, d)
             out.append(MarkerSighting(marker=i, bearing=bearing, distance=d,
                                       angular_width=width, angular_height=height))

@@ -370,7 +370,7 @@ def load_stage_world(path: str | os.PathLike) -> MazeWorld:
             if start is None:
                 start, start_line = pose, (m.line if m.file == shown else None)
         elif _is_cyan(props):
-            markers.append((m, props, pose, size, where))
+            markers.append((pose, size, where))
         elif root == "model" and _flag(props, "obstacle_return", 1.0) != 0.0:
             if size is None:
                 state.notes.append(f"{where}: model {name!r} has no size; ignored")
@@ -418,8 +418,8 @@ def load_stage_world(path: str | os.PathLike) -> MazeWorld:
                      lines=lines, notes=tuple(state.notes))
 
 
-def _marker_door(caster: RayCaster, m: _Model, props: dict[str, _Prop], pose: tuple[float, float, float],
-                 size: tuple | None, where: str, index: int):
+def _marker_door(caster: RayCaster, pose: tuple[float, float, float], size: tuple | None, where: str,
+                 index: int):
     """A door for a cyan model: the shorter free chord through its centre along its axes."""
     x, y, yaw = pose
     sx, sy = (size[0], size[1]) if size else (0.3, 0.3)

@@ -27,14 +27,14 @@ from arbiter_core.protocols import Door, WorldMap
 from .geometry import (DEG, bounds_of, ccw, point_in_polygon, point_segment_distance, polygon_edges,
                        polyline_segments, rectangle, segments_cross, signed_area, two_sided)
 
-Path_ = tuple  # a YAML path: ("doors", 2, "marker")
+YamlPath = tuple  # a path into the document: ("doors", 2, "marker")
 
 
-def format_path(path: Path_) -> str:
+def format_path(path: YamlPath) -> str:
     out = ""
     for part in path:
         out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out or "<top>"
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,11 +167,11 @@ class _Doc:
         self.source = source
         self.lines = lines
 
-    def error(self, path: Path_, message: str) -> ArbiterInputError:
+    def error(self, path: YamlPath, message: str) -> ArbiterInputError:
         p = format_path(path)
         line = self.lines.get(p)
         loc = f"{self.source}:{line}" if line else self.source
-        return ArbiterInputError(f"{loc}: {p}: {message}")
+        return ArbiterInputError(f"{loc}: {p}: {message}" if path else f"{loc}: {message}")
 
 
 def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
@@ -184,7 +184,7 @@ def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
     lines: dict[str, int] = {}
     loader = yaml.SafeLoader("")
 
-    def walk(n: Any, path: Path_) -> Any:
+    def walk(n: Any, path: YamlPath) -> Any:
         lines.setdefault(format_path(path), n.start_mark.line + 1)
         if isinstance(n, yaml.MappingNode):
             out = {}
@@ -205,7 +205,7 @@ DOOR_KEYS = {"line", "marker"}
 MARKER_KEYS = {"size", "center", "height"}
 
 
-def _mapping(doc: _Doc, value: Any, path: Path_, allowed: set[str], required: tuple[str, ...] = ()) -> dict:
+def _mapping(doc: _Doc, value: Any, path: YamlPath, allowed: set[str], required: tuple[str, ...] = ()) -> dict:
     if not isinstance(value, dict):
         raise doc.error(path, f"expected a mapping, got {_kind(value)}")
     for key in value:
@@ -220,11 +220,12 @@ def _mapping(doc: _Doc, value: Any, path: Path_, allowed: set[str], required: tu
 
 
 def _kind(value: Any) -> str:
-    return {dict: "a mapping", list: "a list", str: "a string", type(None): "nothing"}.get(
-        type(value), f"{value!r}")
+    if isinstance(value, str):
+        return repr(value if len(value) <= 40 else value[:37] + "...")
+    return {dict: "a mapping", list: "a list", type(None): "nothing"}.get(type(value), f"{value!r}")
 
 
-def _number(doc: _Doc, value: Any, path: Path_, *, positive: bool = False) -> float:
+def _number(doc: _Doc, value: Any, path: YamlPath, *, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise doc.error(path, f"expected a number, got {_kind(value)}")
     if positive and value <= 0:
@@ -232,23 +233,23 @@ def _number(doc: _Doc, value: Any, path: Path_, *, positive: bool = False) -> fl
     return float(value)
 
 
-def _numbers(doc: _Doc, value: Any, path: Path_, n: int, what: str) -> list[float]:
+def _numbers(doc: _Doc, value: Any, path: YamlPath, n: int, what: str) -> list[float]:
     if not isinstance(value, list) or len(value) != n:
         raise doc.error(path, f"expected {what}, got {_kind(value)}")
     return [_number(doc, v, path + (i,)) for i, v in enumerate(value)]
 
 
-def _point(doc: _Doc, value: Any, path: Path_) -> np.ndarray:
+def _point(doc: _Doc, value: Any, path: YamlPath) -> np.ndarray:
     return np.array(_numbers(doc, value, path, 2, "a point [x, y]"))
 
 
-def _points(doc: _Doc, value: Any, path: Path_, at_least: int, what: str) -> np.ndarray:
+def _points(doc: _Doc, value: Any, path: YamlPath, at_least: int, what: str) -> np.ndarray:
     if not isinstance(value, list) or len(value) < at_least:
         raise doc.error(path, f"expected {what} (a list of at least {at_least} points [x, y]), got {_kind(value)}")
     return np.array([_point(doc, v, path + (i,)) for i, v in enumerate(value)])
 
 
-def _simple_polygon(doc: _Doc, pts: np.ndarray, path: Path_) -> np.ndarray:
+def _simple_polygon(doc: _Doc, pts: np.ndarray, path: YamlPath) -> np.ndarray:
     if abs(signed_area(pts)) <= 1e-12:
         raise doc.error(path, "the polygon has zero area")
     k = len(pts)

@@ -1,6 +1,6 @@
 # Maze world M1 of Whitbrook, Aickelin and Garibaldi, rebuilt from the paper's text (its
 # Figure 1 is missing): six rooms of 7 m x 6 m in sequence, joined by 1.4 m doorways,
-# each with a cyan marker square, and three obstacles in each room. The rooms snake
+# each with a cyan marker square, and three obstacles in each of rooms 1-5. The rooms snake
 # through two rows: 1 -> 2 -> 3 along the bottom, up into 4, and 4 -> 5 -> 6 back along
 # the top. In rooms 2 to 5 a partition wall hides the way out from the way in, so the
 # robot has to search each room for the next marker. Crossing door 5 (into room 6)
