@@ -107,11 +107,8 @@ def cmd_plugins(args: argparse.Namespace) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     from .registry import get_registry
+    from .plotting import render_world
     wm = get_registry().open_world(args.world).world_map()
-    try:
-        from .plotting import render_world  # type: ignore[attr-defined]
-    except ImportError as exc:
-        raise RuntimeError(f"arbiter render needs arbiter_core.plotting ({exc})") from None
     out = args.output or f"{Path(args.world).stem}.png"
     kwargs: dict[str, Any] = {}
     if args.dpi:

@@ -92,25 +92,6 @@ class EpisodeResult:
         free = self.iterations - self.stall_iterations
         return (self.mu_count - self.stall_differences) / free if free else None
 
-    def trace_arrays(self) -> dict[str, np.ndarray]:
-        """The trace as columns of numpy arrays (time, x, y, theta, dominant, alpha, chosen, tau, ...)."""
-        t = self.trace
-        out = {
-            "time": np.array([r.time for r in t]),
-            "x": np.array([r.pose[0] for r in t]),
-            "y": np.array([r.pose[1] for r in t]),
-            "theta": np.array([r.pose[2] for r in t]),
-            "dominant": np.array([r.dominant for r in t], dtype=int),
-            "alpha": np.array([r.alpha for r in t], dtype=int),
-            "chosen": np.array([r.chosen for r in t], dtype=int),
-            "tau": np.array([r.tau for r in t]),
-            "collided": np.array([r.collided for r in t], dtype=bool),
-            "stalled": np.array([r.stalled for r in t], dtype=bool),
-        }
-        if t and t[0].concentrations is not None:
-            out["concentrations"] = np.array([r.concentrations for r in t])
-        return out
-
 
 def _seed_streams(seed: int) -> dict[str, np.random.Generator]:
     """Independent generators for the world, the sensors and the arbiter, from one seed."""

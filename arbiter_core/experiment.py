@@ -1068,9 +1068,6 @@ def _progress(total: int, initial: int, enabled: bool | None) -> Any:
         enabled = sys.stderr.isatty()
     if not enabled:
         return None
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is a dependency
-        return None
+    from tqdm import tqdm
     tqdm.monitor_interval = 0  # no monitor thread: worker processes are forked
     return tqdm(total=total, initial=initial, unit="run", desc="runs", file=sys.stderr, dynamic_ncols=True)

@@ -26,6 +26,7 @@ import numpy as np
 
 from .errors import ArbiterInputError
 from .experiment import META_FILE, RUNS_FILE, read_runs
+from .plotting import draw_world
 from .stats import analyse
 
 TABLE5_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), ("T", "T"),
@@ -206,34 +207,6 @@ def _world_map(world: str, options: Mapping[str, Any], registry: Any) -> Any:
         return None
 
 
-def draw_map(ax: Any, wm: Any) -> None:
-    """Draw a WorldMap on ``ax``: with arbiter_core.plotting.draw_world when there is one."""
-    try:
-        from . import plotting  # type: ignore[attr-defined]
-        draw = getattr(plotting, "draw_world", None)
-    except ImportError:
-        draw = None
-    if draw is not None:
-        try:
-            draw(ax, wm)
-            return
-        except TypeError:
-            pass
-    from matplotlib.collections import LineCollection
-    from matplotlib.patches import Polygon
-    walls = np.asarray(wm.walls)
-    if walls.size:
-        ax.add_collection(LineCollection(walls, colors="k", linewidths=1.2))
-    for poly in wm.obstacles:
-        ax.add_patch(Polygon(np.asarray(poly), closed=True, facecolor="0.6", edgecolor="k", lw=0.6))
-    for door in wm.doors:
-        ax.add_patch(Polygon(np.asarray(door.marker), closed=True, facecolor="cyan", edgecolor="c"))
-    xmin, ymin, xmax, ymax = wm.bounds
-    ax.set_xlim(xmin, xmax)
-    ax.set_ylim(ymin, ymax)
-    ax.set_aspect("equal")
-
-
 def make_plots(out: Path, meta: Mapping[str, Any], records: Sequence[Mapping[str, Any]],
                summary: Mapping[str, Any], *, registry: Any | None = None) -> list[str]:
     """Write the report's PNGs under ``out/plots``; return their paths relative to ``out``."""
@@ -265,7 +238,7 @@ def make_plots(out: Path, meta: Mapping[str, Any], records: Sequence[Mapping[str
             for k, label in enumerate(labs):
                 ax = fig.add_subplot(rows, cols, k + 1)
                 if wm is not None:
-                    draw_map(ax, wm)
+                    draw_world(ax, wm)
                 rs = sorted((r for r in records if r["stage"] == st["stage"] and r["system"] == label),
                             key=lambda r: (int(r.get("replicate", 0)), str(r.get("paratope")), r["run_id"]))
                 for j, r in enumerate(rs[:n_traj]):

@@ -10,7 +10,7 @@ name: paper
 description: Idiotypic vs probabilistic behaviour arbitration (Tables 5 and 6 of the paper)
 seed: 2010                      # base seed; every run's seed is derived from it
 robot: pioneer3dx
-time_limit: 900                 # s; the task time T of a run that does not finish
+time_limit: 1500                # s (the simulator default); T of a run that does not finish
 
 systems:
   I_D: {arbiter: idiotypic, params: {b: 80, k1: 0.65, k2: 0.05}}

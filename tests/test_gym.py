@@ -21,11 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _registered(kind: str, name: str) -> bool:
-    try:
-        ac.get_registry().get(kind, name)
-    except ac.ArbiterInputError:
-        return False
-    return True
+    return name in ac.get_registry().names(kind)
 
 
 needs_pioneer = pytest.mark.skipif(not _registered("robot", "pioneer3dx"),

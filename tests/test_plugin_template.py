@@ -30,11 +30,7 @@ ARBITER = ("import sys; from importlib.metadata import entry_points; sys.argv[0]
 
 
 def _registered(kind: str, name: str) -> bool:
-    try:
-        ac.get_registry().get(kind, name)
-    except ac.ArbiterInputError:
-        return False
-    return True
+    return name in ac.get_registry().names(kind)
 
 
 def _pip_version() -> tuple[int, ...]:
