@@ -119,7 +119,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def _load(config: str) -> Any:
-    from .experiment import load_experiment
+    from .config import load_experiment
     return load_experiment(config)
 
 

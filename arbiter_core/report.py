@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from .errors import ArbiterInputError
-from .experiment import META_FILE, RUNS_FILE, read_runs
 from .plotting import draw_world
+from .runs import META_FILE, RUNS_FILE, read_runs
 from .stats import analyse
 
 TABLE5_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), ("T", "T"),

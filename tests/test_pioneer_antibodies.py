@@ -10,7 +10,8 @@ from arbiter_core import ArbiterInputError, get_registry
 from arbiter_core.testing import FakeWorld, check_antibody
 from arbiter_pioneer import ANTIBODIES, PIONEER3DX, TABLE2
 from arbiter_pioneer.antibodies import TrackBlobs, WanderMax, WanderMin, turn_law
-from arbiter_pioneer.sensors import Blob, BlobView, LaserScan
+from arbiter_pioneer.camera import Blob, BlobView
+from arbiter_pioneer.laser import LaserScan
 
 DEG = math.pi / 180
 M = 2.0

@@ -169,7 +169,8 @@ def test_rear_sonars_see_a_wall_behind_and_not_one_in_front(tmp_path):
     """The rear sonars read the west wall when it is behind the robot, and read exactly the
     same as in a world without that wall when the robot faces it (the laser sees it then)."""
     import yaml
-    from arbiter_pioneer.sensors import LaserSensor, SonarSensor
+    from arbiter_pioneer.laser import LaserSensor
+    from arbiter_pioneer.sonar import SonarSensor
     data = yaml.safe_load(ONE_DOOR.read_text())
     assert data["walls"][0][1:3] == [[0, 4], [0, 0]]                  # the west wall of room A
     data["walls"][0:1] = [data["walls"][0][:2], data["walls"][0][2:]]   # ... cut out

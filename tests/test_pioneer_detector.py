@@ -9,7 +9,10 @@ import pytest
 from arbiter_core import ArbiterInputError
 from arbiter_core.testing import FakeWorld, check_detector
 from arbiter_pioneer import ANTIGENS, PRIORITIES, PioneerDetector
-from arbiter_pioneer.sensors import Blob, BlobView, LaserScan, Odometry, SonarScan
+from arbiter_pioneer.camera import Blob, BlobView
+from arbiter_pioneer.laser import LaserScan
+from arbiter_pioneer.odometry import Odometry
+from arbiter_pioneer.sonar import SonarScan
 
 
 def readings(ranges=None, *, odo=0.0, sonar=5.0, blobs=()):
@@ -117,7 +120,7 @@ def test_thresholds_are_configurable():
 def test_mirrored_sector_convention():
     det = PioneerDetector(left_first=False)
     # with sectors numbered from the right a left object (+60) is still antigen 0
-    from arbiter_pioneer.sensors import LaserGeometry
+    from arbiter_pioneer.laser import LaserGeometry
     r = with_min(60)
     scan = LaserScan(r, LaserGeometry(np.radians(np.arange(-90, 91)), 8.0, left_first=False))
     assert scan.r_min == 6

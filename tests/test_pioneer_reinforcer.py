@@ -7,7 +7,10 @@ import pytest
 from arbiter_core import ArbiterInputError, IterationOutcome, Presentation
 from arbiter_core.testing import FakeWorld, check_reinforcer
 from arbiter_pioneer import PioneerReinforcer
-from arbiter_pioneer.sensors import Blob, BlobView, LaserScan, Odometry, SonarScan
+from arbiter_pioneer.camera import Blob, BlobView
+from arbiter_pioneer.laser import LaserScan
+from arbiter_pioneer.odometry import Odometry
+from arbiter_pioneer.sonar import SonarScan
 
 
 def rd(zmin=1.0, zav=None, odo=0.0, blobs=()):

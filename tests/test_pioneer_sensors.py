@@ -8,8 +8,10 @@ import pytest
 
 from arbiter_core import ArbiterInputError
 from arbiter_core.testing import FakeWorld, check_sensor
-from arbiter_pioneer.sensors import (P3DX_REAR_SONAR, BlobCamera, LaserScan, LaserSensor, OdometrySensor,
-                                     SonarSensor, sector_indices)
+from arbiter_pioneer.camera import BlobCamera
+from arbiter_pioneer.laser import LaserScan, LaserSensor, sector_indices
+from arbiter_pioneer.odometry import OdometrySensor
+from arbiter_pioneer.sonar import P3DX_REAR_SONAR, SonarSensor
 from test_pioneer_fakes import SegmentWorld, box
 
 

@@ -4,11 +4,13 @@ Sensor models (laser, rear sonars, blob camera, odometry), the eight antigens of
 Table 1, the sixteen antibodies of Table 2, the RL scores and the ``pioneer3dx`` robot.
 """
 from .antibodies import ANTIBODIES, MAX_SPEED, REVERSE_ANTIBODIES, TABLE2
+from .camera import Blob, BlobCamera, BlobView
 from .detector import ANTIGENS, PRIORITIES, PioneerDetector
+from .laser import LaserScan, LaserSensor
+from .odometry import Odometry, OdometrySensor
 from .reinforcer import PioneerReinforcer
 from .robot import PIONEER3DX
-from .sensors import (P3DX_REAR_SONAR, Blob, BlobCamera, BlobView, LaserScan, LaserSensor, Odometry,
-                      OdometrySensor, SonarScan, SonarSensor)
+from .sonar import P3DX_REAR_SONAR, SonarScan, SonarSensor
 
 __all__ = [
     "ANTIBODIES", "MAX_SPEED", "REVERSE_ANTIBODIES", "TABLE2", "ANTIGENS", "PRIORITIES",

@@ -12,7 +12,7 @@ from typing import Any, ClassVar
 
 from arbiter_core import Antibody, ArbiterInputError, Readings
 
-from .sensors import DEG, _number
+from ._common import DEG, _number
 
 #: Maximum speed permitted, M (m/s).
 MAX_SPEED = 2.0

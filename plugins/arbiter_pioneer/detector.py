@@ -5,7 +5,7 @@ from typing import Any
 
 from arbiter_core import AntigenDetector, ArbiterInputError, Presentation, Readings
 
-from .sensors import _number
+from ._common import _number
 
 ANTIGENS = ("object left", "object centre", "object right", "Z_av >= threshold",
             "Z_av < threshold", "stalled", "blocked behind", "door marker seen")

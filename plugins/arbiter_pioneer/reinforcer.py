@@ -9,7 +9,7 @@ from arbiter_core import ArbiterInputError, IterationOutcome, Presentation, Read
 from .antibodies import REVERSE_ANTIBODIES
 from .detector import (BLOCKED_BEHIND, CLOSE, MARKER, OBJECT_CENTRE, OBJECT_LEFT, OBJECT_RIGHT, OPEN,
                        STALLED)
-from .sensors import _number
+from ._common import _number
 
 
 class PioneerReinforcer(Reinforcer):

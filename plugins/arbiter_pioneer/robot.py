@@ -4,9 +4,12 @@ from __future__ import annotations
 from arbiter_core import RobotSpec
 
 from .antibodies import ANTIBODIES
+from .camera import BlobCamera
 from .detector import PioneerDetector
+from .laser import LaserSensor
+from .odometry import OdometrySensor
 from .reinforcer import PioneerReinforcer
-from .sensors import BlobCamera, LaserSensor, OdometrySensor, SonarSensor
+from .sonar import SonarSensor
 
 SENSORS = (LaserSensor, SonarSensor, BlobCamera, OdometrySensor)
 

@@ -1,0 +1,689 @@
+"""The YAML experiment configuration: its parsing, validation and components check.
+
+The format is documented in ``docs/experiments.md``. In short::
+
+    seed: 2010                     # base seed; every run's seed derives from it
+    time_limit: 900                # seconds; T of a run that does not finish
+    systems:                       # label -> arbiter (and its parameters)
+      I_D: {arbiter: idiotypic, params: {b: 80, k1: 0.65, k2: 0.05}}
+      R8: {arbiter: R8}
+    stages:
+      - name: m1
+        world: M1
+        systems: [I_D, R8]
+        runs: {D1: 6, D2: 6}       # replicates per initial paratope
+      - name: m2
+        world: M2
+        systems: [I_D, {best: all, in: m1, by: F}]
+        runs: {D1: 6, D3: 6}
+
+:func:`load_experiment` parses and validates the whole file (including creating
+every arbiter with its parameters and opening every world once) and raises
+:class:`~arbiter_core.errors.ArbiterInputError` with ``file:line:column: path:
+message`` on the first problem.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import importlib
+import json
+import math
+import os
+import re
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+import yaml
+
+from .errors import ArbiterInputError, did_you_mean
+from .registry import Registry, get_registry, registry_from_plugins
+
+BUILTIN_PARATOPES = ("D1", "D2", "D3")
+METRICS = ("F", "T", "stalls")
+_NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
+
+
+class ConfigError(ArbiterInputError):
+    """A problem in an experiment configuration file, located by file:line:column."""
+
+
+# -- the validated experiment -----------------------------------------------------
+
+@dataclass(frozen=True)
+class SystemSpec:
+    """A control system: a label, the registered arbiter it uses, and its parameters."""
+
+    label: str
+    arbiter: str
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class BestOf:
+    """A stage's system chosen from an earlier stage's outcome: the one of ``among``
+    with the lowest mean ``by`` (F, T or stalls) in stage ``stage``."""
+
+    among: tuple[str, ...]
+    stage: str
+    by: str = "F"
+
+
+@dataclass(frozen=True)
+class StageSpec:
+    """One stage: a world, its systems and the replicates per initial paratope."""
+
+    name: str
+    world: str
+    systems: tuple[str | BestOf, ...]
+    runs: dict[str, int]
+    time_limit: float | None
+    world_options: dict[str, Any]
+
+    @property
+    def runs_per_system(self) -> int:
+        return sum(self.runs.values())
+
+
+@dataclass
+class Experiment:
+    """A validated experiment configuration (what the ``arbiter_experiment_*`` hooks receive)."""
+
+    name: str
+    path: Path | None
+    config: dict[str, Any]            # the normalized configuration, defaults filled in
+    seed: int
+    robot: str
+    delta: float | None
+    p_max: float
+    plugins: tuple[str, ...]
+    components: dict[str, dict[str, Any]]
+    paratopes: dict[str, np.ndarray]
+    idiotope: np.ndarray | None
+    systems: dict[str, SystemSpec]
+    reference: str
+    stages: list[StageSpec]
+    executor: dict[str, Any]
+    report: dict[str, Any]
+    fingerprint: str = ""
+    antibodies: tuple[str, ...] = ()
+    antigens: tuple[str, ...] = ()
+    uses_concentrations: dict[str, bool] = field(default_factory=dict)
+
+    def stage(self, name: str) -> StageSpec:
+        for s in self.stages:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+    @property
+    def total_runs(self) -> int:
+        """Runs planned over all stages (a stage's chosen systems counted once each)."""
+        return sum(len(s.systems) * s.runs_per_system for s in self.stages)
+
+
+# -- YAML with positions ----------------------------------------------------------
+
+Path_ = tuple[Any, ...]
+
+
+class _Source:
+    """The config text's positions, so errors can say file:line:column."""
+
+    def __init__(self, filename: str):
+        self.filename = filename
+        self.marks: dict[Path_, tuple[int, int]] = {}
+        self.key_marks: dict[Path_, tuple[int, int]] = {}
+
+    def where(self, path: Path_, *, key: bool = False) -> str:
+        marks = self.key_marks if key and path in self.key_marks else self.marks
+        p = tuple(path)
+        while p and p not in marks:
+            p = p[:-1]
+        pos = marks.get(p, self.marks.get((), None))
+        if pos is None:
+            return f"{self.filename}: "
+        return f"{self.filename}:{pos[0] + 1}:{pos[1] + 1}: "
+
+    def fail(self, path: Path_, message: str, *, key: bool = False) -> NoReturn:
+        label = format_path(path)
+        raise ConfigError(f"{self.where(path, key=key)}{label + ': ' if label else ''}{message}")
+
+
+def format_path(path: Iterable[Any]) -> str:
+    """``("stages", 0, "runs")`` -> ``stages[0].runs``."""
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def parse_yaml(text: str, filename: str = "<config>") -> tuple[Any, _Source]:
+    """Parse YAML, recording each node's position; a syntax error or a duplicate key
+    is a :class:`ConfigError` with file:line:column."""
+    src = _Source(filename)
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        problem = exc.problem or exc.context or "invalid YAML"
+        where = f"{filename}:{mark.line + 1}:{mark.column + 1}: " if mark else f"{filename}: "
+        raise ConfigError(f"{where}YAML syntax error: {problem}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{filename}: YAML error: {' '.join(str(exc).split())}") from None
+    if node is None:
+        return None, src
+    constructor = yaml.SafeLoader("")
+
+    def build(n: yaml.Node, path: Path_) -> Any:
+        src.marks[path] = (n.start_mark.line, n.start_mark.column)
+        if isinstance(n, yaml.MappingNode):
+            out: dict[Any, Any] = {}
+            constructor.flatten_mapping(n)
+            for knode, vnode in n.value:
+                key = constructor.construct_object(knode, deep=True)
+                if isinstance(key, (list, dict)):
+                    src.marks[path + ("?",)] = (knode.start_mark.line, knode.start_mark.column)
+                    src.fail(path + ("?",), "expected a plain key")
+                if key in out:
+                    src.key_marks[path + (key,)] = (knode.start_mark.line, knode.start_mark.column)
+                    src.fail(path + (key,), f"duplicate key {key!r}", key=True)
+                src.key_marks[path + (key,)] = (knode.start_mark.line, knode.start_mark.column)
+                out[key] = build(vnode, path + (key,))
+            return out
+        if isinstance(n, yaml.SequenceNode):
+            return [build(v, path + (i,)) for i, v in enumerate(n.value)]
+        return constructor.construct_object(n, deep=True)
+
+    try:
+        return build(node, ()), src
+    except yaml.constructor.ConstructorError as exc:
+        mark = exc.problem_mark
+        where = f"{filename}:{mark.line + 1}:{mark.column + 1}: " if mark else f"{filename}: "
+        raise ConfigError(f"{where}YAML error: {exc.problem}") from None
+
+
+# -- schema helpers -------------------------------------------------------------------
+
+def _mapping(src: _Source, value: Any, path: Path_, allowed: Iterable[str],
+             required: Iterable[str] = ()) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        src.fail(path, f"expected a mapping, got {_kind(value)}")
+    allowed = list(allowed)
+    for key in value:
+        if not isinstance(key, str):
+            src.fail(path + (key,), f"expected a string key, got {_kind(key)} {key!r}", key=True)
+        if key not in allowed:
+            src.fail(path + (key,), f"unknown key {key!r}{did_you_mean(key, allowed)} "
+                     f"expected one of: {', '.join(allowed)}", key=True)
+    for key in required:
+        if key not in value:
+            src.fail(path, f"missing required key {key!r}")
+    return value
+
+
+def _kind(value: Any) -> str:
+    if value is None:
+        return "null"
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
+
+
+def _int(src: _Source, value: Any, path: Path_, *, minimum: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        src.fail(path, f"expected an integer, got {_kind(value)} {value!r}")
+    if minimum is not None and value < minimum:
+        src.fail(path, f"expected an integer >= {minimum}, got {value}")
+    return value
+
+
+def _number(src: _Source, value: Any, path: Path_, *, positive: bool = False,
+            minimum: float | None = None, maximum: float | None = None) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        src.fail(path, f"expected a finite number, got {_kind(value)} {value!r}")
+    if positive and value <= 0:
+        src.fail(path, f"expected a number > 0, got {value}")
+    if minimum is not None and value < minimum:
+        src.fail(path, f"expected a number >= {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        src.fail(path, f"expected a number <= {maximum}, got {value}")
+    return float(value)
+
+
+def _string(src: _Source, value: Any, path: Path_) -> str:
+    if not isinstance(value, str) or not value:
+        src.fail(path, f"expected a non-empty string, got {_kind(value)} {value!r}")
+    return value
+
+
+def _name(src: _Source, value: Any, path: Path_) -> str:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = str(value)
+    _string(src, value, path)
+    if not _NAME_RE.match(value):
+        src.fail(path, f"expected a name of letters, digits and _ . + - (not starting with . + -), got {value!r}")
+    return value
+
+
+def _bool(src: _Source, value: Any, path: Path_) -> bool:
+    if not isinstance(value, bool):
+        src.fail(path, f"expected true or false, got {_kind(value)} {value!r}")
+    return value
+
+
+def _params(src: _Source, value: Any, path: Path_) -> dict[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        src.fail(path, f"expected a mapping of parameters, got {_kind(value)}")
+    for key in value:
+        if not isinstance(key, str) or not key.isidentifier():
+            src.fail(path + (key,), f"expected a parameter name, got {key!r}", key=True)
+    return copy.deepcopy(value)
+
+
+def _unknown(src: _Source, path: Path_, what: str, name: str, available: Iterable[str]) -> NoReturn:
+    available = sorted(available)
+    src.fail(path, f"unknown {what} {name!r}{did_you_mean(name, available)}"
+             f"{';' if not did_you_mean(name, available) else ''} available: {', '.join(available) or 'none'}")
+
+
+# -- matrices (paratope files) -----------------------------------------------------------
+
+def builtin_paratope_path(name: str) -> Path:
+    """The shipped CSV of paratope set ``name`` (D1, D2 or D3)."""
+    try:
+        ref = resources.files("arbiter_core").joinpath("data", "paratopes", f"{name}.csv")
+        return Path(str(ref))
+    except (ModuleNotFoundError, TypeError):  # pragma: no cover - editable installs
+        return Path(__file__).parent / "data" / "paratopes" / f"{name}.csv"
+
+
+def load_builtin_paratope(name: str) -> np.ndarray:
+    """One of the shipped initial paratopes D1, D2, D3 (16 x 8, values in [0.50, 0.75])."""
+    if name not in BUILTIN_PARATOPES:
+        raise ArbiterInputError(f"unknown paratope {name!r}{did_you_mean(name, BUILTIN_PARATOPES) or ';'} "
+                                f"available: {', '.join(BUILTIN_PARATOPES)}")
+    return read_matrix(builtin_paratope_path(name))
+
+
+def read_matrix(path: Path) -> np.ndarray:
+    """A numeric CSV (comma or whitespace separated, ``#`` comments) as a 2-D float array."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ArbiterInputError(f"{path}: file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ArbiterInputError(f"{path}: cannot read: {exc}") from None
+    rows = []
+    for lineno, line in enumerate(text.splitlines(), 1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        cells = [c for c in re.split(r"[,\s;]+", line) if c]
+        try:
+            rows.append([float(c) for c in cells])
+        except ValueError:
+            raise ArbiterInputError(f"{path}:{lineno}: expected numbers separated by commas, got {line!r}") from None
+        if rows and len(rows[-1]) != len(rows[0]):
+            raise ArbiterInputError(f"{path}:{lineno}: expected {len(rows[0])} values per row "
+                                    f"like the first row, got {len(rows[-1])}")
+    if not rows:
+        raise ArbiterInputError(f"{path}: no values")
+    return np.array(rows, dtype=float)
+
+
+def _matrix_hash(m: np.ndarray | None) -> str | None:
+    if m is None:
+        return None
+    return hashlib.sha256(np.ascontiguousarray(m, dtype="<f8").tobytes() + str(m.shape).encode()).hexdigest()[:16]
+
+
+# -- parsing the configuration -------------------------------------------------------------
+
+TOP_KEYS = ("name", "description", "seed", "robot", "time_limit", "delta", "p_max", "plugins",
+            "components", "paratopes", "idiotope", "systems", "reference", "stages", "executor", "report")
+STAGE_KEYS = ("name", "world", "systems", "runs", "time_limit", "world_options")
+SYSTEM_KEYS = ("arbiter", "params", "description")
+BEST_KEYS = ("best", "in", "by")
+EXECUTOR_KEYS = ("kind", "workers", "address")
+REPORT_KEYS = ("trajectories", "traces", "plots")
+
+
+def load_experiment(path: str | os.PathLike, *, registry: Registry | None = None,
+                    check: bool = True) -> Experiment:
+    """Read, parse and validate an experiment file; see :func:`parse_experiment`."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ArbiterInputError(f"{p}: file not found") from None
+    except IsADirectoryError:
+        raise ArbiterInputError(f"{p}: expected a YAML file, got a directory") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ArbiterInputError(f"{p}: cannot read: {exc}") from None
+    return parse_experiment(text, filename=str(p), base_dir=p.parent, default_name=p.stem,
+                            registry=registry, check=check, path=p)
+
+
+def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | None = None,
+                     default_name: str = "experiment", registry: Registry | None = None,
+                     check: bool = True, path: Path | None = None) -> Experiment:
+    """Validate the whole configuration ``text``.
+
+    With ``check`` (the default) every component is also checked against the
+    registry: the robot and its components (with the ``components`` parameters),
+    every system's arbiter created with its parameters, every world opened once,
+    every paratope's shape against the robot, the executor kind.
+    """
+    data, src = parse_yaml(text, filename)
+    if data is None:
+        src.fail((), "empty configuration; expected a mapping with at least 'systems' and 'stages'")
+    base_dir = base_dir or Path.cwd()
+    top = _mapping(src, data, (), TOP_KEYS, required=("systems", "stages"))
+
+    name = _name(src, top.get("name", default_name), ("name",)) if "name" in top else default_name
+    seed = _int(src, top.get("seed", 0), ("seed",), minimum=0)
+    robot = _string(src, top.get("robot", "pioneer3dx"), ("robot",))
+    time_limit = None
+    if top.get("time_limit") is not None:
+        time_limit = _number(src, top["time_limit"], ("time_limit",), positive=True)
+    delta = None
+    if top.get("delta") is not None:
+        delta = _number(src, top["delta"], ("delta",), positive=True)
+    p_max = _number(src, top.get("p_max", 1.0), ("p_max",), positive=True, maximum=1.0)
+
+    plugins_raw = top.get("plugins") or []
+    if not isinstance(plugins_raw, list):
+        src.fail(("plugins",), f"expected a list of importable module names, got {_kind(plugins_raw)}")
+    plugins = tuple(_string(src, m, ("plugins", i)) for i, m in enumerate(plugins_raw))
+
+    comps_raw = top.get("components") or {}
+    if not isinstance(comps_raw, dict):
+        src.fail(("components",), f"expected a mapping of component name -> parameters, got {_kind(comps_raw)}")
+    components = {str(k): _params(src, v, ("components", k)) for k, v in comps_raw.items()}
+
+    # paratope sets: the built-ins plus files named in the config
+    par_raw = top.get("paratopes") or {}
+    if not isinstance(par_raw, dict):
+        src.fail(("paratopes",), f"expected a mapping of name -> CSV file, got {_kind(par_raw)}")
+    paratope_sources: dict[str, str] = {n: f"builtin:{n}" for n in BUILTIN_PARATOPES}
+    paratopes: dict[str, np.ndarray] = {}
+    for key, value in par_raw.items():
+        pname = _name(src, key, ("paratopes", key))
+        file = _string(src, value, ("paratopes", key))
+        fpath = (base_dir / file) if not Path(file).is_absolute() else Path(file)
+        try:
+            paratopes[pname] = read_matrix(fpath)
+        except ArbiterInputError as exc:
+            src.fail(("paratopes", key), str(exc))
+        paratope_sources[pname] = file
+    idiotope = None
+    if top.get("idiotope") is not None:
+        file = _string(src, top["idiotope"], ("idiotope",))
+        fpath = (base_dir / file) if not Path(file).is_absolute() else Path(file)
+        try:
+            idiotope = read_matrix(fpath)
+        except ArbiterInputError as exc:
+            src.fail(("idiotope",), str(exc))
+
+    # systems
+    sys_raw = top["systems"]
+    if not isinstance(sys_raw, dict) or not sys_raw:
+        src.fail(("systems",), f"expected a non-empty mapping of label -> arbiter, got {_kind(sys_raw)}")
+    systems: dict[str, SystemSpec] = {}
+    for key, value in sys_raw.items():
+        path_ = ("systems", key)
+        label = _name(src, key, path_)
+        if isinstance(value, str):
+            systems[label] = SystemSpec(label, value, {})
+            continue
+        m = _mapping(src, value, path_, SYSTEM_KEYS, required=("arbiter",))
+        systems[label] = SystemSpec(label, _string(src, m["arbiter"], path_ + ("arbiter",)),
+                                    _params(src, m.get("params"), path_ + ("params",)))
+
+    if "reference" in top:
+        reference = _name(src, top["reference"], ("reference",))
+        if reference not in systems:
+            _unknown(src, ("reference",), "system", reference, systems)
+    else:
+        reference = next((s.label for s in systems.values() if s.arbiter == "idiotypic"), next(iter(systems)))
+
+    # stages
+    st_raw = top["stages"]
+    if not isinstance(st_raw, list) or not st_raw:
+        src.fail(("stages",), f"expected a non-empty list of stages, got {_kind(st_raw)}")
+    stages: list[StageSpec] = []
+    seen_stage: set[str] = set()
+    for i, item in enumerate(st_raw):
+        path_ = ("stages", i)
+        m = _mapping(src, item, path_, STAGE_KEYS, required=("world", "systems", "runs"))
+        sname = _name(src, m.get("name", f"stage{i + 1}"), path_ + ("name",))
+        if sname in seen_stage:
+            src.fail(path_ + ("name",), f"duplicate stage name {sname!r}")
+        world = _string(src, m["world"], path_ + ("world",))
+        slimit = time_limit
+        if m.get("time_limit") is not None:
+            slimit = _number(src, m["time_limit"], path_ + ("time_limit",), positive=True)
+        wopts = _params(src, m.get("world_options"), path_ + ("world_options",))
+        runs_raw = m["runs"]
+        if not isinstance(runs_raw, dict) or not runs_raw:
+            src.fail(path_ + ("runs",), f"expected a mapping of paratope -> replicates, e.g. "
+                     f"{{D1: 6, D2: 6}}, got {_kind(runs_raw)}")
+        runs: dict[str, int] = {}
+        for pkey, count in runs_raw.items():
+            pname = _name(src, pkey, path_ + ("runs", pkey))
+            if pname not in paratope_sources:
+                _unknown(src, path_ + ("runs", pkey), "paratope", pname, paratope_sources)
+            runs[pname] = _int(src, count, path_ + ("runs", pkey), minimum=1)
+        sl_raw = m["systems"]
+        if not isinstance(sl_raw, list) or not sl_raw:
+            src.fail(path_ + ("systems",), f"expected a non-empty list of system labels, got {_kind(sl_raw)}")
+        entries: list[str | BestOf] = []
+        for j, entry in enumerate(sl_raw):
+            epath = path_ + ("systems", j)
+            if isinstance(entry, dict):
+                entries.append(_best_of(src, entry, epath, stages, systems, reference))
+                continue
+            label = _name(src, entry, epath)
+            if label not in systems:
+                _unknown(src, epath, "system", label, systems)
+            if label in entries:
+                src.fail(epath, f"system {label!r} listed twice in this stage")
+            entries.append(label)
+        stages.append(StageSpec(sname, world, tuple(entries), runs, slimit, wopts))
+        seen_stage.add(sname)
+
+    ex_raw = top.get("executor", {}) or {}
+    if isinstance(ex_raw, str):
+        ex_raw = {"kind": ex_raw}
+    exm = _mapping(src, ex_raw, ("executor",), EXECUTOR_KEYS)
+    executor = {"kind": _string(src, exm.get("kind", "local"), ("executor", "kind")),
+                "workers": None if exm.get("workers") is None
+                else _int(src, exm["workers"], ("executor", "workers"), minimum=1),
+                "address": None if exm.get("address") is None
+                else _string(src, exm["address"], ("executor", "address"))}
+    rep = _mapping(src, top.get("report", {}) or {}, ("report",), REPORT_KEYS)
+    report = {"trajectories": _int(src, rep.get("trajectories", 3), ("report", "trajectories"), minimum=0),
+              "traces": _bool(src, rep.get("traces", True), ("report", "traces")),
+              "plots": _bool(src, rep.get("plots", True), ("report", "plots"))}
+
+    # every paratope used, loaded (built-ins lazily)
+    for s in stages:
+        for pname in s.runs:
+            if pname not in paratopes:
+                paratopes[pname] = load_builtin_paratope(pname)
+    for pname, mat in paratopes.items():
+        if mat.ndim != 2:
+            src.fail(("paratopes", pname), "expected a 2-D matrix")
+        if not np.all(np.isfinite(mat)) or mat.min() < 0 or mat.max() > p_max:
+            src.fail(("paratopes", pname) if pname in par_raw else ("stages",),
+                     f"paratope {pname} ({paratope_sources[pname]}): expected values in [0, {p_max:g}], "
+                     f"found {mat.min():g} .. {mat.max():g}")
+
+    config = {
+        "name": name, "description": top.get("description"), "seed": seed, "robot": robot,
+        "time_limit": time_limit, "delta": delta, "p_max": p_max, "plugins": list(plugins),
+        "components": components,
+        "paratopes": {n: {"source": paratope_sources[n], "sha256": _matrix_hash(paratopes[n])}
+                      for n in sorted(paratopes)},
+        "idiotope": None if idiotope is None else {"source": top["idiotope"], "sha256": _matrix_hash(idiotope)},
+        "systems": {s.label: {"arbiter": s.arbiter, "params": s.params} for s in systems.values()},
+        "reference": reference,
+        "stages": [{"name": s.name, "world": s.world, "world_options": s.world_options,
+                    "time_limit": s.time_limit, "runs": s.runs,
+                    "systems": [e if isinstance(e, str) else {"best": list(e.among), "in": e.stage, "by": e.by}
+                                for e in s.systems]} for s in stages],
+        "executor": executor, "report": report,
+    }
+    exp = Experiment(name=name, path=path, config=config, seed=seed, robot=robot, delta=delta,
+                     p_max=p_max, plugins=plugins, components=components, paratopes=paratopes,
+                     idiotope=idiotope, systems=systems, reference=reference, stages=stages,
+                     executor=executor, report=report, fingerprint=fingerprint(config))
+    if check:
+        check_components(exp, src, registry)
+    return exp
+
+
+def _best_of(src: _Source, entry: dict, path: Path_, stages: list[StageSpec],
+             systems: dict[str, SystemSpec], reference: str) -> BestOf:
+    m = _mapping(src, entry, path, BEST_KEYS, required=("best",))
+    if not stages:
+        src.fail(path, "'best' needs an earlier stage to choose from; this is the first stage")
+    if "in" in m:
+        sname = _name(src, m["in"], path + ("in",))
+        ref = next((s for s in stages if s.name == sname), None)
+        if ref is None:
+            _unknown(src, path + ("in",), "earlier stage", sname, [s.name for s in stages])
+    else:
+        ref = stages[-1]
+    static = [e for e in ref.systems if isinstance(e, str)]
+    among_raw = m["best"]
+    if among_raw == "all":
+        among = [e for e in static if e != reference]
+    elif isinstance(among_raw, list) and among_raw:
+        among = []
+        for k, label in enumerate(among_raw):
+            label = _name(src, label, path + ("best", k))
+            if label not in systems:
+                _unknown(src, path + ("best", k), "system", label, systems)
+            if label not in static:
+                src.fail(path + ("best", k), f"system {label!r} is not run in stage {ref.name!r} "
+                         f"(its systems: {', '.join(static)})")
+            among.append(label)
+    else:
+        src.fail(path + ("best",), f"expected 'all' or a non-empty list of system labels, got {_kind(among_raw)}")
+    if not among:
+        src.fail(path + ("best",), f"no system to choose from in stage {ref.name!r}")
+    by = m.get("by", "F")
+    if by not in METRICS:
+        src.fail(path + ("by",), f"unknown metric {by!r}{did_you_mean(str(by), METRICS)} "
+                 f"expected one of: {', '.join(METRICS)}")
+    return BestOf(tuple(dict.fromkeys(among)), ref.name, by)
+
+
+def fingerprint(config: Mapping[str, Any]) -> str:
+    """A hash of everything in a normalized config that changes what a run produces
+    (not the name, description, executor or report options, nor file names of
+    paratopes: only their values)."""
+    c = {k: v for k, v in config.items() if k not in ("name", "description", "executor", "report")}
+    c["paratopes"] = {n: p["sha256"] for n, p in config["paratopes"].items()}
+    if config.get("idiotope"):
+        c["idiotope"] = config["idiotope"]["sha256"]
+    return hashlib.sha256(json.dumps(c, sort_keys=True, default=str).encode()).hexdigest()[:20]
+
+
+# -- checks against the registry ------------------------------------------------------------
+
+_PLUGIN_REGISTRIES: dict[tuple[str, ...], Registry] = {}
+
+
+def experiment_registry(plugins: Iterable[str] = ()) -> Registry:
+    """The registry an experiment's runs use: the entry points plus its ``plugins``
+    modules. Built once per process and per set of plugin modules."""
+    key = tuple(plugins)
+    if not key:
+        return get_registry()
+    reg = _PLUGIN_REGISTRIES.get(key)
+    if reg is None:
+        mods = []
+        for i, name in enumerate(key):
+            try:
+                mods.append(importlib.import_module(name))
+            except ImportError as exc:
+                raise ArbiterInputError(f"plugins[{i}]: cannot import {name!r}: {exc}") from None
+        reg = _PLUGIN_REGISTRIES[key] = registry_from_plugins(mods, entry_points=True)
+    return reg
+
+
+def check_components(exp: Experiment, src: _Source | None = None,
+                     registry: Registry | None = None) -> Registry:
+    """Check every name and parameter in ``exp`` against the registry: create the
+    robot's components, every arbiter, open every world once, check paratope shapes."""
+    src = src or _Source(str(exp.path or "<config>"))
+    if registry is None:
+        try:
+            registry = experiment_registry(exp.plugins)
+        except ArbiterInputError as exc:
+            src.fail(("plugins",), str(exc))
+
+    def attempt(path: Path_, fn: Callable[[], Any]) -> Any:
+        try:
+            return fn()
+        except ArbiterInputError as exc:
+            src.fail(path, str(exc))
+        except (TypeError, ValueError) as exc:  # a component rejecting its parameters
+            src.fail(path, f"{type(exc).__name__}: {exc}")
+
+    if exp.robot not in registry.names("robot"):
+        _unknown(src, ("robot",), "robot", exp.robot, registry.names("robot"))
+    spec = registry.get("robot", exp.robot)
+    kinds = {"sensor": spec.sensors, "detector": (spec.detector,), "antibody": spec.antibodies,
+             "reinforcer": (spec.reinforcer,)}
+    made: dict[str, Any] = {}
+    for kind, names in kinds.items():
+        for cname in names:
+            made[cname] = attempt(("components", cname) if cname in exp.components else ("robot",),
+                                  lambda k=kind, n=cname: registry.create(k, n, **exp.components.get(n, {})))
+    for cname in exp.components:
+        if cname not in made:
+            _unknown(src, ("components", cname), f"component of robot {exp.robot!r}", cname, made)
+    detector = made[spec.detector]
+    N, L = len(spec.antibodies), len(detector.antigens)
+    exp.antibodies, exp.antigens = tuple(spec.antibodies), tuple(detector.antigens)
+    for pname, mat in exp.paratopes.items():
+        if mat.shape != (N, L):
+            where = ("paratopes", pname) if not exp.config["paratopes"][pname]["source"].startswith("builtin:") \
+                else ("stages",)
+            src.fail(where, f"paratope {pname} ({exp.config['paratopes'][pname]['source']}): expected a "
+                     f"{N} x {L} matrix for robot {exp.robot!r}, got {mat.shape[0]} x {mat.shape[1]}")
+    if exp.idiotope is not None and exp.idiotope.shape != (N, L):
+        src.fail(("idiotope",), f"expected a {N} x {L} matrix for robot {exp.robot!r}, "
+                 f"got {exp.idiotope.shape[0]} x {exp.idiotope.shape[1]}")
+    for label, s in exp.systems.items():
+        path_ = ("systems", label, "arbiter")
+        if s.arbiter not in registry.names("arbiter"):
+            _unknown(src, path_, "arbiter", s.arbiter, registry.names("arbiter"))
+        attempt(("systems", label, "params") if s.params else path_,
+                lambda s=s: registry.create("arbiter", s.arbiter, **s.params))
+        exp.uses_concentrations[label] = bool(getattr(registry.get("arbiter", s.arbiter),
+                                                      "uses_concentrations", False))
+    opened: set[tuple[str, str]] = set()
+    for i, st in enumerate(exp.stages):
+        key = (st.world, json.dumps(st.world_options, sort_keys=True, default=str))
+        if key in opened:
+            continue
+        opts = dict(st.world_options)
+        opts.setdefault("robot_radius", spec.radius)
+        if st.time_limit is not None:
+            opts["time_limit"] = st.time_limit
+        attempt(("stages", i, "world"), lambda w=st.world, o=opts: registry.open_world(w, **o))
+        opened.add(key)
+    kind = exp.executor["kind"]
+    if kind not in registry.names("executor"):
+        _unknown(src, ("executor", "kind"), "executor", kind, registry.names("executor"))
+    return registry

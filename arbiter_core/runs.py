@@ -1,0 +1,185 @@
+"""An experiment's output directory: experiment.json, runs.jsonl and traces/.
+
+:func:`prepare_output` creates or reopens it, :class:`RunWriter` appends each run's
+record and trace as it arrives, :func:`read_runs` reads the records back.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import Experiment
+from .errors import ArbiterInputError
+
+#: Version of the output directory layout (experiment.json, runs.jsonl, traces/).
+FORMAT = 1
+RUNS_FILE = "runs.jsonl"
+META_FILE = "experiment.json"
+TRACE_DIR = "traces"
+
+
+def trace_name(rid: str) -> str:
+    """File name (under ``traces/``) of a run's trace."""
+    return hashlib.sha1(rid.encode()).hexdigest()[:20] + ".npz"
+
+
+def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
+    """A run's trace in compact columns (float32, int8): enough to draw its
+    trajectory, antibody choices and concentration timeline."""
+    t = res.trace
+    n = len(t)
+    out = {
+        "time": np.fromiter((r.time for r in t), np.float32, n),
+        "x": np.fromiter((r.pose[0] for r in t), np.float32, n),
+        "y": np.fromiter((r.pose[1] for r in t), np.float32, n),
+        "theta": np.fromiter((r.pose[2] for r in t), np.float32, n),
+        "dominant": np.fromiter((r.dominant for r in t), np.int8, n),
+        "alpha": np.fromiter((r.alpha for r in t), np.int8, n),
+        "chosen": np.fromiter((r.chosen for r in t), np.int8, n),
+        "tau": np.fromiter((r.tau for r in t), np.float32, n),
+        "stalled": np.fromiter((r.stalled for r in t), bool, n),
+        "collided": np.fromiter((r.collided for r in t), bool, n),
+        "final_paratope": np.asarray(res.final_paratope, dtype=np.float32),
+    }
+    if uses_concentrations and n and t[0].concentrations is not None:
+        out["concentrations"] = np.array([r.concentrations for r in t], dtype=np.float32)
+    return out
+
+
+# -- the output directory ----------------------------------------------------------------------
+
+def read_runs(path: Path, *, repair: bool = False) -> list[dict[str, Any]]:
+    """The records of a runs.jsonl, first one per run_id kept.
+
+    A last line without its newline (the writer was killed mid-line) is ignored;
+    with ``repair`` it is also cut off the file so appending can go on.
+    """
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        return []
+    end = data.rfind(b"\n") + 1
+    if end < len(data) and repair:
+        with open(path, "r+b") as fh:
+            fh.truncate(end)
+    records: list[dict[str, Any]] = []
+    seen: set[str] = set()
+    for lineno, line in enumerate(data[:end].split(b"\n"), 1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except ValueError:
+            raise ArbiterInputError(f"{path}:{lineno}: not a JSON record") from None
+        if not isinstance(rec, dict) or "run_id" not in rec:
+            raise ArbiterInputError(f"{path}:{lineno}: expected a JSON object with a run_id")
+        if rec["run_id"] in seen:
+            continue
+        seen.add(rec["run_id"])
+        records.append(rec)
+    return records
+
+
+class RunWriter:
+    """Appends results to runs.jsonl, one line per run, flushed as each arrives.
+
+    A run's trace (``traces/<hash>.npz``) is written (atomically, by rename)
+    before its line, so every recorded run has its trace. A run_id already
+    written is ignored: an executor that reran a task cannot duplicate it.
+    """
+
+    def __init__(self, out_dir: Path, seen: Iterable[str] = ()):
+        self.out_dir = out_dir
+        self.seen = set(seen)
+        (out_dir / TRACE_DIR).mkdir(parents=True, exist_ok=True)
+        self._fh = open(out_dir / RUNS_FILE, "a", encoding="utf-8")
+
+    def write(self, result: Mapping[str, Any]) -> bool:
+        rec = result["record"]
+        if rec["run_id"] in self.seen:
+            return False
+        trace = result.get("trace")
+        if trace is not None and rec.get("trace"):
+            target = self.out_dir / rec["trace"]
+            tmp = target.with_suffix(".tmp")
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, **trace)
+            os.replace(tmp, target)
+        self._fh.write(json.dumps(rec, separators=(",", ":")) + "\n")
+        self._fh.flush()
+        self.seen.add(rec["run_id"])
+        return True
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self) -> "RunWriter":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _first_difference(a: Any, b: Any, path: str = "") -> str:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(a) + [k for k in b if k not in a]:
+            if k not in a or k not in b or a[k] != b[k]:
+                return _first_difference(a.get(k), b.get(k), f"{path}.{k}" if path else str(k))
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b)):
+            if x != y:
+                return _first_difference(x, y, f"{path}[{i}]")
+    return f"{path}: {json.dumps(a, default=str)} -> {json.dumps(b, default=str)}"
+
+
+def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> list[dict[str, Any]]:
+    """Create or reopen ``out_dir``; return the records already there.
+
+    An existing directory whose recorded configuration differs in anything that
+    changes results is refused unless ``force``, which discards its results.
+    """
+    meta_path = out_dir / META_FILE
+    runs_path = out_dir / RUNS_FILE
+    if meta_path.exists():
+        try:
+            old = json.loads(meta_path.read_text(encoding="utf-8"))
+        except ValueError:
+            old = None
+        if not isinstance(old, dict) or old.get("fingerprint") != exp.fingerprint:
+            if not force:
+                diff = ""
+                if isinstance(old, dict) and isinstance(old.get("config"), dict):
+                    a = {k: v for k, v in old["config"].items() if k not in ("executor", "report", "name", "description")}
+                    b = {k: v for k, v in exp.config.items() if k not in ("executor", "report", "name", "description")}
+                    diff = f" ({_first_difference(a, b)})"
+                raise ArbiterInputError(
+                    f"{out_dir}: holds results of a different configuration{diff}; "
+                    f"use --force to discard them, or --out another directory")
+            _discard(out_dir)
+    elif runs_path.exists():
+        if not force:
+            raise ArbiterInputError(f"{out_dir}: has a {RUNS_FILE} but no {META_FILE}; "
+                                    f"use --force to discard it, or --out another directory")
+        _discard(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    meta = {"format": FORMAT, "name": exp.name, "fingerprint": exp.fingerprint,
+            "config_file": str(exp.path) if exp.path else None, "config": exp.config,
+            "antibodies": list(exp.antibodies), "antigens": list(exp.antigens),
+            "uses_concentrations": exp.uses_concentrations}
+    tmp = meta_path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n", encoding="utf-8")
+    os.replace(tmp, meta_path)
+    return read_runs(runs_path, repair=True)
+
+
+def _discard(out_dir: Path) -> None:
+    for name in (RUNS_FILE, META_FILE, "summary.json"):
+        (out_dir / name).unlink(missing_ok=True)
+    shutil.rmtree(out_dir / TRACE_DIR, ignore_errors=True)
