@@ -18,6 +18,7 @@ import json
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -203,12 +204,19 @@ def _one_line(exc: BaseException) -> str:
     return text or type(exc).__name__
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings (e.g. notes from a Stage import) as one line each, without source lines."""
+    print(f"{PROG}: warning: {_one_line(message)}", file=sys.stderr if file is None else file)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     import yaml
     parser = build_parser()
     args = parser.parse_args(argv)
     debug = os.environ.get("ARBITER_DEBUG", "") not in ("", "0")
+    if not debug:
+        warnings.showwarning = _show_warning
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
