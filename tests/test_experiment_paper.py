@@ -86,3 +86,12 @@ def test_tiny_protocol_dask_matches_local(tiny_local):
         run_experiment(exp, dout, executor_kind="dask", address=cluster.scheduler_address,
                        progress=False, log=lambda m: None, report=False)
     assert content(dout) == content(out)
+
+
+def test_every_example_experiment_validates():
+    """Each shipped experiment YAML (examples/*.yaml) passes validation against the real registry."""
+    configs = sorted((ROOT / "examples").glob("*.yaml"))
+    assert configs
+    for path in configs:
+        exp = load_experiment(path)
+        assert exp.total_runs > 0, path
