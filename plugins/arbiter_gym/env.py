@@ -55,6 +55,7 @@ from gymnasium import spaces
 from arbiter_core import ArbiterInputError, get_registry, strength_of_match
 from arbiter_core.episode import Episode
 from arbiter_core.protocols import Simulation
+from arbiter_core.validation import check_number
 
 from .observations import ReadingAdapter, adapters
 from .render import Renderer
@@ -90,7 +91,7 @@ class MazeEnv(gym.Env):
             raise ArbiterInputError(
                 f"render_mode: expected None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
-        self.weights = {k: _finite(k, v) for k, v in dict(
+        self.weights = {k: check_number(k, v) for k, v in dict(
             door_reward=door_reward, completion_reward=completion_reward, stall_penalty=stall_penalty,
             collision_penalty=collision_penalty, time_penalty=time_penalty).items()}
         reg = get_registry()
@@ -219,13 +220,3 @@ class MazeEnv(gym.Env):
     def close(self):
         self._episode = None
         self._renderer = None
-
-
-def _finite(name: str, value: Any) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ArbiterInputError(f"{name}: expected a number, got {value!r}") from None
-    if not np.isfinite(out):
-        raise ArbiterInputError(f"{name}: expected a finite number, got {value!r}")
-    return out

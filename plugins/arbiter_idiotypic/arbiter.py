@@ -5,6 +5,7 @@ import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
 from arbiter_core.immune import check_presentation, idiotypic_step
+from arbiter_core.validation import check_number
 
 
 #: Largest accepted b: beyond it b * Sg can overflow a float (the paper's optimum is 40-160).
@@ -22,9 +23,9 @@ class IdiotypicArbiter(Arbiter):
     uses_concentrations = True
 
     def __init__(self, b: float = 80.0, k1: float = 0.65, k2: float = 0.05):
-        self.b = _number("b", b)
-        self.k1 = _number("k1", k1)
-        self.k2 = _number("k2", k2)
+        self.b = check_number("b", b)
+        self.k1 = check_number("k1", k1)
+        self.k2 = check_number("k2", k2)
         if not 0 < self.b <= MAX_B:
             raise ArbiterInputError(f"b: expected a number in (0, {MAX_B:g}], got {b!r}")
         if self.k1 < 0:
@@ -43,13 +44,3 @@ class IdiotypicArbiter(Arbiter):
         step = idiotypic_step(network, presentation, self.b, self.k1, self.k2)
         network.concentrations = step.concentrations
         return Selection(step.alpha, step.beta)
-
-
-def _number(name: str, value: object) -> float:
-    try:
-        out = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ArbiterInputError(f"{name}: expected a number, got {value!r}") from None
-    if not np.isfinite(out):
-        raise ArbiterInputError(f"{name}: expected a finite number, got {value!r}")
-    return out

@@ -1,4 +1,4 @@
-"""What the Pioneer sensor models share: parameter checks, the protocol check, the reuse-while-still cache.
+"""What the Pioneer sensor models share: the offset and protocol checks, the reuse-while-still cache.
 
 Each sensor (:mod:`.laser`, :mod:`.sonar`, :mod:`.camera`,
 :mod:`.odometry`) talks to the world only through the core protocols of
@@ -15,40 +15,18 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
 from arbiter_core import ArbiterInputError
 from arbiter_core.protocols import Simulation
+from arbiter_core.validation import check_number
 
 
 DEG = math.pi / 180.0
 
 
-def _number(name: str, value: Any, *, low: float | None = None, high: float | None = None,
-            strict_low: bool = False) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ArbiterInputError(f"{name}: expected a number, got {value!r}") from None
-    if not math.isfinite(out):
-        raise ArbiterInputError(f"{name}: expected a finite number, got {value!r}")
-    if low is not None and (out <= low if strict_low else out < low):
-        raise ArbiterInputError(f"{name}: expected a number {'>' if strict_low else '>='} {low:g}, got {value!r}")
-    if high is not None and out > high:
-        raise ArbiterInputError(f"{name}: expected a number <= {high:g}, got {value!r}")
-    return out
-
-
-def _count(name: str, value: Any, low: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ArbiterInputError(f"{name}: expected an integer >= {low}, got {value!r}")
-    return int(value)
-
-
 def _offset(name: str, value: Any) -> tuple[float, float]:
     try:
         x, y = value
-        return (_number(name, x), _number(name, y))
+        return (check_number(name, x), check_number(name, y))
     except (TypeError, ValueError):
         raise ArbiterInputError(f"{name}: expected an (x, y) pair in metres, got {value!r}") from None
 

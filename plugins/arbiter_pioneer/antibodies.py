@@ -11,8 +11,9 @@ import math
 from typing import Any, ClassVar
 
 from arbiter_core import Antibody, ArbiterInputError, Readings
+from arbiter_core.validation import check_number
 
-from ._common import DEG, _number
+from ._common import DEG
 
 #: Maximum speed permitted, M (m/s).
 MAX_SPEED = 2.0
@@ -58,9 +59,9 @@ class FixedAntibody(Antibody):
     def __init__(self, angular: float | None = None, linear: float | None = None,
                  max_speed: float = MAX_SPEED):
         _, ang, lin = TABLE2[self.index]
-        self.max_speed = _number("max_speed", max_speed, low=0.0, strict_low=True)
-        self.angular = _number("angular", ang if angular is None else angular)
-        self.linear = _number("linear", _linear(lin, self.max_speed) if linear is None else linear)
+        self.max_speed = check_number("max_speed", max_speed, low=0.0, strict_low=True)
+        self.angular = check_number("angular", ang if angular is None else angular)
+        self.linear = check_number("linear", _linear(lin, self.max_speed) if linear is None else linear)
         self._cmd = (self.linear, self.angular * DEG)
 
     def command(self, readings: Readings) -> tuple[float, float]:
@@ -90,10 +91,10 @@ class _Reactive(Antibody):
     def __init__(self, *, gain: float = 2.0, max_turn: float = 90.0, max_speed: float = MAX_SPEED,
                  speed: float | None = None, sensor: str | None = None):
         _, _, lin = TABLE2[self.index]
-        self.max_speed = _number("max_speed", max_speed, low=0.0, strict_low=True)
-        self.speed = _number("speed", lin[1] if speed is None else speed)
-        self.gain = _number("gain", gain, low=0.0)
-        self.max_turn = _number("max_turn", max_turn, low=0.0) * DEG
+        self.max_speed = check_number("max_speed", max_speed, low=0.0, strict_low=True)
+        self.speed = check_number("speed", lin[1] if speed is None else speed)
+        self.gain = check_number("gain", gain, low=0.0)
+        self.max_turn = check_number("max_turn", max_turn, low=0.0) * DEG
         self.v = self.speed * self.max_speed
         sensor = self.sensor_param if sensor is None else sensor
         if not isinstance(sensor, str) or not sensor:

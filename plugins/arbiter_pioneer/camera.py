@@ -9,8 +9,9 @@ import numpy as np
 
 from arbiter_core import Sensor
 from arbiter_core.protocols import MarkerCamera
+from arbiter_core.validation import check_count, check_number
 
-from ._common import _Memo, _count, _number, _offset, _require
+from ._common import _Memo, _offset, _require
 
 
 class Blob:
@@ -94,10 +95,10 @@ class BlobCamera(Sensor):
     def __init__(self, fov: float = 60.0, max_range: float = 8.0, width: int = 80, height: int = 60,
                  offset: Sequence[float] = (0.0, 0.0), round_pixels: bool = False,
                  reuse_when_still: bool = True):
-        self.fov = _number("fov", fov, low=0.0, high=360.0, strict_low=True)
-        self.max_range = _number("max_range", max_range, low=0.0, strict_low=True)
-        self.width = _count("width", width)
-        self.height = _count("height", height)
+        self.fov = check_number("fov", fov, low=0.0, high=360.0, strict_low=True)
+        self.max_range = check_number("max_range", max_range, low=0.0, strict_low=True)
+        self.width = check_count("width", width)
+        self.height = check_count("height", height)
         self.offset = _offset("offset", offset)
         self.round_pixels = bool(round_pixels)
         self._hfov = math.radians(self.fov)

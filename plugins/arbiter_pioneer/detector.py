@@ -4,8 +4,8 @@ from __future__ import annotations
 from typing import Any
 
 from arbiter_core import AntigenDetector, ArbiterInputError, Presentation, Readings
+from arbiter_core.validation import check_number, require_reading
 
-from ._common import _number
 
 ANTIGENS = ("object left", "object centre", "object right", "Z_av >= threshold",
             "Z_av < threshold", "stalled", "blocked behind", "door marker seen")
@@ -57,10 +57,10 @@ class PioneerDetector(AntigenDetector):
         if len(pr) != len(ANTIGENS):
             raise ArbiterInputError(f"priorities: expected 8 integers, got {len(pr)}")
         self.priorities = pr
-        self.object_distance = _number("object_distance", object_distance, low=0.0)
-        self.zav_threshold = _number("zav_threshold", zav_threshold, low=0.0)
-        self.stall_distance = _number("stall_distance", stall_distance, low=0.0)
-        self.blocked_distance = _number("blocked_distance", blocked_distance, low=0.0)
+        self.object_distance = check_number("object_distance", object_distance, low=0.0)
+        self.zav_threshold = check_number("zav_threshold", zav_threshold, low=0.0)
+        self.stall_distance = check_number("stall_distance", stall_distance, low=0.0)
+        self.blocked_distance = check_number("blocked_distance", blocked_distance, low=0.0)
         self.first_iteration_stalled = bool(first_iteration_stalled)
         self.left_first = bool(left_first)
         self.laser, self.sonar, self.odometry, self.camera = laser, sonar, odometry, camera
@@ -74,11 +74,7 @@ class PioneerDetector(AntigenDetector):
         self.last_moved = None
 
     def _get(self, readings: Readings, name: str) -> Any:
-        try:
-            return readings[name]
-        except KeyError:
-            raise ArbiterInputError(
-                f"detector {self.name!r}: no reading of sensor {name!r}; got {sorted(readings)}") from None
+        return require_reading(readings, name, f"detector {self.name!r}")
 
     def detect(self, readings: Readings) -> Presentation:
         scan = self._get(readings, self.laser)

@@ -9,8 +9,9 @@ import numpy as np
 
 from arbiter_core import ArbiterInputError, Sensor
 from arbiter_core.protocols import RangeScanner
+from arbiter_core.validation import check_count, check_number
 
-from ._common import _Memo, _count, _number, _offset, _require
+from ._common import _Memo, _offset, _require
 
 
 class LaserGeometry:
@@ -173,10 +174,10 @@ class LaserSensor(Sensor):
     def __init__(self, fov: float = 180.0, samples: int = 181, max_range: float = 8.0,
                  noise: float = 0.01, offset: Sequence[float] = (0.15, 0.0),
                  noise_on_max: bool = False, left_first: bool = True, reuse_when_still: bool = True):
-        self.fov = _number("fov", fov, low=0.0, high=360.0, strict_low=True)
-        self.samples = _count("samples", samples, 1)
-        self.max_range = _number("max_range", max_range, low=0.0, strict_low=True)
-        self.noise = _number("noise", noise, low=0.0)
+        self.fov = check_number("fov", fov, low=0.0, high=360.0, strict_low=True)
+        self.samples = check_count("samples", samples, 1)
+        self.max_range = check_number("max_range", max_range, low=0.0, strict_low=True)
+        self.noise = check_number("noise", noise, low=0.0)
         self.offset = _offset("offset", offset)
         self.noise_on_max = bool(noise_on_max)
         half = math.radians(self.fov) / 2

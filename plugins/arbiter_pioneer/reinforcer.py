@@ -5,11 +5,11 @@ from collections.abc import Iterable
 from typing import Any
 
 from arbiter_core import ArbiterInputError, IterationOutcome, Presentation, Readings, Reinforcer
+from arbiter_core.validation import check_number, require_reading
 
 from .antibodies import REVERSE_ANTIBODIES
 from .detector import (BLOCKED_BEHIND, CLOSE, MARKER, OBJECT_CENTRE, OBJECT_LEFT, OBJECT_RIGHT, OPEN,
                        STALLED)
-from ._common import _number
 
 
 class PioneerReinforcer(Reinforcer):
@@ -37,13 +37,13 @@ class PioneerReinforcer(Reinforcer):
                  stall_distance: float = 0.01, min_growth: float = 0.0,
                  reverse_antibodies: Iterable[int] = REVERSE_ANTIBODIES,
                  laser: str = "laser", odometry: str = "odometry", camera: str = "camera"):
-        self.success = _number("success", success)
-        self.failure = _number("failure", failure)
-        self.collision_factor = _number("collision_factor", collision_factor, low=0.0)
+        self.success = check_number("success", success)
+        self.failure = check_number("failure", failure)
+        self.collision_factor = check_number("collision_factor", collision_factor, low=0.0)
         self.collision_fails = bool(collision_fails)
-        self.forward_distance = _number("forward_distance", forward_distance, low=0.0)
-        self.stall_distance = _number("stall_distance", stall_distance, low=0.0)
-        self.min_growth = _number("min_growth", min_growth, low=0.0)
+        self.forward_distance = check_number("forward_distance", forward_distance, low=0.0)
+        self.stall_distance = check_number("stall_distance", stall_distance, low=0.0)
+        self.min_growth = check_number("min_growth", min_growth, low=0.0)
         try:
             self.reverse_antibodies = frozenset(int(i) for i in reverse_antibodies)
         except (TypeError, ValueError):
@@ -52,11 +52,7 @@ class PioneerReinforcer(Reinforcer):
         self.laser, self.odometry, self.camera = laser, odometry, camera
 
     def _get(self, readings: Readings, name: str) -> Any:
-        try:
-            return readings[name]
-        except KeyError:
-            raise ArbiterInputError(
-                f"reinforcer {self.name!r}: no reading of sensor {name!r}; got {sorted(readings)}") from None
+        return require_reading(readings, name, f"reinforcer {self.name!r}")
 
     def _distance(self, before: Readings, after: Readings, outcome: IterationOutcome) -> float:
         b, a = before.get(self.odometry), after.get(self.odometry)

@@ -9,8 +9,9 @@ import numpy as np
 
 from arbiter_core import ArbiterInputError, Sensor
 from arbiter_core.protocols import RangeScanner
+from arbiter_core.validation import check_count, check_number
 
-from ._common import _Memo, _count, _number, _require
+from ._common import _Memo, _require
 
 
 #: The eight rear transducers of Stage's ``p3dx_sonar`` (pioneer.inc, indices 8-15):
@@ -124,13 +125,13 @@ class SonarSensor(Sensor):
                 f"transducers: expected (x, y, bearing_deg) triples, got {transducers!r}") from None
         if not tr:
             raise ArbiterInputError("transducers: expected at least one transducer")
-        self.cone = _number("cone", cone, low=0.0)
-        self.rays = _count("rays", rays, 1)
-        self.min_range = _number("min_range", min_range, low=0.0)
-        self.max_range = _number("max_range", max_range, low=0.0, strict_low=True)
+        self.cone = check_number("cone", cone, low=0.0)
+        self.rays = check_count("rays", rays, 1)
+        self.min_range = check_number("min_range", min_range, low=0.0)
+        self.max_range = check_number("max_range", max_range, low=0.0, strict_low=True)
         if self.min_range >= self.max_range:
             raise ArbiterInputError(f"min_range: expected less than max_range={self.max_range:g}, got {min_range!r}")
-        self.inset_radius = _number("inset_radius", inset_radius, low=0.0)
+        self.inset_radius = check_number("inset_radius", inset_radius, low=0.0)
         self.lazy = bool(lazy)
         half = math.radians(self.cone) / 2
         spread = np.linspace(-half, half, self.rays) if self.rays > 1 else np.zeros(1)

@@ -22,7 +22,7 @@ the previous dominant antigen is in ``stall_antigens``) and ``free``.
 Ranks come from :func:`arbiter_core.immune.ranked` on S1: descending, lowest index on
 ties; rank 0 is alpha. ``R1`` ... ``R9`` and ``rl-only`` are registered presets:
 ``create_arbiter("R8")`` behaves exactly like
-``create_arbiter("probabilistic", **R8Arbiter.params)``.
+``create_arbiter("probabilistic", **PRESETS["R8"])``.
 """
 from __future__ import annotations
 
@@ -365,52 +365,16 @@ class _Preset(ProbabilisticArbiter):
 
 
 class _StallPreset(_Preset):
+    """A stall-conditioned preset (R7-R9); only ``stall_antigens`` may be changed."""
+
     def __init__(self, stall_antigens: Sequence[int] = DEFAULT_STALL_ANTIGENS) -> None:
         params = copy.deepcopy(dict(self.params))
         params["stall_antigens"] = stall_antigens
         ProbabilisticArbiter.__init__(self, **params)
 
 
-class RLOnlyArbiter(_Preset):
-    """RL only: always the best match alpha (the greedy baseline of reference [3])."""
-    name = "rl-only"
-    params = MappingProxyType(PRESETS["rl-only"])
-
-
-class R1Arbiter(_Preset):
-    """R1 (Table 4): 20% any antibody but alpha, with equal probability."""
-    name = "R1"
-    params = MappingProxyType(PRESETS["R1"])
-
-
-class R2Arbiter(_Preset):
-    """R2 (Table 4): 20% any antibody but alpha, by RL score (Eq. 15 roulette on P[:, d])."""
-    name = "R2"
-    params = MappingProxyType(PRESETS["R2"])
-
-
-class R3Arbiter(_Preset):
-    """R3 (Table 4): alpha 80%, 2nd best 20%."""
-    name = "R3"
-    params = MappingProxyType(PRESETS["R3"])
-
-
-class R4Arbiter(_Preset):
-    """R4 (Table 4): alpha 80%, 2nd or 3rd best 10% each."""
-    name = "R4"
-    params = MappingProxyType(PRESETS["R4"])
-
-
-class R5Arbiter(_Preset):
-    """R5 (Table 4): alpha 80%, 2nd / 3rd / 4th best 10 / 5 / 5%."""
-    name = "R5"
-    params = MappingProxyType(PRESETS["R5"])
-
-
-class R6Arbiter(_Preset):
-    """R6 (Table 4): 72/14/7/7% after an unsuccessful RL score, 86/7/3.5/3.5% after a successful one."""
-    name = "R6"
-    params = MappingProxyType(PRESETS["R6"])
+class _RLPreset(_Preset):
+    """An RL-outcome preset (R6); only ``first_case`` may be changed."""
 
     def __init__(self, first_case: str = DEFAULT_FIRST_CASE) -> None:
         params = copy.deepcopy(dict(self.params))
@@ -418,26 +382,32 @@ class R6Arbiter(_Preset):
         ProbabilisticArbiter.__init__(self, **params)
 
 
-class R7Arbiter(_StallPreset):
-    """R7 (Table 4): 67/16.5/8.25/8.25% if stalled now or last iteration, else 85/7.5/3.75/3.75%."""
-    name = "R7"
-    params = MappingProxyType(PRESETS["R7"])
+#: (name, base, docstring) of every preset, in registration order.
+_PRESET_TABLE: tuple[tuple[str, type[_Preset], str], ...] = (
+    ("rl-only", _Preset, "RL only: always the best match alpha (the greedy baseline of reference [3])."),
+    ("R1", _Preset, "R1 (Table 4): 20% any antibody but alpha, with equal probability."),
+    ("R2", _Preset, "R2 (Table 4): 20% any antibody but alpha, by RL score (Eq. 15 roulette on P[:, d])."),
+    ("R3", _Preset, "R3 (Table 4): alpha 80%, 2nd best 20%."),
+    ("R4", _Preset, "R4 (Table 4): alpha 80%, 2nd or 3rd best 10% each."),
+    ("R5", _Preset, "R5 (Table 4): alpha 80%, 2nd / 3rd / 4th best 10 / 5 / 5%."),
+    ("R6", _RLPreset,
+     "R6 (Table 4): 72/14/7/7% after an unsuccessful RL score, 86/7/3.5/3.5% after a successful one."),
+    ("R7", _StallPreset,
+     "R7 (Table 4): 67/16.5/8.25/8.25% if stalled now or last iteration, else 85/7.5/3.75/3.75%."),
+    ("R8", _StallPreset,
+     "R8 (Table 4): 50/25/12.5/12.5% if stalled now or last iteration, else 87/6.5/3.25/3.25%."),
+    ("R9", _StallPreset,
+     "R9 (Table 4): 25/37.5/18.75/18.75% if stalled now or last iteration, else 98/1/0.5/0.5%."),
+)
 
-
-class R8Arbiter(_StallPreset):
-    """R8 (Table 4): 50/25/12.5/12.5% if stalled now or last iteration, else 87/6.5/3.25/3.25%."""
-    name = "R8"
-    params = MappingProxyType(PRESETS["R8"])
-
-
-class R9Arbiter(_StallPreset):
-    """R9 (Table 4): 25/37.5/18.75/18.75% if stalled now or last iteration, else 98/1/0.5/0.5%."""
-    name = "R9"
-    params = MappingProxyType(PRESETS["R9"])
-
+#: The preset classes by registered name, each a fixed configuration from :data:`PRESETS`.
+PRESET_CLASSES: dict[str, type[ProbabilisticArbiter]] = {
+    name: type("RLOnlyArbiter" if name == "rl-only" else f"{name}Arbiter", (base,),
+               {"name": name, "params": MappingProxyType(PRESETS[name]), "__doc__": doc,
+                "__module__": __name__})
+    for name, base, doc in _PRESET_TABLE}
+# Module attributes R1Arbiter ... R9Arbiter, RLOnlyArbiter, so that presets pickle by reference.
+globals().update({cls.__name__: cls for cls in PRESET_CLASSES.values()})
 
 #: Every registered class: the configurable scheme, then its presets.
-ARBITERS: tuple[type[ProbabilisticArbiter], ...] = (
-    ProbabilisticArbiter, RLOnlyArbiter, R1Arbiter, R2Arbiter, R3Arbiter, R4Arbiter, R5Arbiter,
-    R6Arbiter, R7Arbiter, R8Arbiter, R9Arbiter)
-PRESET_CLASSES: dict[str, type[ProbabilisticArbiter]] = {cls.name: cls for cls in ARBITERS[1:]}
+ARBITERS: tuple[type[ProbabilisticArbiter], ...] = (ProbabilisticArbiter, *PRESET_CLASSES.values())
