@@ -510,3 +510,60 @@ def test_check_arbiter(name):
     from arbiter_core.testing import check_arbiter
     check_arbiter(name, n=16, max_examples=25)
     check_arbiter(name, n=ac.create_arbiter(name).min_antibodies, max_examples=10)
+
+
+# -- the {mu, ranks} case form (the R7-R9 family with any stall mu) ---------------------
+
+@pytest.mark.parametrize("name", ["R5", "R7", "R8", "R9"])
+def test_ranks_form_equals_table4_weights(name):
+    """{mu: m, ranks: [2, 1, 1]} is Table 4's alpha / 2nd / 3rd / 4th split for every R5-R9 case."""
+    for case in ("always", "stalled", "free"):
+        if (name, case) not in TABLE4:
+            continue
+        pct = TABLE4[name, case]
+        mu = 1 - pct[0] / 100
+        ranked_arb = ac.create_arbiter("probabilistic", **{
+            "condition": "stall" if case != "always" else "always",
+            "cases": {c: {"mu": mu, "ranks": [2, 1, 1]} for c in (("stalled", "free") if case != "always" else ("always",))}})
+        weights_arb = ac.create_arbiter("probabilistic", **{
+            "condition": "stall" if case != "always" else "always",
+            "cases": {c: {"weights": [1 - mu, mu / 2, mu / 4, mu / 4]}
+                      for c in (("stalled", "free") if case != "always" else ("always",))}})
+        pres = STALLED if case == "stalled" else FREE
+        net_a, net_b = make_network(3), make_network(3)
+        ra, rb = np.random.default_rng(5), np.random.default_rng(5)
+        ranked_arb.reset(net_a, ra)
+        weights_arb.reset(net_b, rb)
+        got = [ranked_arb.select(net_a, pres, ra).chosen for _ in range(2000)]
+        want = [weights_arb.select(net_b, pres, rb).chosen for _ in range(2000)]
+        assert got == want, (name, case)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.1, 0.33, 0.9, 1.0])
+def test_ranks_form_frequencies(mu):
+    arb = ac.create_arbiter("probabilistic", condition="always", cases={"always": {"mu": mu, "ranks": [2, 1, 1]}})
+    net = make_network(seed=4)
+    counts, _ = _rank_counts(arb, net, [FREE], DRAWS, seed=int(mu * 1000) + 7)
+    expected = np.array([1 - mu, mu / 2, mu / 4, mu / 4]) * DRAWS
+    assert counts[4:].sum() == 0 and counts.sum() == DRAWS
+    keep = expected > 0
+    assert np.all(counts[:4][~keep] == 0)
+    if keep.sum() > 1:
+        assert chisquare(counts[:4][keep], expected[keep]).pvalue > P_MIN
+    assert arb.config["cases"]["always"] == {"mu": mu, "ranks": [2.0, 1.0, 1.0]}
+    assert arb.min_antibodies == (1 if mu == 0 else 4)
+
+
+@pytest.mark.parametrize("spec,words", [
+    ({"mu": 0.2, "ranks": []}, ["cases.always.ranks", "non-empty list"]),
+    ({"mu": 0.2, "ranks": [0, 0]}, ["cases.always.ranks", "weight > 0"]),
+    ({"mu": 0.2, "ranks": [2, -1]}, ["cases.always.ranks[1]", ">= 0"]),
+    ({"mu": 1.2, "ranks": [1]}, ["cases.always.mu", "<= 1"]),
+    ({"mu": 0.2, "ranks": [1], "alternative": "uniform"}, ["cases.always", "'ranks' goes with 'mu' alone"]),
+    ({"ranks": [1]}, ["cases.always", "'ranks' goes with 'mu' alone"]),
+])
+def test_ranks_form_bad_input(spec, words):
+    with pytest.raises(ArbiterInputError) as err:
+        ac.create_arbiter("probabilistic", condition="always", cases={"always": spec})
+    for word in words:
+        assert word in str(err.value), str(err.value)

@@ -11,6 +11,8 @@ Parameter schema (plain data, so YAML experiment configs pass it through)::
       <case>: {weights: [alpha, 2nd, 3rd, ...]}   probabilities of the ranks by S1
       <case>: {mu: 0.2, alternative: uniform}     reject alpha with probability mu and
       <case>: {mu: 0.2, alternative: roulette}    draw another antibody (R1 / R2)
+      <case>: {mu: 0.5, ranks: [2, 1, 1]}         reject alpha with probability mu and draw
+                                                  the 2nd, 3rd, ... best in these proportions
     stall_antigens: [5, 6]                        condition "stall" only
     first_case: success                           condition "rl_outcome" only
 
@@ -87,38 +89,18 @@ def _compile_case(path: str, spec: Any) -> tuple[tuple, dict, int]:
             f"{{mu: <probability>, alternative: uniform|roulette}}, got {spec!r}")
     keys = set(spec)
     for key in keys:
-        if key not in ("weights", "mu", "alternative"):
+        if key not in ("weights", "mu", "alternative", "ranks"):
             raise ArbiterInputError(
-                f"{path}: unknown key {key!r}; expected 'weights', or 'mu' and 'alternative'")
+                f"{path}: unknown key {key!r}; expected 'weights', or 'mu' with 'alternative' or 'ranks'")
+    if "ranks" in keys:
+        return _compile_ranks(path, spec)
     if "weights" in keys:
         if keys != {"weights"}:
             extra = ", ".join(repr(k) for k in sorted(keys - {"weights"}))
             raise ArbiterInputError(
                 f"{path}: 'weights' cannot be combined with {extra}; expected either "
                 f"'weights' alone or 'mu' and 'alternative'")
-        wpath = f"{path}.weights"
-        raw = spec["weights"]
-        if not _is_list(raw) or len(raw) == 0:
-            raise ArbiterInputError(
-                f"{wpath}: expected a non-empty list of probabilities [alpha, 2nd, 3rd, ...], got {raw!r}")
-        weights = [_number(f"{wpath}[{k}]", w) for k, w in enumerate(raw)]
-        for k, w in enumerate(weights):
-            if w < 0:
-                raise ArbiterInputError(
-                    f"{wpath}[{k}]: expected a probability >= 0 for the {_ordinal(k)} best, got {raw[k]!r}")
-        total = math.fsum(weights)
-        if abs(total - 1.0) > WEIGHT_TOLERANCE:
-            raise ArbiterInputError(
-                f"{wpath}: expected probabilities summing to 1 (within {WEIGHT_TOLERANCE:g}), "
-                f"got {total!r}")
-        while weights[-1] == 0.0:   # a trailing rank that is never drawn needs no antibody
-            weights.pop()
-        cum, acc = [], 0.0
-        for w in weights:
-            acc += w
-            cum.append(acc)
-        cum[-1] = 1.0                 # u < 1 always lands in a rank with positive weight
-        return (_RANKED, tuple(cum), 0.0), {"weights": [float(w) for w in raw]}, len(weights)
+        return _compile_weights(f"{path}.weights", spec["weights"])
     missing = [k for k in ("mu", "alternative") if k not in keys]
     if missing:
         raise ArbiterInputError(
@@ -133,12 +115,60 @@ def _compile_case(path: str, spec: Any) -> tuple[tuple, dict, int]:
     return (mode, (), mu), {"mu": mu, "alternative": alt}, (2 if mu > 0 else 1)
 
 
+def _compile_weights(wpath: str, raw: Any) -> tuple[tuple, dict, int]:
+    """A ``{weights: [alpha, 2nd, ...]}`` case: probabilities of the ranks by S1."""
+    if not _is_list(raw) or len(raw) == 0:
+        raise ArbiterInputError(
+            f"{wpath}: expected a non-empty list of probabilities [alpha, 2nd, 3rd, ...], got {raw!r}")
+    weights = [_number(f"{wpath}[{k}]", w) for k, w in enumerate(raw)]
+    for k, w in enumerate(weights):
+        if w < 0:
+            raise ArbiterInputError(
+                f"{wpath}[{k}]: expected a probability >= 0 for the {_ordinal(k)} best, got {raw[k]!r}")
+    total = math.fsum(weights)
+    if abs(total - 1.0) > WEIGHT_TOLERANCE:
+        raise ArbiterInputError(
+            f"{wpath}: expected probabilities summing to 1 (within {WEIGHT_TOLERANCE:g}), "
+            f"got {total!r}")
+    while weights[-1] == 0.0:   # a trailing rank that is never drawn needs no antibody
+        weights.pop()
+    cum, acc = [], 0.0
+    for w in weights:
+        acc += w
+        cum.append(acc)
+    cum[-1] = 1.0                 # u < 1 always lands in a rank with positive weight
+    return (_RANKED, tuple(cum), 0.0), {"weights": [float(w) for w in raw]}, len(weights)
+
+
+def _compile_ranks(path: str, spec: Mapping[str, Any]) -> tuple[tuple, dict, int]:
+    """A ``{mu: p, ranks: [r2, r3, ...]}`` case: alpha with probability 1 - mu, else the
+    2nd, 3rd, ... best in proportion to ``ranks`` (Table 4's R5-R9 use [2, 1, 1])."""
+    keys = set(spec)
+    if keys != {"mu", "ranks"}:
+        extra = ", ".join(repr(k) for k in sorted(keys - {"mu", "ranks"})) or "nothing"
+        raise ArbiterInputError(
+            f"{path}: 'ranks' goes with 'mu' alone (got {extra} besides); expected "
+            f"{{mu: <probability>, ranks: [2nd, 3rd, ...]}}")
+    mu = _number(f"{path}.mu", spec["mu"], 0.0, 1.0)
+    rpath, raw = f"{path}.ranks", spec["ranks"]
+    if not _is_list(raw) or len(raw) == 0:
+        raise ArbiterInputError(
+            f"{rpath}: expected a non-empty list of relative weights [2nd, 3rd, ...], got {raw!r}")
+    rel = [_number(f"{rpath}[{k}]", r, 0.0) for k, r in enumerate(raw)]
+    share = math.fsum(rel)
+    if share <= 0:
+        raise ArbiterInputError(f"{rpath}: expected at least one weight > 0, got {raw!r}")
+    hot, _, need = _compile_weights(rpath, [1.0 - mu] + [mu * r / share for r in rel])
+    return hot, {"mu": mu, "ranks": rel}, need
+
+
 class ProbabilisticArbiter(Arbiter):
     """Configurable probabilistic arbitration: alpha by S1 (Eq. 6), or an alternative by condition.
 
     ``condition`` is ``"always"``, ``"rl_outcome"`` or ``"stall"``; ``cases`` maps each
     case of the condition to ``{"weights": [alpha, 2nd, ...]}`` or
-    ``{"mu": p, "alternative": "uniform" | "roulette"}``; ``stall_antigens``
+    ``{"mu": p, "alternative": "uniform" | "roulette"}`` or ``{"mu": p, "ranks": [2nd, ...]}``;
+    ``stall_antigens``
     (stall only, default [5, 6]); ``first_case`` (rl_outcome only, default
     ``"success"``): the case of the first iteration. Default: R1.
     """
@@ -180,7 +210,7 @@ class ProbabilisticArbiter(Arbiter):
             compiled.append(hot + (record,))
             canon[key] = conf
             if need > min_n:
-                min_n, min_n_path = need, path + (".weights" if "weights" in conf else ".mu")
+                min_n, min_n_path = need, path + next(f".{k}" for k in ("weights", "ranks", "mu") if k in conf)
         config: dict[str, Any] = {"condition": condition, "cases": canon}
 
         stall: frozenset[int] = frozenset()
