@@ -254,6 +254,15 @@ def _number(src: _Source, value: Any, path: Path_, *, positive: bool = False,
     return float(value)
 
 
+def _p_max(src: _Source, value: Any, path: Path_) -> float:
+    """The upper clamp of Eq. 14: a number in (0, 1], or ``.inf`` for Eq. 14 as printed (no clamp)."""
+    if isinstance(value, float) and value == math.inf:
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 1:
+        src.fail(path, f"expected a number in (0, 1] or .inf, got {_kind(value)} {value!r}")
+    return float(value)
+
+
 def _string(src: _Source, value: Any, path: Path_) -> str:
     if not isinstance(value, str) or not value:
         src.fail(path, f"expected a non-empty string, got {_kind(value)} {value!r}")
@@ -395,7 +404,7 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
     delta = None
     if top.get("delta") is not None:
         delta = _number(src, top["delta"], ("delta",), positive=True)
-    p_max = _number(src, top.get("p_max", 1.0), ("p_max",), positive=True, maximum=1.0)
+    p_max = _p_max(src, top.get("p_max", 1.0), ("p_max",))
 
     plugins_raw = top.get("plugins") or []
     if not isinstance(plugins_raw, list):

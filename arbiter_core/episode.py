@@ -57,7 +57,8 @@ class EpisodeResult:
     ``T`` is the task time (the time the last door was crossed, or the time
     limit), ``stalls`` is sigma (the number of stall episodes), ``mu_count`` the
     number of iterations with chosen != alpha. The trace holds one
-    :class:`IterationRecord` per iteration when recorded.
+    :class:`IterationRecord` per iteration when recorded. ``arbiter_statistics``
+    holds the arbiter's own per-episode figures (:meth:`Arbiter.statistics`).
     """
 
     world: str
@@ -75,6 +76,7 @@ class EpisodeResult:
     antibody_usage: list[int]
     final_paratope: np.ndarray
     trace: list[IterationRecord] = field(default_factory=list)
+    arbiter_statistics: dict[str, float | None] = field(default_factory=dict)
 
     @property
     def mu_rate(self) -> float:
@@ -295,11 +297,31 @@ class Episode:
             T=float(sim.time), stalls=self.stalls, completed=bool(sim.completed), iterations=self.iterations,
             mu_count=self.mu, stall_iterations=self.stall_iters, stall_differences=self.stall_diffs,
             collisions=self.collisions, doors_crossed=int(sim.doors_crossed), antibody_usage=list(self.usage),
-            final_paratope=paratope, trace=self.trace)
+            final_paratope=paratope, trace=self.trace, arbiter_statistics=self._arbiter_statistics())
         if self._registry is not None and not self._ended:
             self._ended = True
             self._registry.notify("arbiter_episode_end", episode=self.info, result=result)
         return result
+
+    def _arbiter_statistics(self) -> dict[str, float | None]:
+        """The arbiter's :meth:`~Arbiter.statistics`, checked: names -> finite floats or None."""
+        if self.arbiter is None:
+            return {}
+        raw = self.arbiter.statistics()
+        where = f"arbiter {self.arbiter_name!r}: statistics()"
+        if not isinstance(raw, Mapping):
+            raise ArbiterInputError(f"{where}: expected a mapping of name -> number, got {type(raw).__name__}")
+        out: dict[str, float | None] = {}
+        for key, value in raw.items():
+            if not isinstance(key, str) or not key.isidentifier():
+                raise ArbiterInputError(f"{where}: expected names as keys, got {key!r}")
+            if value is not None:
+                ok = not isinstance(value, bool) and isinstance(value, (int, float, np.number))
+                if not ok or not math.isfinite(value):
+                    raise ArbiterInputError(f"{where}: {key}: expected a finite number or None, got {value!r}")
+                value = float(value)
+            out[key] = value
+        return out
 
 
 def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, **options: Any) -> EpisodeResult:

@@ -21,6 +21,7 @@ import numpy as np
 
 from .config import (BUILTIN_PARATOPES, BestOf, ConfigError, Experiment, StageSpec,
                      experiment_registry, load_builtin_paratope, load_experiment, parse_experiment)
+from .errors import ArbiterInputError
 from .registry import Registry
 from .runs import RUNS_FILE, TRACE_DIR, RunWriter, compact_trace, prepare_output, read_runs, trace_name
 
@@ -153,10 +154,25 @@ def execute_task(task: Mapping[str, Any], registry: Registry | None = None) -> d
         "trace": f"{TRACE_DIR}/{trace_name(task['run_id'])}" if task.get("trace", True) else None,
         "wall_time": round(time.perf_counter() - t0, 4),
     }
+    record.update(statistics_fields(record, res.arbiter_statistics))
     trace = None
     if task.get("trace", True):
         trace = compact_trace(res, uses_c)
     return {"record": record, "trace": trace}
+
+
+#: Arbiter statistics every run record carries, null when the run's arbiter reports none.
+RECORD_STATISTICS = ("concentration_memory",)
+
+
+def statistics_fields(record: Mapping[str, Any], statistics: Mapping[str, float | None]) -> dict[str, Any]:
+    """The record fields of an arbiter's :meth:`~arbiter_core.Arbiter.statistics`: each name
+    of :data:`RECORD_STATISTICS` (None unless reported) plus every name the arbiter reports."""
+    clash = sorted(set(statistics) & set(record))
+    if clash:
+        raise ArbiterInputError(
+            f"arbiter {record.get('arbiter')!r}: statistics() name {clash[0]!r} clashes with a run record field")
+    return {**dict.fromkeys(RECORD_STATISTICS), **statistics}
 
 
 # -- running ----------------------------------------------------------------------------------

@@ -43,7 +43,12 @@ def ranked(scores: np.ndarray) -> np.ndarray:
 
 
 class IdiotypicStep(NamedTuple):
-    """Every intermediate of one idiotypic step, for inspection and tests."""
+    """Every intermediate of one idiotypic step, for inspection and tests.
+
+    ``memory`` is the share of the new concentrations carried over from C(t): the
+    sum over i of min((1 - h k2) C_i(t), C_i(t+1)) over the sum of C_i(t+1), with
+    C(t+1) the Eq. 11 values clamped at 0, before Eq. 13 (0 when all are 0).
+    """
 
     S1: np.ndarray
     alpha: int
@@ -53,17 +58,21 @@ class IdiotypicStep(NamedTuple):
     Sg: np.ndarray
     concentrations: np.ndarray
     beta: int
+    memory: float
 
 
 def idiotypic_step(network: ImmuneNetwork, presentation: Presentation,
-                   b: float, k1: float, k2: float) -> IdiotypicStep:
+                   b: float, k1: float, k2: float, *, h: float = 1.0,
+                   total: float | None = None) -> IdiotypicStep:
     """One step of the idiotypic network (Eqs. 6-13); does not modify ``network``.
 
-    Concentrations are kept scaled to sum to N; S2 and S3 use those from before
-    this step's update.
+    Eq. 11 is integrated with step ``h``: C(t+1) = C(t) + h (b Sg(t) - k2 C(t)).
+    After Eq. 13 the concentrations are scaled to sum to ``total`` (N when None;
+    1 is Eq. 13 literally). S2 and S3 use the concentrations from before this step.
     """
     P, I, C = network.paratope, network.idiotope, network.concentrations
     N = P.shape[0]
+    total = N if total is None else total
     S1 = _match(P, presentation)                         # Eq. 6 (with G of Eq. 3)
     alpha = _argmax(S1)                                  # Eq. 6: alpha, lowest index on ties
     H = S1 > 0                                           # competing antibodies: nonzero match ...
@@ -72,20 +81,22 @@ def idiotypic_step(network: ImmuneNetwork, presentation: Presentation,
     S2 = (I @ P[alpha]) * cc                             # Eq. 7: sum_m P[alpha, m] I[i, m] H_i C_i C_alpha
     S3 = ((1.0 - P) @ I[alpha]) * cc                     # Eq. 8: sum_p (1 - P[i, p]) I[alpha, p] H_i C_i C_alpha
     Sg = S1 - k1 * S2 + S3                               # Eq. 9
-    C_next = C + b * Sg - k2 * C                         # Eq. 11
+    C_next = C + (h * b) * Sg - (h * k2) * C             # Eq. 11 with step h: C + h (b Sg - k2 C)
     np.maximum(C_next, 0.0, out=C_next)                  # a concentration cannot be negative
-    total = C_next.sum()
-    if total > 0 and total != np.inf:
-        C_next /= total                                  # Eq. 13 ...
-        C_next *= N                                      # ... scaled so the total stays N
-    elif total == 0:
-        C_next = np.ones(N)                              # every antibody died out: start again
+    grown = C_next.sum()
+    if grown > 0 and grown != np.inf:
+        memory = float(np.minimum((1.0 - h * k2) * C, C_next).sum() / grown)  # carried share
+        C_next /= grown                                  # Eq. 13 ...
+        C_next *= total                                  # ... scaled so the sum is `total`
+    elif grown == 0:
+        memory = 0.0
+        C_next = np.full(N, total / N)                   # every antibody died out: start again
     else:
         raise ArbiterInputError(
             "idiotypic step: concentrations became NaN or inf; expected finite paratope, "
             "idiotope and concentrations (and b small enough not to overflow)")
     beta = _argmax(C_next)                               # Eq. 12: beta, lowest index on ties
-    return IdiotypicStep(S1, alpha, H, S2, S3, Sg, C_next, beta)
+    return IdiotypicStep(S1, alpha, H, S2, S3, Sg, C_next, beta, memory)
 
 
 def _match(P: np.ndarray, presentation: Presentation) -> np.ndarray:

@@ -113,6 +113,14 @@ class Arbiter(ABC):
         previous iteration (None on the first). May update ``network.concentrations``
         in place; must not change the paratope (that is the reinforcer's job)."""
 
+    def statistics(self) -> Mapping[str, float | None]:
+        """Called once when the episode ends. Return per-episode figures of the
+        arbiter's own (name -> finite float, or None where undefined); the episode
+        keeps them as ``EpisodeResult.arbiter_statistics`` and an experiment writes
+        them into the run's record. The idiotypic arbiter reports
+        ``concentration_memory``. Default: none."""
+        return {}
+
 
 @dataclass(frozen=True, slots=True)
 class IterationOutcome:

@@ -10,37 +10,66 @@ from arbiter_core.validation import check_number
 
 #: Largest accepted b: beyond it b * Sg can overflow a float (the paper's optimum is 40-160).
 MAX_B = 1e100
+#: Largest accepted total: S2 and S3 grow with its square, so beyond it they can overflow.
+MAX_TOTAL = 1e100
 
 
 class IdiotypicArbiter(Arbiter):
     """Idiotypic network arbitration (I_D): the antibody of highest concentration runs.
 
     Parameters: ``b`` the rate constant (default 80), ``k1`` the suppression weight
-    (0.65), ``k2`` the death rate (0.05), the values the paper uses.
+    (0.65), ``k2`` the death rate (0.05), the values the paper uses; ``step`` the
+    step h of Eq. 11, C(t+1) = C(t) + h (b Sg - k2 C), in (0, 1] (default 1, Eq. 11
+    as printed); ``total`` the sum the concentrations are scaled to after Eq. 13
+    (default None: N, the number of antibodies; 1 is Eq. 13 literally), and the sum
+    they start from, in equal shares (1.00 each by default).
+
+    :meth:`statistics` reports ``concentration_memory``: the mean over the
+    episode's steps of :attr:`~arbiter_core.immune.IdiotypicStep.memory`, the share
+    of the new concentrations carried over from the previous ones.
     """
 
     name = "idiotypic"
     uses_concentrations = True
 
-    def __init__(self, b: float = 80.0, k1: float = 0.65, k2: float = 0.05):
+    def __init__(self, b: float = 80.0, k1: float = 0.65, k2: float = 0.05, step: float = 1.0,
+                 total: float | None = None):
         self.b = check_number("b", b)
         self.k1 = check_number("k1", k1)
         self.k2 = check_number("k2", k2)
+        self.step = check_number("step", step)
+        self.total = None if total is None else check_number("total", total)
         if not 0 < self.b <= MAX_B:
             raise ArbiterInputError(f"b: expected a number in (0, {MAX_B:g}], got {b!r}")
         if self.k1 < 0:
             raise ArbiterInputError(f"k1: expected a number >= 0, got {k1!r}")
         if not 0 <= self.k2 < 1:
             raise ArbiterInputError(f"k2: expected a number in [0, 1), got {k2!r}")
+        if not 0 < self.step <= 1:
+            raise ArbiterInputError(f"step: expected a number in (0, 1], got {step!r}")
+        if self.total is not None and not 0 < self.total <= MAX_TOTAL:
+            raise ArbiterInputError(
+                f"total: expected a number in (0, {MAX_TOTAL:g}] or null (N), got {total!r}")
+        self._memory_sum = 0.0
+        self._steps = 0
 
     def reset(self, network: ImmuneNetwork, rng: np.random.Generator) -> None:
-        """All concentrations begin at 1.00 (Section 3)."""
-        network.concentrations = np.ones(network.n_antibodies)
+        """All concentrations begin equal, summing to ``total``: 1.00 each by default (Section 3)."""
+        N = network.n_antibodies
+        network.concentrations = np.ones(N) if self.total is None else np.full(N, self.total / N)
+        self._memory_sum = 0.0
+        self._steps = 0
 
     def select(self, network: ImmuneNetwork, presentation: Presentation,
                rng: np.random.Generator) -> Selection:
         """Eqs. 6-13: update the concentrations in place and choose beta."""
         check_presentation(network, presentation)
-        step = idiotypic_step(network, presentation, self.b, self.k1, self.k2)
+        step = idiotypic_step(network, presentation, self.b, self.k1, self.k2, h=self.step, total=self.total)
         network.concentrations = step.concentrations
+        self._memory_sum += step.memory
+        self._steps += 1
         return Selection(step.alpha, step.beta)
+
+    def statistics(self) -> dict[str, float | None]:
+        """``concentration_memory``: the mean carried share of this episode's steps (None before any)."""
+        return {"concentration_memory": self._memory_sum / self._steps if self._steps else None}

@@ -12,18 +12,46 @@ from .detector import (BLOCKED_BEHIND, CLOSE, MARKER, OBJECT_CENTRE, OBJECT_LEFT
                        STALLED)
 
 
+#: The success rules of antigens 0-2 (objects), the first being today's default.
+OBJECT_RULES = ("grew", "grew_not_reversing", "grew_by_margin", "cleared")
+#: The success rules of antigen 3 (open space), the first being today's default.
+OPEN_RULES = ("distance", "distance_no_object", "distance_zav")
+
+
 class PioneerReinforcer(Reinforcer):
     """Success or failure of an iteration's action, judged by its dominant antigen.
 
-    Success: 0-2 (object left/centre/right) Z_min grew; 3 (open space) the robot moved
-    forward at least ``forward_distance`` (0.25 m), i.e. travelled that far with an
-    antibody that does not drive backwards (``reverse_antibodies``, default Table 2's
-    0, 10, 14, 15); 4 (Z_av low) Z_av grew; 5, 6 (stalled, blocked behind) the robot is
+    Success: 0-2 (object left/centre/right) by ``object_rule``; 3 (open space) by
+    ``open_rule``; 4 (Z_av low) Z_av grew; 5, 6 (stalled, blocked behind) the robot is
     no longer stalled: it travelled at least ``stall_distance`` (0.01 m); 7 (marker) a
     door was crossed, or the same marker is still in view and its apparent size grew
     or its bearing moved toward the centre.
 
-    "Grew" means by more than ``min_growth`` (m or px, default 0: strictly larger).
+    ``object_rule`` (the paper defers its RL scheme to its ref. [3], so each is a reading):
+
+    - ``grew`` (default): Z_min grew. Moving away from the object is what avoiding it means.
+    - ``grew_not_reversing``: Z_min grew and the antibody does not drive backwards
+      (``reverse_antibodies``). Backing off grows Z_min almost always, so ``grew``
+      rewards reversing for every object and the robot learns to retreat rather than
+      steer past.
+    - ``grew_by_margin``: Z_min grew by more than ``margin`` (0.05 m, five times the
+      laser's noise sigma). Under ``grew`` a robot standing still succeeds half the
+      time on noise alone; a margin asks for a real move away.
+    - ``cleared``: Z_min >= ``object_distance`` (0.55 m, Table 1's object threshold)
+      afterwards: the object no longer presents. Only an action that ends the
+      situation counts, however far it started from.
+
+    ``open_rule``: all rules first ask that the robot moved forward at least
+    ``forward_distance`` (0.25 m) with an antibody that does not drive backwards.
+
+    - ``distance`` (default): that alone. Open space is for making progress.
+    - ``distance_no_object``: also no object afterwards (Z_min >= ``object_distance``):
+      a fast move that ends in front of a wall is not good use of open space.
+    - ``distance_zav``: also Z_av did not shrink: the robot kept to the open space
+      instead of heading into a narrowing.
+
+    "Grew" means by more than ``min_growth`` (m or px, default 0: strictly larger),
+    for Z_min (except under ``grew_by_margin``), Z_av and the marker's area.
     tau = ``success`` (+0.1) on success, ``failure`` (-0.1) on failure; a collision
     during the iteration multiplies the failure score by ``collision_factor`` (2), and
     with ``collision_fails`` (default True) a collision makes the iteration a failure
@@ -36,6 +64,8 @@ class PioneerReinforcer(Reinforcer):
                  collision_fails: bool = True, forward_distance: float = 0.25,
                  stall_distance: float = 0.01, min_growth: float = 0.0,
                  reverse_antibodies: Iterable[int] = REVERSE_ANTIBODIES,
+                 object_rule: str = "grew", open_rule: str = "distance", margin: float = 0.05,
+                 object_distance: float = 0.55,
                  laser: str = "laser", odometry: str = "odometry", camera: str = "camera"):
         self.success = check_number("success", success)
         self.failure = check_number("failure", failure)
@@ -44,6 +74,10 @@ class PioneerReinforcer(Reinforcer):
         self.forward_distance = check_number("forward_distance", forward_distance, low=0.0)
         self.stall_distance = check_number("stall_distance", stall_distance, low=0.0)
         self.min_growth = check_number("min_growth", min_growth, low=0.0)
+        self.margin = check_number("margin", margin, low=0.0)
+        self.object_distance = check_number("object_distance", object_distance, low=0.0)
+        self.object_rule = _choice("object_rule", object_rule, OBJECT_RULES)
+        self.open_rule = _choice("open_rule", open_rule, OPEN_RULES)
         try:
             self.reverse_antibodies = frozenset(int(i) for i in reverse_antibodies)
         except (TypeError, ValueError):
@@ -66,10 +100,9 @@ class PioneerReinforcer(Reinforcer):
         d = presentation.dominant
         g = self.min_growth
         if d in (OBJECT_LEFT, OBJECT_CENTRE, OBJECT_RIGHT):
-            return self._get(after, self.laser).z_min > self._get(before, self.laser).z_min + g
+            return self._object_succeeded(before, after, outcome)
         if d == OPEN:
-            return (outcome.chosen not in self.reverse_antibodies
-                    and self._distance(before, after, outcome) >= self.forward_distance)
+            return self._open_succeeded(before, after, outcome)
         if d == CLOSE:
             return self._get(after, self.laser).z_av > self._get(before, self.laser).z_av + g
         if d in (STALLED, BLOCKED_BEHIND):
@@ -84,6 +117,32 @@ class PioneerReinforcer(Reinforcer):
             return now is not None and (now.area > was.area + g or abs(now.bearing) < abs(was.bearing))
         raise ArbiterInputError(f"presentation: dominant antigen {d} out of range, expected 0..7")
 
+    def _object_succeeded(self, before: Readings, after: Readings, outcome: IterationOutcome) -> bool:
+        """Antigens 0-2 by ``object_rule`` (see the class docstring)."""
+        rule = self.object_rule
+        z_after = self._get(after, self.laser).z_min
+        if rule == "cleared":
+            return z_after >= self.object_distance
+        z_before = self._get(before, self.laser).z_min
+        if rule == "grew_by_margin":
+            return z_after > z_before + self.margin
+        grew = z_after > z_before + self.min_growth
+        if rule == "grew_not_reversing":
+            return grew and outcome.chosen not in self.reverse_antibodies
+        return grew
+
+    def _open_succeeded(self, before: Readings, after: Readings, outcome: IterationOutcome) -> bool:
+        """Antigen 3 by ``open_rule`` (see the class docstring)."""
+        if (outcome.chosen in self.reverse_antibodies
+                or self._distance(before, after, outcome) < self.forward_distance):
+            return False
+        rule = self.open_rule
+        if rule == "distance_no_object":
+            return self._get(after, self.laser).z_min >= self.object_distance
+        if rule == "distance_zav":
+            return self._get(after, self.laser).z_av >= self._get(before, self.laser).z_av
+        return True
+
     def score(self, before: Readings, after: Readings, presentation: Presentation,
               outcome: IterationOutcome) -> float:
         if outcome.collided and self.collision_fails:
@@ -91,3 +150,10 @@ class PioneerReinforcer(Reinforcer):
         if self.succeeded(before, after, presentation, outcome):
             return self.success
         return self.failure * (self.collision_factor if outcome.collided else 1.0)
+
+
+def _choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    """``value`` if it is one of ``choices``, else a one-line error listing them."""
+    if not isinstance(value, str) or value not in choices:
+        raise ArbiterInputError(f"{name}: expected one of {', '.join(choices)}, got {value!r}")
+    return value
