@@ -304,24 +304,26 @@ class Episode:
         return result
 
     def _arbiter_statistics(self) -> dict[str, float | None]:
-        """The arbiter's :meth:`~Arbiter.statistics`, checked: names -> finite floats or None."""
-        if self.arbiter is None:
-            return {}
-        raw = self.arbiter.statistics()
-        where = f"arbiter {self.arbiter_name!r}: statistics()"
-        if not isinstance(raw, Mapping):
-            raise ArbiterInputError(f"{where}: expected a mapping of name -> number, got {type(raw).__name__}")
-        out: dict[str, float | None] = {}
-        for key, value in raw.items():
-            if not isinstance(key, str) or not key.isidentifier():
-                raise ArbiterInputError(f"{where}: expected names as keys, got {key!r}")
-            if value is not None:
-                ok = not isinstance(value, bool) and isinstance(value, (int, float, np.number))
-                if not ok or not math.isfinite(value):
-                    raise ArbiterInputError(f"{where}: {key}: expected a finite number or None, got {value!r}")
-                value = float(value)
-            out[key] = value
-        return out
+        return {} if self.arbiter is None else check_statistics(self.arbiter_name, self.arbiter.statistics())
+
+
+def check_statistics(arbiter: str, statistics: Any) -> dict[str, float | None]:
+    """An arbiter's :meth:`~Arbiter.statistics` as a dict of names -> finite floats or None,
+    or an :class:`ArbiterInputError` naming the arbiter and the bad entry."""
+    where = f"arbiter {arbiter!r}: statistics()"
+    if not isinstance(statistics, Mapping):
+        raise ArbiterInputError(f"{where}: expected a mapping of name -> number, got {type(statistics).__name__}")
+    out: dict[str, float | None] = {}
+    for key, value in statistics.items():
+        if not isinstance(key, str) or not key.isidentifier():
+            raise ArbiterInputError(f"{where}: expected names as keys, got {key!r}")
+        if value is not None:
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
+                    or not math.isfinite(value):
+                raise ArbiterInputError(f"{where}: {key}: expected a finite number or None, got {value!r}")
+            value = float(value)
+        out[key] = value
+    return out
 
 
 def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, **options: Any) -> EpisodeResult:

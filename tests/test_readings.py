@@ -9,17 +9,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import Phase, given, settings
 from hypothesis import strategies as st
 
 import arbiter_core as ac
-from arbiter_core.config import ConfigError
-from arbiter_core.experiment import RUNS_FILE, load_experiment, read_runs, run_experiment
+from arbiter_core.config import ConfigError, load_builtin_paratope
+from arbiter_core.experiment import RUNS_FILE, load_experiment, read_runs, run_experiment, statistics_fields
 from arbiter_core.immune import idiotypic_step
 from arbiter_core.testing import check_arbiter, networks, presentations, scenarios
 from arbiter_idiotypic import IdiotypicArbiter
 
 FAST = settings(max_examples=80, deadline=None)
+NO_SHRINK = settings(phases=[Phase.explicit, Phase.generate])
 
 
 def net_of(P, I, C):
@@ -280,3 +281,56 @@ def test_p_max_is_a_number_up_to_one_or_inf(tmp_path: Path, value, problem):
     cfg.write_text(CONFIG.replace("p_max: .inf", f"p_max: {value}"), encoding="utf-8")
     with pytest.raises(ConfigError, match=rf"bad.yaml:3:\d+: p_max: expected a number in \(0, 1\] or \.inf, {problem}"):
         load_experiment(cfg)
+
+
+# -- the statistics() hook ----------------------------------------------------------------------------
+
+D1 = load_builtin_paratope("D1")
+
+
+class Counting(ac.Arbiter):
+    """Always alpha; reports how many selections it made (and whatever ``extra`` says)."""
+
+    name = "counting"
+
+    def __init__(self, extra=None):
+        self.extra, self.n = extra or {}, 0
+
+    def reset(self, network, rng):
+        self.n = 0
+
+    def select(self, network, presentation, rng):
+        self.n += 1
+        a = int(np.argmax(ac.strength_of_match(network.paratope, presentation)))
+        return ac.Selection(a, a)
+
+    def statistics(self):
+        return {"selections": self.n, **self.extra}
+
+
+def test_an_arbiters_statistics_reach_the_episode_result():
+    res = ac.run_episode("M1", Counting(), D1, 3, time_limit=2.0)
+    assert res.arbiter_statistics == {"selections": float(res.iterations)} and res.iterations == 4
+    assert isinstance(res.arbiter_statistics["selections"], float)
+    idio = ac.run_episode("M1", "idiotypic", D1, 3, time_limit=2.0)
+    assert 0.0 < idio.arbiter_statistics["concentration_memory"] < 1.0
+    assert ac.run_episode("M1", "R1", D1, 3, time_limit=1.0).arbiter_statistics == {}
+
+
+@pytest.mark.parametrize("extra, problem", [({"bad": math.nan}, "bad: expected a finite number or None"),
+                                            ({"flag": True}, "flag: expected a finite number or None"),
+                                            ({"two words": 1.0}, "expected names as keys")])
+def test_bad_statistics_are_named(extra, problem):
+    with pytest.raises(ac.ArbiterInputError, match=f"^arbiter 'counting': statistics\\(\\): .*{problem}"):
+        ac.run_episode("M1", Counting(extra), D1, 3, time_limit=0.5)
+    with pytest.raises(AssertionError, match=problem):
+        check_arbiter(Counting(extra), max_examples=5, settings=NO_SHRINK)
+
+
+def test_statistics_become_record_fields():
+    record = {"run_id": "x", "arbiter": "counting", "T": 1.0}
+    assert statistics_fields(record, {}) == {"concentration_memory": None}
+    assert statistics_fields(record, {"selections": 4.0}) == {"concentration_memory": None, "selections": 4.0}
+    assert statistics_fields(record, {"concentration_memory": 0.25}) == {"concentration_memory": 0.25}
+    with pytest.raises(ac.ArbiterInputError, match="arbiter 'counting': statistics\\(\\) name 'T' clashes"):
+        statistics_fields(record, {"T": 2.0})

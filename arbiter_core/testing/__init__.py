@@ -26,7 +26,8 @@ looked up the same way.
     Python ints in ``0..N-1``; ``alpha`` is an argmax of S1
     (:func:`arbiter_core.immune.strength_of_match`); ``select`` leaves the paratope
     and the idiotope as they were; the concentrations stay a finite, non-negative
-    vector of length N; after :meth:`Arbiter.reset` with a generator of the same
+    vector of length N; :meth:`Arbiter.statistics` at the end returns names mapped to
+    finite numbers or None; after :meth:`Arbiter.reset` with a generator of the same
     seed, the same inputs give the same choices (so ``reset`` must forget all
     per-episode state). ``n``/``l`` pin the network size (default: drawn, N in
     1..16, L in 1..8). An arbiter may refuse a network it cannot work with (say,

@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from ..episode import check_statistics
 from ..errors import ArbiterInputError
 from ..immune import reinforce, strength_of_match
 from ..interfaces import Arbiter
@@ -67,6 +68,11 @@ def _run_arbiter(arb: Arbiter, label: str, network: ImmuneNetwork,
         _check_concentrations(label, network, f"after select at {where}")
         out.append((sel.alpha, sel.chosen, tuple(network.concentrations.tolist())))
         reinforce(network, sel, pres.dominant, tau)
+    stats = _call(label, "statistics()", arb.statistics)
+    try:
+        check_statistics(arb.name, stats)
+    except ArbiterInputError as exc:
+        raise AssertionError(str(exc)) from None
     return out
 
 
