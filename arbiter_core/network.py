@@ -52,8 +52,9 @@ def _check_values(name: str, arr: np.ndarray, low: float | None, high: float | N
 class ImmuneNetwork:
     """The state an arbiter works on: paratope P, idiotope I and concentrations C.
 
-    Concentrations are stored scaled to sum to N, all starting at 1.00 as in the
-    paper (Section 3); :attr:`normalized_concentrations` gives Eq. 13's values.
+    The idiotypic arbiter stores concentrations scaled to sum to N, all starting at
+    1.00 as in the paper (Section 3), unless its ``total`` says otherwise;
+    :attr:`normalized_concentrations` gives Eq. 13's values.
     ``last_tau`` is the RL score of the most recent :func:`~arbiter_core.reinforce`
     call (``None`` before the first), which is how the RL outcome of the previous
     iteration reaches any arbiter (R6 uses it).
