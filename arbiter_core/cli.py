@@ -6,7 +6,7 @@
     arbiter run CONFIG [--out DIR] [--executor local|dask] [--scheduler ADDRESS]
                        [--workers N] [--force]
     arbiter report DIR                      rebuild tables, summary and plots from DIR/runs.jsonl
-    arbiter bench [--peer]                  run the benchmarks in benchmarks/
+    arbiter bench [--peer] [--dir DIR]      run the benchmarks in benchmarks/ (JSON lines)
 
 Exit codes: 0 success, 2 bad input (a bad config, name, value or file), 1 anything
 else; errors are one line on stderr (``ARBITER_DEBUG=1`` shows the traceback).
@@ -79,8 +79,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-plots", action="store_true")
     s.set_defaults(func=cmd_report)
 
-    s = sub.add_parser("bench", help="run the benchmarks in benchmarks/ and print their JSON")
-    s.add_argument("--peer", action="store_true", help="also run the peer benchmark (../shared/bench)")
+    s = sub.add_parser("bench", help="run the benchmarks in benchmarks/ and print their results as JSON lines")
+    s.add_argument("--peer", action="store_true",
+                   help="also run the peer benchmark (../shared/bench; needs 'pip install ir-sim')")
+    s.add_argument("--dir", default=None, metavar="DIR",
+                   help="run the *.py benchmarks in DIR (default: ./benchmarks, else the project's)")
     s.set_defaults(func=cmd_bench)
     return p
 
@@ -170,30 +173,67 @@ def _bench_dir() -> Path | None:
     return None
 
 
+def _peer_script() -> Path:
+    """The peer benchmark; ``--peer`` checks for it and for IR-SIM before running anything."""
+    import importlib.util
+    if importlib.util.find_spec("irsim") is None:
+        raise ArbiterInputError("bench --peer needs IR-SIM, which is not installed: pip install ir-sim")
+    peer = Path(__file__).resolve().parents[2] / "shared" / "bench" / "irsim_peer.py"
+    if not peer.is_file():
+        raise ArbiterInputError(f"bench --peer: no peer benchmark at {peer}")
+    return peer
+
+
+def _json_records(name: str, text: str) -> list[dict[str, Any]]:
+    """Every JSON value a benchmark printed (one per line or pretty-printed), as one-line records."""
+    decoder = json.JSONDecoder()
+    records: list[dict[str, Any]] = []
+    pos = 0
+    while True:
+        while pos < len(text) and text[pos].isspace():
+            pos += 1
+        if pos == len(text):
+            return records
+        try:
+            value, pos = decoder.raw_decode(text, pos)
+        except json.JSONDecodeError:
+            bad = text[pos:].splitlines()[0][:200]
+            raise ValueError(f"printed something that is not JSON: {bad!r}") from None
+        record = value if isinstance(value, dict) else {"result": value}
+        records.append(record if "benchmark" in record else {"benchmark": name, **record})
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
+    """Run each benchmark script and print its results as JSON lines (one object per line)."""
+    peer = _peer_script() if args.peer else None
+    if args.dir is not None:
+        bdir: Path | None = Path(args.dir)
+        if not bdir.is_dir():
+            raise ArbiterInputError(f"bench --dir {args.dir}: not a directory")
+    else:
+        bdir = _bench_dir()
     scripts: list[Path] = []
-    bdir = _bench_dir()
     if bdir is not None:
         scripts = sorted(p for p in bdir.glob("*.py") if not p.name.startswith("_"))
-    if args.peer:
-        root = Path(__file__).resolve().parents[1]
-        peer = root.parent / "shared" / "bench" / "irsim_peer.py"
-        if peer.exists():
-            scripts.append(peer)
-        else:
-            print(f"{PROG}: note: no peer benchmark at {peer}", file=sys.stderr)
+    if peer is not None:
+        scripts.append(peer)
     if not scripts:
-        raise ArbiterInputError("no benchmarks found (expected benchmarks/*.py)")
+        raise ArbiterInputError(f"no benchmarks found (expected {bdir or 'benchmarks'}/*.py)")
     failed = 0
     for script in scripts:
         proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True)
-        out = proc.stdout.strip()
         if proc.returncode != 0:
             failed += 1
             last = (proc.stderr.strip().splitlines() or ["failed"])[-1]
-            print(json.dumps({"benchmark": script.name, "error": last}))
-        elif out:
-            print(out)
+            print(json.dumps({"benchmark": script.name, "error": last}), flush=True)
+            continue
+        try:
+            records = _json_records(script.name, proc.stdout)
+        except ValueError as exc:
+            failed += 1
+            records = [{"benchmark": script.name, "error": str(exc)}]
+        for record in records:
+            print(json.dumps(record), flush=True)
     return 1 if failed else 0
 
 

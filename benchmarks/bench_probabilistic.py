@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
         "python": platform.python_version(), "numpy": np.__version__,
         "arbiters": results,
     }
-    print(json.dumps(out, indent=2))
+    print(json.dumps(out))
     return 0 if out["ok"] else 1
 
 

@@ -41,7 +41,7 @@ def main() -> None:
             render_world(sim.world_map(), a.render / f"{name}-tours.png",
                          trajectories=[(f"seed {i}: {r.time:.0f} s", r.path) for i, r in enumerate(runs[:3])],
                          title=f"{name}: reference controller")
-    print(json.dumps(out, indent=1))
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

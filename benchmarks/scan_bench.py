@@ -64,7 +64,7 @@ def main() -> None:
     a = p.parse_args()
     out = {"python": platform.python_version(), "numpy": np.__version__,
            "results": [bench(w, a.poses, a.number, a.repeat, a.warmup) for w in a.worlds]}
-    print(json.dumps(out, indent=1))
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":
