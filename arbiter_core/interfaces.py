@@ -102,16 +102,21 @@ class Arbiter(ABC):
     name: ClassVar[str] = ""
     uses_concentrations: ClassVar[bool] = False
 
-    def reset(self, network: ImmuneNetwork, rng: np.random.Generator) -> None:
+    def reset(self, network: ImmuneNetwork, rng: np.random.Generator | None = None) -> None:
         """Called at the start of every episode; forget any per-episode state."""
 
     @abstractmethod
     def select(self, network: ImmuneNetwork, presentation: Presentation,
-               rng: np.random.Generator) -> Selection:
+               rng: np.random.Generator | None = None) -> Selection:
         """Called once per iteration. Return alpha (the best match, Eq. 6) and the
         antibody chosen to run. ``network.last_tau`` holds the RL score of the
         previous iteration (None on the first). May update ``network.concentrations``
-        in place; must not change the paratope (that is the reinforcer's job)."""
+        in place; must not change the paratope (that is the reinforcer's job).
+
+        ``rng`` is the run's generator (the episode loop always passes it). An arbiter
+        that draws from it raises :class:`~arbiter_core.errors.ArbiterInputError` when it is None; one that
+        draws nothing (the idiotypic arbiter) accepts None. There is no hidden
+        default generator: it would make a run's choices unrepeatable."""
 
 
 @dataclass(frozen=True, slots=True)

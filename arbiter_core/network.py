@@ -57,6 +57,9 @@ class ImmuneNetwork:
     ``last_tau`` is the RL score of the most recent :func:`~arbiter_core.reinforce`
     call (``None`` before the first), which is how the RL outcome of the previous
     iteration reaches any arbiter (R6 uses it).
+
+    Without ``idiotope`` a 16 x 8 paratope gets Table 3's idiotope (the Pioneer's
+    antibodies and antigens); any other shape needs one given explicitly.
     """
 
     __slots__ = ("paratope", "idiotope", "concentrations", "last_tau")
@@ -67,7 +70,11 @@ class ImmuneNetwork:
         if P.shape[0] < 1 or P.shape[1] < 1:
             raise ArbiterInputError(f"paratope: expected at least 1 x 1, got shape {P.shape}")
         if idiotope is None:
-            I = np.zeros_like(P)
+            if P.shape != TABLE3_IDIOTOPE.shape:
+                raise ArbiterInputError(
+                    f"idiotope: required for a {P.shape[0]} x {P.shape[1]} paratope (Table 3 is the "
+                    f"default only for 16 x 8); pass idiotope=numpy.zeros({P.shape}) for no suppression")
+            I = TABLE3_IDIOTOPE.copy()
         else:
             I = as_matrix("idiotope", idiotope)
             if I.shape != P.shape:

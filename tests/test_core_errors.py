@@ -160,14 +160,14 @@ def _select_quietly(net, b=80.0):
 @pytest.mark.parametrize("P_, C_", [([[1e-310], [0.0]], [0.0, 0.0]), ([[0.0], [0.0]], [1e-310, 0.0])],
                          ids=["subnormal-paratope", "subnormal-concentration"])
 def test_subnormal_total_gives_finite_concentrations(P_, C_):
-    net = ac.ImmuneNetwork(P_, concentrations=C_)
+    net = ac.ImmuneNetwork(P_, np.zeros((2, 1)), concentrations=C_)
     _select_quietly(net, b=1.0)
     assert np.all(np.isfinite(net.concentrations)), net.concentrations
     assert net.concentrations.sum() == pytest.approx(2.0)
 
 
 def test_huge_b_is_rejected_or_stays_finite():
-    net = ac.ImmuneNetwork([[1.0], [1.0]])
+    net = ac.ImmuneNetwork([[1.0], [1.0]], np.zeros((2, 1)))
     try:
         _select_quietly(net, b=1e308)
     except ArbiterInputError:

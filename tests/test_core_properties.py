@@ -97,7 +97,7 @@ def test_without_suppression_and_idiotope_the_step_has_no_network_terms(case, p)
 def reinforcements(draw):
     p_max = draw(st.one_of(st.just(1.0), st.floats(0.01, 1.0)))
     n, l = draw(st.integers(1, 16)), draw(st.integers(1, 8))
-    net = ac.ImmuneNetwork(draw(paratopes(n, l, p_max=p_max)), p_max=p_max)
+    net = ac.ImmuneNetwork(draw(paratopes(n, l, p_max=p_max)), np.zeros((n, l)), p_max=p_max)
     tau_values = st.one_of(st.sampled_from([0.1, -0.1, 1e300, -1e300, 0.0]),
                            st.floats(allow_nan=False, allow_infinity=False))
     script = draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, l - 1), tau_values),

@@ -391,7 +391,7 @@ def test_mu_zero_and_one(alternative):
 
 
 def test_two_antibodies():
-    net = ImmuneNetwork([[0.2, 0.5], [0.6, 0.1]])
+    net = ImmuneNetwork([[0.2, 0.5], [0.6, 0.1]], np.zeros((2, 2)))
     pres = Presentation({0}, 0)
     rng = np.random.default_rng(0)
     for cases in ({"always": {"mu": 1, "alternative": "uniform"}},
@@ -480,7 +480,7 @@ def test_unknown_parameter_names_it():
                                          ("R2", 1, "cases.always.mu")])
 def test_rank_beyond_n_minus_1(name, n, path):
     arb = ac.create_arbiter(name)
-    net = ImmuneNetwork(np.full((n, 8), 0.5))
+    net = ImmuneNetwork(np.full((n, 8), 0.5), np.zeros((n, 8)))
     rng = np.random.default_rng(0)
     with pytest.raises(ArbiterInputError) as err:
         arb.reset(net, rng)
@@ -492,7 +492,7 @@ def test_rank_beyond_n_minus_1(name, n, path):
 
 def test_presentation_out_of_range():
     arb = ac.create_arbiter("R5")
-    net = ImmuneNetwork(np.full((16, 4), 0.5))
+    net = ImmuneNetwork(np.full((16, 4), 0.5), np.zeros((16, 4)))
     with pytest.raises(ArbiterInputError, match="antigen index 7"):
         arb.select(net, FREE, np.random.default_rng(0))
 

@@ -33,13 +33,16 @@ class IdiotypicArbiter(Arbiter):
         if not 0 <= self.k2 < 1:
             raise ArbiterInputError(f"k2: expected a number in [0, 1), got {k2!r}")
 
-    def reset(self, network: ImmuneNetwork, rng: np.random.Generator) -> None:
+    def reset(self, network: ImmuneNetwork, rng: np.random.Generator | None = None) -> None:
         """All concentrations begin at 1.00 (Section 3)."""
         network.concentrations = np.ones(network.n_antibodies)
 
     def select(self, network: ImmuneNetwork, presentation: Presentation,
-               rng: np.random.Generator) -> Selection:
-        """Eqs. 6-13: update the concentrations in place and choose beta."""
+               rng: np.random.Generator | None = None) -> Selection:
+        """Eqs. 6-13: update the concentrations in place and choose beta.
+
+        The choice is deterministic, so ``rng`` is optional and never drawn from.
+        """
         check_presentation(network, presentation)
         step = idiotypic_step(network, presentation, self.b, self.k1, self.k2)
         network.concentrations = step.concentrations

@@ -247,7 +247,7 @@ class ProbabilisticArbiter(Arbiter):
         return f"{type(self).__name__}(name={self.name!r}, config={self._config!r})"
 
     # -- lifecycle --------------------------------------------------------------
-    def reset(self, network: ImmuneNetwork, rng: np.random.Generator) -> None:
+    def reset(self, network: ImmuneNetwork, rng: np.random.Generator | None = None) -> None:
         """Forget the previous dominant antigen; check the network has enough antibodies."""
         self._prev = None
         if network.paratope.shape[0] < self._min_n:
@@ -281,8 +281,12 @@ class ProbabilisticArbiter(Arbiter):
 
     # -- the hot path -----------------------------------------------------------
     def select(self, network: ImmuneNetwork, presentation: Presentation,
-               rng: np.random.Generator) -> Selection:
-        """Alpha by Eq. 6; then alpha or an alternative, with the current case's probabilities."""
+               rng: np.random.Generator | None = None) -> Selection:
+        """Alpha by Eq. 6; then alpha or an alternative, with the current case's probabilities.
+
+        ``rng`` is required: every choice is drawn from it (a missing one is an error,
+        not a fresh unseeded generator, so that the same seed always gives the same run).
+        """
         P = network.paratope
         N, L = P.shape
         if N < self._min_n:
@@ -291,6 +295,10 @@ class ProbabilisticArbiter(Arbiter):
         key = (presentation.presenting, L)
         if key not in self._valid:
             self._validate(network, presentation, key)
+        try:
+            u = rng.random()
+        except AttributeError:
+            raise ArbiterInputError(_no_generator(self.name, rng)) from None
         cond = self._condition
         if cond == _ALWAYS:
             case = self._cases[0]
@@ -303,7 +311,6 @@ class ProbabilisticArbiter(Arbiter):
             case = self._first if tau is None else self._cases[0 if tau > 0 else 1]
         mode, cum, mu, record = case
         S1 = strength_of_match(P, presentation)      # Eq. 6: 2 P[:, d] + 0.25 (other presenting)
-        u = rng.random()
         if mode == _RANKED:
             k = bisect_right(cum, u)
             if k == 0:
@@ -323,6 +330,11 @@ class ProbabilisticArbiter(Arbiter):
                 return Selection(a, int(c.searchsorted(rng.random() * total, side="right")), record)
         k = int(rng.random() * (N - 1))              # uniform over the N - 1 others
         return Selection(a, k + (k >= a), record)
+
+
+def _no_generator(name: str, rng: Any) -> str:
+    return (f"select: arbiter {name!r} draws its choices from rng: pass a numpy Generator, "
+            f"e.g. rng=numpy.random.default_rng(seed), got {type(rng).__name__}")
 
 
 # -- the presets of Table 4 ---------------------------------------------------------
