@@ -8,15 +8,17 @@ traces (``traces/*.npz``) and writes:
 * ``table5.md``/``table5.csv`` and ``table6.md``/``table6.csv``, and ``report.md``
   with both tables and the plots;
 * ``plots/``: ``world_<stage>.png`` (the world with a few trajectories per
-  system), ``F_boxplot.png`` (F per system, one panel per stage),
+  system, a grid of panels), ``F_boxplot.png`` (F per system, one panel per stage),
   ``antibody_usage.png`` (share of iterations each antibody ran, per system and
-  stage) and ``concentrations.png`` (the concentration timeline of one idiotypic run).
+  stage) and ``concentrations.png`` (one idiotypic run's concentrations as an
+  antibody x time heat map, over its selections).
 """
 from __future__ import annotations
 
 import csv
 import io
 import json
+import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -218,131 +220,212 @@ def make_plots(out: Path, meta: Mapping[str, Any], records: Sequence[Mapping[str
     order = list((config.get("systems") or {}).keys())
     labels = list(dict.fromkeys(order + [r["system"] for r in records]))
     colors = _colors(labels)
+    antibodies = list(meta.get("antibodies") or [])
+    stages = summary["stages"]
     images: list[str] = []
 
-    def key(r: Mapping[str, Any]) -> tuple:
-        return (str(r.get("paratope")), int(r.get("replicate", 0)), r["run_id"])
+    def save(fig: Any, name: str) -> None:
+        fig.savefig(out / name)
+        images.append(name)
 
     # 1. each stage's world with a few trajectories per system: one panel per system
     if n_traj > 0:
-        for st in summary["stages"]:
+        for st in stages:
             wm = _world_map(st["world"], (stage_cfg.get(st["stage"]) or {}).get("world_options") or {}, registry)
-            labs = list(st["systems"])
-            cols = min(len(labs), 5)
-            rows = -(-len(labs) // cols)
-            aspect = 0.75
-            if wm is not None:
-                xmin, ymin, xmax, ymax = wm.bounds
-                aspect = max(0.2, min(3.0, (ymax - ymin) / max(xmax - xmin, 1e-9)))
-            fig = _figure(3.6 * cols, 3.6 * cols * aspect * rows / cols + 0.9 + 0.35 * rows)
-            for k, label in enumerate(labs):
-                ax = fig.add_subplot(rows, cols, k + 1)
-                if wm is not None:
-                    draw_world(ax, wm)
-                rs = sorted((r for r in records if r["stage"] == st["stage"] and r["system"] == label),
-                            key=lambda r: (int(r.get("replicate", 0)), str(r.get("paratope")), r["run_id"]))
-                for j, r in enumerate(rs[:n_traj]):
-                    tr = _load_trace(out, r)
-                    if tr is None or not len(tr["x"]):
-                        continue
-                    ax.plot(tr["x"], tr["y"], lw=0.7, alpha=0.85, color=_TRAJ_COLORS[j % len(_TRAJ_COLORS)],
-                            label=f"{r['paratope']}#{r.get('replicate', 0)}{'' if r.get('completed') else ' (timeout)'}")
-                ax.set_title(f"{label}: F = {st['systems'][label]['F']:.0f}", fontsize=8)
-                ax.tick_params(labelsize=6)
-                ax.xaxis.label.set_size(7)
-                ax.yaxis.label.set_size(7)
-                if wm is None:
-                    ax.set_aspect("equal", adjustable="datalim")
-                if rs:
-                    ax.legend(fontsize=5, loc="upper left")
-            fig.suptitle(f"{st['world']} (stage {st['stage']}): {n_traj} trajectories per system", fontsize=10)
-            fig.tight_layout()
-            name = f"plots/world_{_safe(st['stage'])}.png"
-            fig.savefig(out / name)
-            images.append(name)
+            paths = {label: _stage_paths(out, records, st["stage"], label, n_traj) for label in st["systems"]}
+            save(trajectory_figure(st, wm, paths, n_traj), f"plots/world_{_safe(st['stage'])}.png")
 
     # 2. box plots of F per system, one panel per stage
-    stages = summary["stages"]
     if stages:
-        fig = _figure(max(4.0, 0.55 * max(len(s["systems"]) for s in stages) * len(stages) + 2), 4.2)
-        for i, st in enumerate(stages, 1):
-            ax = fig.add_subplot(1, len(stages), i)
-            labs = list(st["systems"])
-            data = [[run["F"] for run in st["runs"] if run["system"] == lab] for lab in labs]
-            bp = ax.boxplot(data, patch_artist=True)
-            ax.set_xticks(range(1, len(labs) + 1), labs, rotation=45, fontsize=8)
-            for patch, lab in zip(bp["boxes"], labs):
-                patch.set_facecolor(colors[lab])
-                patch.set_alpha(0.6)
-            ax.axhline(st["mean_F"], color="0.4", lw=0.8, ls="--")
-            ax.set_title(f"F in {st['world']} ({st['stage']})", fontsize=9)
-            if i == 1:
-                ax.set_ylabel("F = (T + φσ)/2  (lower is better)")
-        fig.tight_layout()
-        fig.savefig(out / "plots/F_boxplot.png")
-        images.append("plots/F_boxplot.png")
+        save(f_boxplot_figure(stages, colors), "plots/F_boxplot.png")
 
     # 3. antibody usage per system (share of iterations), one heat map per stage
-    antibodies = list(meta.get("antibodies") or [])
     usage_stages = [st for st in stages if all(s.get("antibody_usage") for s in st["systems"].values())]
     if usage_stages:
-        n_ab = len(next(iter(usage_stages[0]["systems"].values()))["antibody_usage"])
-        ab_labels = antibodies if len(antibodies) == n_ab else [str(i) for i in range(n_ab)]
-        fig = _figure(max(6.0, 0.45 * n_ab + 2), 1.2 + sum(0.3 * len(st["systems"]) + 0.8 for st in usage_stages))
-        heights = [len(st["systems"]) for st in usage_stages]
-        gs = fig.add_gridspec(len(usage_stages), 1, height_ratios=heights)
-        for i, st in enumerate(usage_stages):
-            ax = fig.add_subplot(gs[i])
-            labs = list(st["systems"])
-            M = np.array([st["systems"][lab]["antibody_usage"] for lab in labs], float)
-            M = M / np.maximum(M.sum(axis=1, keepdims=True), 1)
-            im = ax.imshow(100 * M, aspect="auto", cmap="viridis")
-            ax.set_yticks(range(len(labs)), labs, fontsize=8)
-            ax.set_xticks(range(n_ab), [f"{j} {a}" if a != str(j) else a for j, a in enumerate(ab_labels)],
-                          rotation=60, ha="right", fontsize=7)
-            ax.set_title(f"antibody usage (% of iterations) in {st['world']} ({st['stage']})", fontsize=9)
-            fig.colorbar(im, ax=ax, fraction=0.03, pad=0.01)
-        fig.tight_layout()
-        fig.savefig(out / "plots/antibody_usage.png")
-        images.append("plots/antibody_usage.png")
+        save(_usage_figure(usage_stages, antibodies), "plots/antibody_usage.png")
 
-    # 4. concentration timeline of one idiotypic run
+    # 4. concentrations of one idiotypic run (the first finished one of the earliest stage)
     stage_idx = {st["stage"]: i for i, st in enumerate(stages)}
     conc_runs = sorted((r for r in records if r.get("idiotypic_difference_stall") is not None
                         or r.get("idiotypic_difference_free") is not None),
-                       key=lambda r: (stage_idx.get(r["stage"], len(stage_idx)), not r.get("completed"), key(r)))
+                       key=lambda r: (stage_idx.get(r["stage"], len(stage_idx)), not r.get("completed"),
+                                      str(r.get("paratope")), int(r.get("replicate", 0)), r["run_id"]))
     for r in conc_runs:
         tr = _load_trace(out, r)
         if tr is None or "concentrations" not in tr or not len(tr["time"]):
             continue
-        C = tr["concentrations"].astype(float)
-        C = C / np.maximum(C.sum(axis=1, keepdims=True), 1e-12)
-        n_ab = C.shape[1]
-        ab_labels = antibodies if len(antibodies) == n_ab else [str(i) for i in range(n_ab)]
-        fig = _figure(9, 5.5)
-        ax = fig.add_subplot(2, 1, 1)
-        ccol = _colors(ab_labels)
-        for j in range(n_ab):
-            ax.plot(tr["time"], C[:, j], lw=0.8, color=ccol[ab_labels[j]], label=f"{j} {ab_labels[j]}"
-                    if ab_labels[j] != str(j) else str(j))
-        ax.set_ylabel("normalized concentration")
-        ax.set_title(f"concentrations of run {r['run_id']} ({r['system']}, {r['world']}, T = {r['T']:.1f} s)", fontsize=9)
-        ax.legend(fontsize=6, ncol=4, loc="upper right")
-        ax2 = fig.add_subplot(2, 1, 2, sharex=ax)
-        ax2.scatter(tr["time"], tr["alpha"], s=4, marker="|", color="0.5", label="alpha")
-        differ = tr["chosen"] != tr["alpha"]
-        ax2.scatter(tr["time"][differ], tr["chosen"][differ], s=6, color="r", label="chosen != alpha")
-        if tr["stalled"].any():
-            ax2.scatter(tr["time"][tr["stalled"]], np.full(int(tr["stalled"].sum()), -1), s=4, marker="s",
-                        color="k", label="stalled")
-        ax2.set_ylabel("antibody")
-        ax2.set_xlabel("time (s)")
-        ax2.legend(fontsize=6, loc="upper right")
-        fig.tight_layout()
-        fig.savefig(out / "plots/concentrations.png")
-        images.append("plots/concentrations.png")
+        title = f"run {r['run_id']} ({r['system']}, {r['world']}, T = {r['T']:.1f} s)"
+        save(concentration_figure(tr, antibodies, title), "plots/concentrations.png")
         break
     return images
+
+
+def _antibody_labels(antibodies: Sequence[str], n: int) -> list[str]:
+    """Tick labels ``"j name"`` for antibodies 0..n-1 (just ``"j"`` without names)."""
+    if len(antibodies) != n:
+        return [str(j) for j in range(n)]
+    return [a if a == str(j) else f"{j} {a}" for j, a in enumerate(antibodies)]
+
+
+def _stage_paths(out: Path, records: Sequence[Mapping[str, Any]], stage: str, system: str,
+                 n: int) -> list[tuple[str, np.ndarray, bool]]:
+    """``(run label, K x 2 path, completed)`` of the first ``n`` traced runs of a system."""
+    rs = sorted((r for r in records if r["stage"] == stage and r["system"] == system),
+                key=lambda r: (int(r.get("replicate", 0)), str(r.get("paratope")), r["run_id"]))
+    paths = []
+    for r in rs[:n]:
+        tr = _load_trace(out, r)
+        if tr is not None and len(tr["x"]):
+            paths.append((f"{r['paratope']}#{r.get('replicate', 0)}",
+                          np.column_stack([tr["x"], tr["y"]]), bool(r.get("completed"))))
+    return paths
+
+
+def trajectory_grid(n: int, aspect: float) -> tuple[int, int]:
+    """(rows, cols) for ``n`` world panels of height/width ``aspect``: the grid whose
+    whole is nearest 4:5 (height:width), so that panels stay large."""
+    cols = max(1, min(n, round(math.sqrt(n * aspect / 0.8))))
+    return -(-n // cols), cols
+
+
+def trajectory_figure(stage: Mapping[str, Any], world_map: Any,
+                      paths: Mapping[str, Sequence[tuple[str, np.ndarray, bool]]], n_traj: int) -> Any:
+    """One panel per system, in a grid: the world and the paths of a few runs, each
+    ending in a dot (finished) or a cross (time limit reached); one legend for all."""
+    from matplotlib.lines import Line2D
+    labs = list(stage["systems"])
+    aspect = 0.75
+    if world_map is not None:
+        xmin, ymin, xmax, ymax = world_map.bounds
+        aspect = max(0.2, min(3.0, (ymax - ymin) / max(xmax - xmin, 1e-9)))
+    rows, cols = trajectory_grid(len(labs), aspect)
+    panel_w = 7.0 if cols == 1 else 4.6
+    fig = _figure(panel_w * cols, rows * (panel_w * aspect + 0.45) + 1.0)
+    fig.set_layout_engine("constrained")
+    axes = fig.subplots(rows, cols, squeeze=False)
+    run_colors: dict[str, Any] = {}
+    for k, ax in enumerate(axes.flat):
+        if k >= len(labs):
+            ax.set_axis_off()
+            continue
+        label = labs[k]
+        if world_map is not None:
+            draw_world(ax, world_map)
+        else:
+            ax.set_aspect("equal", adjustable="datalim")
+        for run, xy, completed in paths.get(label, ()):
+            c = run_colors.setdefault(run, _TRAJ_COLORS[len(run_colors) % len(_TRAJ_COLORS)])
+            ax.plot(xy[:, 0], xy[:, 1], lw=0.7, alpha=0.85, color=c)
+            ax.plot(xy[-1, 0], xy[-1, 1], ls="none", marker="o" if completed else "X", ms=6,
+                    mfc=c, mec="white", mew=0.8, zorder=7)
+        ax.set_title(f"{label}: F = {stage['systems'][label]['F']:.0f}", fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.set_xlabel("x (m)" if k + cols >= len(labs) else "", fontsize=7)
+        ax.set_ylabel("y (m)" if k % cols == 0 else "", fontsize=7)
+    handles = [Line2D([], [], color=c, lw=1.5, label=f"run {run}") for run, c in run_colors.items()]
+    handles += [Line2D([], [], ls="none", marker="o", color="0.3", label="end: finished"),
+                Line2D([], [], ls="none", marker="X", color="0.3", label="end: time limit")]
+    spare = list(axes.flat[len(labs):])
+    if spare:
+        spare[0].legend(handles=handles, loc="center", fontsize=9, frameon=False)
+    else:
+        fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8, frameon=False)
+    fig.suptitle(f"{stage['world']} (stage {stage['stage']}): the first {n_traj} runs of each system",
+                 fontsize=11)
+    return fig
+
+
+def f_boxplot_figure(stages: Sequence[Mapping[str, Any]], colors: Mapping[str, Any]) -> Any:
+    """F per system (box plots), one panel per stage, with the stage's mean F (Eq. 17's
+    good/bad split: runs below it are good) as a labelled dashed line."""
+    from matplotlib.lines import Line2D
+    fig = _figure(max(4.0, 0.55 * max(len(s["systems"]) for s in stages) * len(stages) + 2), 4.6)
+    fig.set_layout_engine("constrained")
+    for i, st in enumerate(stages, 1):
+        ax = fig.add_subplot(1, len(stages), i)
+        labs = list(st["systems"])
+        data = [[run["F"] for run in st["runs"] if run["system"] == lab] for lab in labs]
+        bp = ax.boxplot(data, patch_artist=True)
+        ax.set_xticks(range(1, len(labs) + 1), labs, rotation=45 if len(labs) > 4 else 0, fontsize=8)
+        for patch, lab in zip(bp["boxes"], labs):
+            patch.set_facecolor(colors[lab])
+            patch.set_alpha(0.6)
+        ax.axhline(st["mean_F"], color="0.4", lw=0.8, ls="--")
+        ax.set_title(f"F in {st['world']} ({st['stage']}); dashed: the stage's mean F = {st['mean_F']:.0f}",
+                     fontsize=9)
+        if i == 1:
+            ax.set_ylabel("F = (T + φσ)/2  (lower is better)")
+            handles = [Line2D([], [], color="0.4", lw=0.8, ls="--"), bp["medians"][0]]
+    fig.legend(handles, ["the stage's mean F over all its runs (a run below it is good)", "median of the system"],
+               loc="outside lower center", ncol=2, fontsize=8, frameon=False)
+    return fig
+
+
+def _usage_figure(usage_stages: Sequence[Mapping[str, Any]], antibodies: Sequence[str]) -> Any:
+    n_ab = len(next(iter(usage_stages[0]["systems"].values()))["antibody_usage"])
+    ab_labels = _antibody_labels(antibodies, n_ab)
+    fig = _figure(max(6.0, 0.45 * n_ab + 2), 1.2 + sum(0.3 * len(st["systems"]) + 0.8 for st in usage_stages))
+    heights = [len(st["systems"]) for st in usage_stages]
+    gs = fig.add_gridspec(len(usage_stages), 1, height_ratios=heights)
+    for i, st in enumerate(usage_stages):
+        ax = fig.add_subplot(gs[i])
+        labs = list(st["systems"])
+        M = np.array([st["systems"][lab]["antibody_usage"] for lab in labs], float)
+        M = M / np.maximum(M.sum(axis=1, keepdims=True), 1)
+        im = ax.imshow(100 * M, aspect="auto", cmap="viridis")
+        ax.set_yticks(range(len(labs)), labs, fontsize=8)
+        ax.set_xticks(range(n_ab), ab_labels, rotation=60, ha="right", fontsize=7)
+        ax.set_title(f"antibody usage (% of iterations) in {st['world']} ({st['stage']})", fontsize=9)
+        fig.colorbar(im, ax=ax, fraction=0.03, pad=0.01)
+    fig.tight_layout()
+    return fig
+
+
+#: Above this many antibodies the antibody axes show numbers only (names would overlap).
+MAX_NAMED_ANTIBODIES = 24
+
+
+def concentration_figure(trace: Mapping[str, np.ndarray], antibodies: Sequence[str], title: str) -> Any:
+    """Top: the normalized concentrations (Eq. 13) as a heat map, antibody x time.
+    Bottom, on the same axes: alpha, the antibody chosen where it is not alpha, and the
+    stalled iterations. Antibody axes have one integer tick per antibody."""
+    from matplotlib.ticker import MaxNLocator
+    C = np.asarray(trace["concentrations"], dtype=float)
+    C = C / np.maximum(C.sum(axis=1, keepdims=True), 1e-12)
+    t = np.asarray(trace["time"], dtype=float)
+    n_ab = C.shape[1]
+    step = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    edges = np.append(t, t[-1] + step)
+    named = n_ab <= MAX_NAMED_ANTIBODIES
+    ab_labels = _antibody_labels(antibodies, n_ab) if named else []
+    fig = _figure(10, 3.2 + 0.36 * min(n_ab, MAX_NAMED_ANTIBODIES))
+    fig.set_layout_engine("constrained")
+    gs = fig.add_gridspec(2, 2, width_ratios=[60, 1])
+    ax = fig.add_subplot(gs[0, 0])
+    mesh = ax.pcolormesh(edges, np.arange(n_ab + 1) - 0.5, C.T, cmap="viridis", shading="flat",
+                         rasterized=True)
+    fig.colorbar(mesh, cax=fig.add_subplot(gs[0, 1]), label="normalized concentration")
+    ax.set_title(f"concentrations of {title}", fontsize=9)
+    ax2 = fig.add_subplot(gs[1, 0], sharex=ax)
+    ax2.set_title("selections: alpha (Eq. 6) and the antibody that ran where the network chose another",
+                  fontsize=9)
+    ax2.scatter(t, trace["alpha"], s=5, marker="|", color="0.5", label="alpha (best match)")
+    differ = trace["chosen"] != trace["alpha"]
+    ax2.scatter(t[differ], trace["chosen"][differ], s=7, color="tab:red", label="chosen, where not alpha")
+    stalled = np.asarray(trace["stalled"], dtype=bool)
+    ax2.scatter(t[stalled], np.full(int(stalled.sum()), -1), s=5, marker="s", color="k", label="stalled")
+    ax2.set_ylim(-1.7, n_ab - 0.5)
+    ax2.set_xlabel("time (s)")
+    ax2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, frameon=False)
+    for a, ticks, names in ((ax, list(range(n_ab)), ab_labels), (ax2, [-1, *range(n_ab)], ["stalled", *ab_labels])):
+        if named:
+            a.set_yticks(ticks, names, fontsize=7)
+        else:
+            a.yaxis.set_major_locator(MaxNLocator(integer=True))
+        a.set_ylabel("antibody")
+    ax.tick_params(labelbottom=False)
+    ax.set_xlim(edges[0], edges[-1])
+    return fig
 
 
 def _safe(name: str) -> str:
