@@ -84,3 +84,19 @@ def test_stall_antigens_are_5_and_6_unless_set_as_the_doc_says(name):
         ["free"] * 5 + ["stalled", "stalled", "free"]
     assert [moved.case(net, Presentation({j}, j)) for j in range(8)] == \
         ["free", "free", "stalled"] + ["free"] * 5
+
+
+def test_the_docs_yaml_form_of_moved_stall_antigens_validates(tmp_path):
+    from arbiter_core.config import ConfigError, load_experiment
+    line = "R8: {arbiter: R8, params: {stall_antigens: [2]}}"
+    assert line in " ".join(DOC.read_text(encoding="utf-8").split())
+    cfg = tmp_path / "moved.yaml"
+    cfg.write_text(f"name: moved\nseed: 1\nsystems:\n  {line}\n"
+                   "stages:\n  - {name: m1, world: M1, systems: [R8], runs: {D1: 1}}\n")
+    if "M1" not in ac.get_registry().names("world"):
+        pytest.skip("world M1 is not registered")
+    exp = load_experiment(cfg)
+    assert exp.total_runs == 1
+    cfg.write_text(cfg.read_text().replace("[2]", "[-2]"))
+    with pytest.raises(ConfigError, match=r"stall_antigens\[0\]: expected an antigen index"):
+        load_experiment(cfg)
