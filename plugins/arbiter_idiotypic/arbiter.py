@@ -53,7 +53,7 @@ class IdiotypicArbiter(Arbiter):
         self._memory_sum = 0.0
         self._steps = 0
 
-    def reset(self, network: ImmuneNetwork, rng: np.random.Generator) -> None:
+    def reset(self, network: ImmuneNetwork, rng: np.random.Generator | None = None) -> None:
         """All concentrations begin equal, summing to ``total``: 1.00 each by default (Section 3)."""
         N = network.n_antibodies
         network.concentrations = np.ones(N) if self.total is None else np.full(N, self.total / N)
@@ -61,8 +61,11 @@ class IdiotypicArbiter(Arbiter):
         self._steps = 0
 
     def select(self, network: ImmuneNetwork, presentation: Presentation,
-               rng: np.random.Generator) -> Selection:
-        """Eqs. 6-13: update the concentrations in place and choose beta."""
+               rng: np.random.Generator | None = None) -> Selection:
+        """Eqs. 6-13: update the concentrations in place and choose beta.
+
+        The choice is deterministic, so ``rng`` is optional and never drawn from.
+        """
         check_presentation(network, presentation)
         step = idiotypic_step(network, presentation, self.b, self.k1, self.k2, h=self.step, total=self.total)
         network.concentrations = step.concentrations
