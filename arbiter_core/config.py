@@ -41,7 +41,10 @@ import numpy as np
 import yaml
 
 from .errors import ArbiterInputError, did_you_mean
+from .paratopes import (PAPER_HIGH, PAPER_LOW, expand_glob, generate_paratope, generated_names, is_glob,
+                        natural_key)
 from .registry import Registry, get_registry, registry_from_plugins
+from .stats import CONFIDENCE, N_BOOT
 
 BUILTIN_PARATOPES = ("D1", "D2", "D3")
 METRICS = ("F", "T", "stalls")
@@ -350,8 +353,9 @@ TOP_KEYS = ("name", "description", "seed", "robot", "time_limit", "delta", "p_ma
 STAGE_KEYS = ("name", "world", "systems", "runs", "time_limit", "world_options")
 SYSTEM_KEYS = ("arbiter", "params", "description")
 BEST_KEYS = ("best", "in", "by")
+GENERATED_KEYS = ("count", "low", "high", "seed")
 EXECUTOR_KEYS = ("kind", "workers", "address")
-REPORT_KEYS = ("trajectories", "traces", "plots")
+REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap")
 
 
 def load_experiment(path: str | os.PathLike, *, registry: Registry | None = None,
@@ -407,14 +411,28 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
         src.fail(("components",), f"expected a mapping of component name -> parameters, got {_kind(comps_raw)}")
     components = {str(k): _params(src, v, ("components", k)) for k, v in comps_raw.items()}
 
-    # paratope sets: the built-ins plus files named in the config
+    # paratope sets: the built-ins plus files named in the config plus generated sets
     par_raw = top.get("paratopes") or {}
     if not isinstance(par_raw, dict):
         src.fail(("paratopes",), f"expected a mapping of name -> CSV file, got {_kind(par_raw)}")
     paratope_sources: dict[str, str] = {n: f"builtin:{n}" for n in BUILTIN_PARATOPES}
     paratopes: dict[str, np.ndarray] = {}
+    generated: dict[str, dict[str, Any]] = {}
     for key, value in par_raw.items():
+        if isinstance(value, dict):
+            members = _generated_set(src, key, value, p_max)
+            for pname in members:
+                if pname in generated:
+                    src.fail(("paratopes", key), f"generated paratope {pname} clashes with generated set "
+                             f"{generated[pname]['source'].removeprefix('random:')!r}", key=True)
+            generated.update(members)
+    for key, value in par_raw.items():
+        if isinstance(value, dict):
+            continue
         pname = _name(src, key, ("paratopes", key))
+        if pname in generated:
+            src.fail(("paratopes", key), f"paratope name {pname!r} clashes with generated set "
+                     f"{generated[pname]['source'].removeprefix('random:')!r}", key=True)
         file = _string(src, value, ("paratopes", key))
         fpath = (base_dir / file) if not Path(file).is_absolute() else Path(file)
         try:
@@ -422,6 +440,11 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
         except ArbiterInputError as exc:
             src.fail(("paratopes", key), str(exc))
         paratope_sources[pname] = file
+    for pname, gen in generated.items():
+        if pname in paratope_sources:  # a built-in name (file names were checked above)
+            src.fail(("paratopes", gen["source"].removeprefix("random:")), f"generated paratope {pname} "
+                     f"clashes with the built-in paratope {pname}; choose another prefix", key=True)
+        paratope_sources[pname] = gen["source"]
     idiotope = None
     if top.get("idiotope") is not None:
         file = _string(src, top["idiotope"], ("idiotope",))
@@ -474,12 +497,7 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
         if not isinstance(runs_raw, dict) or not runs_raw:
             src.fail(path_ + ("runs",), f"expected a mapping of paratope -> replicates, e.g. "
                      f"{{D1: 6, D2: 6}}, got {_kind(runs_raw)}")
-        runs: dict[str, int] = {}
-        for pkey, count in runs_raw.items():
-            pname = _name(src, pkey, path_ + ("runs", pkey))
-            if pname not in paratope_sources:
-                _unknown(src, path_ + ("runs", pkey), "paratope", pname, paratope_sources)
-            runs[pname] = _int(src, count, path_ + ("runs", pkey), minimum=1)
+        runs = _stage_runs(src, runs_raw, path_ + ("runs",), paratope_sources)
         sl_raw = m["systems"]
         if not isinstance(sl_raw, list) or not sl_raw:
             src.fail(path_ + ("systems",), f"expected a non-empty list of system labels, got {_kind(sl_raw)}")
@@ -510,12 +528,16 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
     rep = _mapping(src, top.get("report", {}) or {}, ("report",), REPORT_KEYS)
     report = {"trajectories": _int(src, rep.get("trajectories", 3), ("report", "trajectories"), minimum=0),
               "traces": _bool(src, rep.get("traces", True), ("report", "traces")),
-              "plots": _bool(src, rep.get("plots", True), ("report", "plots"))}
+              "plots": _bool(src, rep.get("plots", True), ("report", "plots")),
+              "confidence": _number(src, rep.get("confidence", CONFIDENCE), ("report", "confidence"), positive=True),
+              "bootstrap": _int(src, rep.get("bootstrap", N_BOOT), ("report", "bootstrap"), minimum=1)}
+    if report["confidence"] >= 1:
+        src.fail(("report", "confidence"), f"expected a number in (0, 1), got {report['confidence']:g}")
 
-    # every paratope used, loaded (built-ins lazily)
+    # every paratope used, loaded (built-ins lazily; generated ones in check_components)
     for s in stages:
         for pname in s.runs:
-            if pname not in paratopes:
+            if pname not in paratopes and pname not in generated:
                 paratopes[pname] = load_builtin_paratope(pname)
     for pname, mat in paratopes.items():
         if mat.ndim != 2:
@@ -529,8 +551,9 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
         "name": name, "description": top.get("description"), "seed": seed, "robot": robot,
         "time_limit": time_limit, "delta": delta, "p_max": p_max, "plugins": list(plugins),
         "components": components,
-        "paratopes": {n: {"source": paratope_sources[n], "sha256": _matrix_hash(paratopes[n])}
-                      for n in sorted(paratopes)},
+        "paratopes": {n: generated[n] if n in generated else
+                      {"source": paratope_sources[n], "sha256": _matrix_hash(paratopes[n])}
+                      for n in sorted([*paratopes, *generated], key=natural_key)},
         "idiotope": None if idiotope is None else {"source": top["idiotope"], "sha256": _matrix_hash(idiotope)},
         "systems": {s.label: {"arbiter": s.arbiter, "params": s.params} for s in systems.values()},
         "reference": reference,
@@ -547,6 +570,54 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
     if check:
         check_components(exp, src, registry)
     return exp
+
+
+def _generated_set(src: _Source, key: Any, value: dict, p_max: float) -> dict[str, dict[str, Any]]:
+    """The normalized config entries of a generated paratope set ``key: {random: {...}}``
+    (its members' matrices are drawn in :func:`check_components`, with the robot's shape)."""
+    path_ = ("paratopes", key)
+    prefix = _name(src, key, path_)
+    spec = _mapping(src, _mapping(src, value, path_, ("random",), required=("random",))["random"],
+                    path_ + ("random",), GENERATED_KEYS, required=("count", "seed"))
+    rpath = path_ + ("random",)
+    count = _int(src, spec["count"], rpath + ("count",), minimum=1)
+    seed = _int(src, spec["seed"], rpath + ("seed",), minimum=0)
+    low = _number(src, spec.get("low", PAPER_LOW), rpath + ("low",), minimum=0.0)
+    high = _number(src, spec.get("high", PAPER_HIGH), rpath + ("high",), minimum=low)
+    if high > p_max:
+        src.fail(rpath + ("high",), f"expected a number <= p_max = {p_max:g}, got {high:g}")
+    rand = {"count": count, "low": low, "high": high, "seed": seed}
+    return {n: {"source": f"random:{prefix}", "random": rand, "index": i, "sha256": None}
+            for i, n in enumerate(generated_names(prefix, count))}
+
+
+def _stage_runs(src: _Source, runs_raw: dict, path: Path_, paratope_sources: Mapping[str, str]) -> dict[str, int]:
+    """A stage's ``runs``: paratope name or fnmatch glob -> replicates; a glob expands
+    to the matching paratopes in natural order (G0, G1, ..., G10)."""
+    runs: dict[str, int] = {}
+    named_by: dict[str, str] = {}
+    for pkey, count in runs_raw.items():
+        kpath = path + (pkey,)
+        if isinstance(pkey, str) and is_glob(pkey):
+            names = expand_glob(pkey, paratope_sources)
+            if not names:
+                src.fail(kpath, f"no paratope matches {pkey!r}; available: "
+                         f"{', '.join(sorted(paratope_sources, key=natural_key))}", key=True)
+        else:
+            pname = _name(src, pkey, kpath)
+            if pname not in paratope_sources:
+                members = [n for n, source in paratope_sources.items() if source == f"random:{pname}"]
+                if members:
+                    src.fail(kpath, f"{pname!r} is a generated set; name its paratopes "
+                             f"({members[0]} .. {members[-1]}) or a glob such as {pname + '*'!r}", key=True)
+                _unknown(src, kpath, "paratope", pname, paratope_sources)
+            names = [pname]
+        replicates = _int(src, count, kpath, minimum=1)
+        for pname in names:
+            if pname in runs:
+                src.fail(kpath, f"paratope {pname} is already named by {named_by[pname]!r} in these runs", key=True)
+            runs[pname], named_by[pname] = replicates, str(pkey)
+    return runs
 
 
 def _best_of(src: _Source, entry: dict, path: Path_, stages: list[StageSpec],
@@ -591,13 +662,27 @@ def fingerprint(config: Mapping[str, Any]) -> str:
     (not the name, description, executor or report options, nor file names of
     paratopes: only their values)."""
     c = {k: v for k, v in config.items() if k not in ("name", "description", "executor", "report")}
-    c["paratopes"] = {n: p["sha256"] for n, p in config["paratopes"].items()}
+    c["paratopes"] = {n: p["sha256"] if p["sha256"] is not None else p  # generated, not yet drawn
+                      for n, p in config["paratopes"].items()}
     if config.get("idiotope"):
         c["idiotope"] = config["idiotope"]["sha256"]
     return hashlib.sha256(json.dumps(c, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
 
 # -- checks against the registry ------------------------------------------------------------
+
+def _draw_generated(exp: Experiment, shape: tuple[int, int]) -> None:
+    """Draw the generated paratopes with the robot's N x L, record their SHA-256 in
+    the normalized config and refresh the fingerprint."""
+    entries = {n: e for n, e in exp.config["paratopes"].items() if "random" in e}
+    for pname, entry in entries.items():
+        r = entry["random"]
+        mat = generate_paratope(r["seed"], entry["index"], r["low"], r["high"], shape)
+        exp.paratopes[pname] = mat
+        entry["sha256"] = _matrix_hash(mat)
+    if entries:
+        exp.fingerprint = fingerprint(exp.config)
+
 
 _PLUGIN_REGISTRIES: dict[tuple[str, ...], Registry] = {}
 
@@ -655,6 +740,7 @@ def check_components(exp: Experiment, src: _Source | None = None,
     detector = made[spec.detector]
     N, L = len(spec.antibodies), len(detector.antigens)
     exp.antibodies, exp.antigens = tuple(spec.antibodies), tuple(detector.antigens)
+    _draw_generated(exp, (N, L))
     for pname, mat in exp.paratopes.items():
         if mat.shape != (N, L):
             where = ("paratopes", pname) if not exp.config["paratopes"][pname]["source"].startswith("builtin:") \

@@ -27,13 +27,16 @@ import numpy as np
 from .errors import ArbiterInputError
 from .plotting import draw_world
 from .runs import META_FILE, RUNS_FILE, read_runs
-from .stats import analyse
+from .stats import CONFIDENCE, N_BOOT, analyse
 
 TABLE5_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), ("T", "T"),
                   ("stalls", "σ"), ("F", "F"), ("mu_pct", "μ (%)"), ("good_pct", "Good (%)"),
                   ("bad_pct", "Bad (%)"), ("completed_pct", "Completed (%)"), ("n", "n")]
 TABLE6_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), ("T", "T"),
-                  ("stalls", "σ"), ("F", "F")]
+                  ("stalls", "σ"), ("F", "F"), ("T_holm", "T (Holm)"), ("stalls_holm", "σ (Holm)"),
+                  ("F_holm", "F (Holm)")]
+#: Table 5's columns that carry an interval (``<key>_ci``; in CSV ``<key>_low``, ``<key>_high``).
+INTERVAL_KEYS = ("T", "stalls", "F", "mu_pct", "good_pct", "bad_pct", "completed_pct")
 _TRAJ_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown")
 _DIGITS = {"T": 0, "stalls": 1, "F": 0, "mu_pct": 0, "good_pct": 0, "bad_pct": 0, "completed_pct": 0}
 
@@ -66,7 +69,10 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
         known = {s for s, _ in stage_list}
         records = [r for r in records if r.get("stage") in known]
     order = list((config.get("systems") or {}).keys()) or None
-    summary = analyse(records, stages=stage_list, reference=config.get("reference"), order=order)
+    rep_cfg = config.get("report") or {}
+    summary = analyse(records, stages=stage_list, reference=config.get("reference"), order=order,
+                      seed=int(config.get("seed") or 0), confidence=rep_cfg.get("confidence", CONFIDENCE),
+                      n_boot=rep_cfg.get("bootstrap", N_BOOT))
     summary = {"experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),
                "n_runs": len(records), **summary}
     if run_wall_time is not None:
@@ -78,7 +84,7 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
     t5_md, t6_md = table5_markdown(summary["table5"]), table6_markdown(summary["table6"])
     _write(out / "table5.md", t5_md)
     _write(out / "table6.md", t6_md)
-    _write(out / "table5.csv", _csv(summary["table5"], [k for k, _ in TABLE5_COLUMNS]))
+    _write(out / "table5.csv", _csv(_interval_columns(summary["table5"]), table5_csv_keys()))
     _write(out / "table6.csv", _csv(summary["table6"], [k for k, _ in TABLE6_COLUMNS] + ["reference", "n", "n_reference"]))
 
     want_plots = plots if plots is not None else (config.get("report") or {}).get("plots", True)
@@ -115,8 +121,16 @@ def _fmt(value: Any, digits: int = 1) -> str:
     return str(value)
 
 
+def _fmt_ci(value: Any, ci: Sequence[float] | None, digits: int) -> str:
+    """``mean [low, high]``, or the mean alone when there is no interval."""
+    text = _fmt(value, digits)
+    if ci is None or value is None:
+        return text
+    return f"{text} [{_fmt(float(ci[0]), digits)}, {_fmt(float(ci[1]), digits)}]"
+
+
 def _md_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, str]],
-              digits: Mapping[str, int]) -> str:
+              digits: Mapping[str, int], intervals: Sequence[str] = ()) -> str:
     head = "| " + " | ".join(h for _, h in columns) + " |"
     sep = "|" + "|".join("---" if k in ("stage", "world", "system") else "---:" for k, _ in columns) + "|"
     lines = [head, sep]
@@ -127,6 +141,8 @@ def _md_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, st
             v = r.get(k)
             if k in ("stage", "world") and r.get("stage") == last_stage:
                 cells.append("")
+            elif k in intervals:
+                cells.append(_fmt_ci(v, r.get(f"{k}_ci"), digits.get(k, 1)))
             else:
                 cells.append(_fmt(v, digits.get(k, 1)))
         last_stage = r.get("stage")
@@ -135,13 +151,34 @@ def _md_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, st
 
 
 def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
-    """Table 5: means of T, sigma, F, mu (%) and good/bad run percentages per system and stage."""
-    return _md_table(rows, TABLE5_COLUMNS, _DIGITS)
+    """Table 5: means of T, sigma, F, mu (%) and good/bad run percentages per system and
+    stage, each as ``mean [low, high]`` with its interval."""
+    return _md_table(rows, TABLE5_COLUMNS, _DIGITS, INTERVAL_KEYS)
 
 
 def table6_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
-    """Table 6: significance levels 100 (1 - p) of each system against the reference."""
-    return _md_table(rows, TABLE6_COLUMNS, {"T": 1, "stalls": 1, "F": 1})
+    """Table 6: significance levels 100 (1 - p) of each system against the reference,
+    raw and Holm-corrected across the systems of the stage."""
+    return _md_table(rows, TABLE6_COLUMNS, {k: 1 for k, _ in TABLE6_COLUMNS})
+
+
+def table5_csv_keys() -> list[str]:
+    """table5.csv's columns: Table 5's, each interval as ``<key>_low, <key>_high`` after its mean."""
+    keys = []
+    for k, _ in TABLE5_COLUMNS:
+        keys += [k, f"{k}_low", f"{k}_high"] if k in INTERVAL_KEYS else [k]
+    return keys
+
+
+def _interval_columns(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    out = []
+    for r in rows:
+        flat = dict(r)
+        for k in INTERVAL_KEYS:
+            ci = r.get(f"{k}_ci")
+            flat[f"{k}_low"], flat[f"{k}_high"] = (None, None) if ci is None else ci
+        out.append(flat)
+    return out
 
 
 def _csv(rows: Sequence[Mapping[str, Any]], keys: Sequence[str]) -> str:
@@ -162,9 +199,12 @@ def report_markdown(summary: Mapping[str, Any], t5: str, t6: str, images: Sequen
     for st in summary["stages"]:
         lines.append(f"- stage {st['stage']} in {st['world']}: {st['n_runs']} runs, phi = {_fmt(st['phi'], 3)}, "
                      f"mean F = {_fmt(st['mean_F'], 1)}, bad runs: F >= {_fmt(st['bad_threshold_F'], 1)}")
-    lines += ["", "## Table 5: means of T, σ, F and μ, with % of good and bad runs", "", t5,
+    ivs = summary["intervals"]
+    lines += ["", "## Table 5: means of T, σ, F and μ, with % of good and bad runs", "",
+              f"Each cell: mean [low, high], the {100 * ivs['confidence']:g} % interval ({ivs['means']} "
+              f"for T, σ, F and μ; {ivs['shares']} for the shares of good, bad and completed runs).", "", t5,
               "## Table 6: significance levels against the reference", "",
-              f"Test: {summary['ttest']}.", "", t6]
+              f"Test: {summary['ttest']}. Holm columns: {summary['multiple_tests']}.", "", t6]
     if images:
         lines += ["## Plots", ""]
         lines += [f"![{Path(p).stem}]({p})" for p in images]

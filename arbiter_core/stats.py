@@ -16,10 +16,18 @@ and the percentages of good and bad runs. Table 6 compares each system with the
 reference (idiotypic) system of the same stage by a one-tailed Welch two-sample
 t-test (``scipy.stats.ttest_ind(x, ref, equal_var=False, alternative="greater")``,
 H1: the system's mean is greater, i.e. worse, than the reference's) for T, sigma
-and F, reported as the significance level 100 * (1 - p).
+and F, reported as the significance level 100 * (1 - p), and the same level after
+Holm's correction across the systems of the stage (one family per metric).
+
+Uncertainty (:mod:`arbiter_core.intervals`): each mean of Table 5 (T, sigma, F,
+mu) carries a seeded percentile bootstrap interval, each share (completed, good,
+bad) a Wilson score interval, at ``confidence`` (default 95 %). The bootstrap seed
+of a (stage, system, metric) is :func:`ci_seed` of the experiment seed.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
@@ -27,11 +35,21 @@ from typing import Any
 
 import numpy as np
 
+from .intervals import bootstrap_mean_ci, holm, wilson_ci
+
 #: How Table 6's test is done, for reports.
 TTEST_VARIANT = ("one-tailed Welch two-sample t-test (unequal variances), "
                  "scipy.stats.ttest_ind(system, reference, equal_var=False, alternative='greater'); "
                  "level = 100 * (1 - p)")
+HOLM_VARIANT = ("Holm step-down correction of the p-values across the systems of a stage, "
+                "one family per metric (T, sigma, F); level = 100 * (1 - adjusted p)")
+METRICS6 = ("T", "stalls", "F")
 BAD_SHARE = 0.10
+CONFIDENCE = 0.95
+N_BOOT = 2000
+#: Table 5's means with a bootstrap interval and its shares with a Wilson interval.
+MEAN_KEYS = ("T", "stalls", "F", "mu_pct")
+SHARE_KEYS = ("good_pct", "bad_pct", "completed_pct")
 
 
 def phi_of(T: np.ndarray, stalls: np.ndarray) -> float:
@@ -70,8 +88,21 @@ def _pct(x: float | None) -> float | None:
     return None if x is None else 100.0 * x
 
 
-def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | None = None) -> dict[str, Any]:
-    """phi, F per run, good/bad runs and the per-system means of one stage's records."""
+def ci_seed(seed: int, stage: str, system: str, metric: str) -> int:
+    """The bootstrap seed of one interval: the first 8 bytes of
+    ``sha256(json.dumps([seed, stage, system, metric]))`` as an integer."""
+    digest = hashlib.sha256(json.dumps([seed, stage, system, metric]).encode()).digest()
+    return int.from_bytes(digest[:8], "big")
+
+
+def _pair(ci: tuple[float, float] | None, scale: float = 1.0) -> list[float] | None:
+    return None if ci is None else [scale * ci[0], scale * ci[1]]
+
+
+def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | None = None, *,
+                  seed: int = 0, confidence: float = CONFIDENCE, n_boot: int = N_BOOT) -> dict[str, Any]:
+    """phi, F per run, good/bad runs and the per-system means of one stage's records,
+    each mean and share with its interval (``<key>_ci``: ``[low, high]`` or None)."""
     records = list(records)
     T = np.array([float(r["T"]) for r in records])
     S = np.array([float(r["stalls"]) for r in records])
@@ -104,6 +135,18 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
             "antibody_usage": np.sum([r.get("antibody_usage") or [] for r in rs], axis=0).tolist()
             if all(r.get("antibody_usage") for r in rs) else None,
         }
+        stage = str(rs[0].get("stage"))
+        means = {"T": T[idx], "stalls": S[idx], "F": F[idx], "mu_pct": [r["mu_rate"] for r in rs]}
+        for key, values in means.items():
+            systems[label][f"{key}_ci"] = _pair(bootstrap_mean_ci(
+                values, confidence=confidence, n_boot=n_boot, seed=ci_seed(seed, stage, label, key)),
+                100.0 if key == "mu_pct" else 1.0)
+        systems[label].update({
+            "good_pct_ci": _pair(wilson_ci(int(good[idx].sum()), len(idx), confidence=confidence), 100.0),
+            "bad_pct_ci": _pair(wilson_ci(int(bad[idx].sum()), len(idx), confidence=confidence), 100.0),
+            "completed_pct_ci": _pair(wilson_ci(sum(bool(r["completed"]) for r in rs), len(idx),
+                                                confidence=confidence), 100.0),
+        })
     return {
         "n_runs": len(records), "phi": phi, "mean_T": float(T.mean()) if T.size else None,
         "mean_stalls": float(S.mean()) if S.size else None, "mean_F": mean_F,
@@ -114,9 +157,10 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
     }
 
 
-def significance(x: Sequence[float], ref: Sequence[float]) -> float | None:
-    """100 * (1 - p) of the one-tailed Welch test that mean(x) > mean(ref); None
-    when undefined (fewer than 2 values on a side, or both without variance)."""
+def welch_p(x: Sequence[float], ref: Sequence[float]) -> float | None:
+    """p of the one-tailed Welch test that mean(x) > mean(ref); None when undefined
+    (fewer than 2 values on a side, or both without variance and equal); 0 or 1 when
+    both are without variance and differ."""
     from scipy import stats
     x, ref = np.asarray(x, float), np.asarray(ref, float)
     if x.size < 2 or ref.size < 2:
@@ -127,20 +171,31 @@ def significance(x: Sequence[float], ref: Sequence[float]) -> float | None:
     if flat(x) and flat(ref):
         if abs(x.mean() - ref.mean()) <= 1e-9 * max(1.0, abs(float(ref.mean()))):
             return None
-        return 100.0 if x.mean() > ref.mean() else 0.0
+        return 0.0 if x.mean() > ref.mean() else 1.0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         p = float(stats.ttest_ind(x, ref, equal_var=False, alternative="greater").pvalue)
-    return None if math.isnan(p) else 100.0 * (1.0 - p)
+    return None if math.isnan(p) else p
+
+
+def _level(p: float | None) -> float | None:
+    return None if p is None else 100.0 * (1.0 - p)
+
+
+def significance(x: Sequence[float], ref: Sequence[float]) -> float | None:
+    """100 * (1 - p) of :func:`welch_p`; None when undefined."""
+    return _level(welch_p(x, ref))
 
 
 def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str, str]] | None = None,
-            reference: str | None = None, order: Sequence[str] | None = None) -> dict[str, Any]:
+            reference: str | None = None, order: Sequence[str] | None = None, seed: int = 0,
+            confidence: float = CONFIDENCE, n_boot: int = N_BOOT) -> dict[str, Any]:
     """Metrics of every stage, and Tables 5 and 6 as lists of rows.
 
     ``stages`` is ``[(stage, world), ...]`` in order (default: as first seen in the
     records); ``reference`` the system Table 6 compares against (default: the
-    first system of the first stage); ``order`` the preferred order of systems.
+    first system of the first stage); ``order`` the preferred order of systems;
+    ``seed``, ``confidence`` and ``n_boot`` set the intervals (see :func:`stage_metrics`).
     """
     records = list(records)
     if stages is None:
@@ -155,29 +210,41 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
         rs = [r for r in records if r["stage"] == stage]
         if not rs:
             continue
-        m = stage_metrics(rs, order)
+        m = stage_metrics(rs, order, seed=seed, confidence=confidence, n_boot=n_boot)
         if reference is None:
             reference = next(iter(m["systems"]))
         m.update(stage=stage, world=world)
         out_stages.append(m)
         for label, s in m["systems"].items():
-            table5.append({"stage": stage, "world": world, "system": label, "n": s["n"],
-                           "T": s["T"], "stalls": s["stalls"], "F": s["F"], "mu_pct": s["mu_pct"],
-                           "good_pct": s["good_pct"], "bad_pct": s["bad_pct"],
-                           "completed_pct": s["completed_pct"]})
+            row5 = {"stage": stage, "world": world, "system": label, "n": s["n"]}
+            for key in (*MEAN_KEYS, *SHARE_KEYS):
+                row5[key], row5[f"{key}_ci"] = s[key], s[f"{key}_ci"]
+            table5.append(row5)
         if reference not in m["systems"]:
             continue
         F_of = {run["run_id"]: run["F"] for run in m["runs"]}
         ref_rs = [r for r in rs if r["system"] == reference]
+        def column(runs: Sequence[Mapping[str, Any]], key: str) -> list[float]:
+            return [F_of[r["run_id"]] if key == "F" else r[key] for r in runs]
+
+        rows6: list[dict[str, Any]] = []
+        pvalues: dict[str, list[float | None]] = {key: [] for key in METRICS6}
         for label in m["systems"]:
             if label == reference:
                 continue
             sys_rs = [r for r in rs if r["system"] == label]
             row = {"stage": stage, "world": world, "system": label, "reference": reference,
                    "n": len(sys_rs), "n_reference": len(ref_rs)}
-            for key in ("T", "stalls"):
-                row[key] = significance([r[key] for r in sys_rs], [r[key] for r in ref_rs])
-            row["F"] = significance([F_of[r["run_id"]] for r in sys_rs], [F_of[r["run_id"]] for r in ref_rs])
-            table6.append(row)
-    return {"reference": reference, "ttest": TTEST_VARIANT, "stages": out_stages,
-            "table5": table5, "table6": table6}
+            for key in METRICS6:
+                p = welch_p(column(sys_rs, key), column(ref_rs, key))
+                row[key] = _level(p)
+                pvalues[key].append(p)
+            rows6.append(row)
+        for key in METRICS6:  # Holm across this stage's systems, one family per metric
+            for row, p in zip(rows6, holm(pvalues[key])):
+                row[f"{key}_holm"] = _level(p)
+        table6.extend(rows6)
+    return {"reference": reference, "ttest": TTEST_VARIANT, "multiple_tests": HOLM_VARIANT,
+            "intervals": {"confidence": confidence, "means": f"percentile bootstrap, {n_boot} resamples, "
+                          f"seed ci_seed(experiment seed, stage, system, metric)", "shares": "Wilson score"},
+            "stages": out_stages, "table5": table5, "table6": table6}
