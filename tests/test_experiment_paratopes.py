@@ -185,3 +185,33 @@ def test_cli_validate_reports_a_glob_that_matches_nothing(tmp_path):
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and re.search(r"exp\.yaml:\d+:\d+: stages\[0\]\.runs\.X\*: no paratope matches", lines[0])
     assert "Traceback" not in done.stderr
+
+
+def _have_real_components() -> bool:
+    from arbiter_core.registry import get_registry
+    reg = get_registry()
+    return "M1" in reg.names("world") and "pioneer3dx" in reg.names("robot") \
+        and {"idiotypic", "R8"} <= set(reg.names("arbiter"))
+
+
+@pytest.mark.skipif(not _have_real_components(), reason="world M1, robot pioneer3dx or arbiters not registered")
+def test_many_paratopes_example_reduced(tmp_path):
+    """examples/paratopes-many.yaml, reduced (2 generated paratopes, 1 run each, 2 systems, 30 s)."""
+    from arbiter_core.experiment import RUNS_FILE, read_runs, run_experiment
+    text = (ROOT / "examples" / "paratopes-many.yaml").read_text()
+    full = load_experiment(ROOT / "examples" / "paratopes-many.yaml")
+    assert full.stages[0].runs == {f"G{i}": 3 for i in range(10)} and full.total_runs == 300
+    small = (text.replace("count: 10", "count: 2").replace("{G*: 3}", "{G*: 1}")
+             .replace("systems: [I_D, R1, R2, R3, R4, R5, R6, R7, R8, R9]", "systems: [I_D, R8]")
+             .replace("time_limit: 1500", "time_limit: 30").replace("plots: true", "plots: false"))
+    assert small.count("count: 2") == 1 and "{G*: 1}" in small and "time_limit: 30" in small
+    (tmp_path / "small.yaml").write_text(small)
+    summary = run_experiment(load_experiment(tmp_path / "small.yaml"), tmp_path / "out", workers=1,
+                             progress=False, log=lambda m: None)
+    recs = read_runs(tmp_path / "out" / RUNS_FILE)
+    assert sorted((r["system"], r["paratope"]) for r in recs) == [
+        ("I_D", "G0"), ("I_D", "G1"), ("R8", "G0"), ("R8", "G1")]
+    for row in summary["table5"]:
+        assert row["T_ci"][0] <= row["T"] <= row["T_ci"][1]
+        assert row["completed_pct_ci"] is not None
+    assert "T_holm" in summary["table6"][0]
