@@ -414,7 +414,7 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
     # paratope sets: the built-ins plus files named in the config plus generated sets
     par_raw = top.get("paratopes") or {}
     if not isinstance(par_raw, dict):
-        src.fail(("paratopes",), f"expected a mapping of name -> CSV file, got {_kind(par_raw)}")
+        src.fail(("paratopes",), f"expected a mapping of name -> CSV file or generated set, got {_kind(par_raw)}")
     paratope_sources: dict[str, str] = {n: f"builtin:{n}" for n in BUILTIN_PARATOPES}
     paratopes: dict[str, np.ndarray] = {}
     generated: dict[str, dict[str, Any]] = {}
@@ -433,7 +433,10 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
         if pname in generated:
             src.fail(("paratopes", key), f"paratope name {pname!r} clashes with generated set "
                      f"{generated[pname]['source'].removeprefix('random:')!r}", key=True)
-        file = _string(src, value, ("paratopes", key))
+        if not isinstance(value, str) or not value:
+            src.fail(("paratopes", key), f"expected a CSV file or {{random: {{count, seed, low, high}}}}, "
+                     f"got {_kind(value)} {value!r}")
+        file = value
         fpath = (base_dir / file) if not Path(file).is_absolute() else Path(file)
         try:
             paratopes[pname] = read_matrix(fpath)

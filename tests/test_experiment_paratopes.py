@@ -166,6 +166,12 @@ def test_the_value_must_be_a_random_spec(tmp_path):
     assert re.search(r"paratopes\.G\.randm: unknown key 'randm'; did you mean 'random'\?", error_of(tmp_path, text))
 
 
+def test_a_paratope_is_a_file_or_a_generated_set(tmp_path):
+    text = fakes.CONFIG.replace("systems:\n", "paratopes:\n  G: [1, 2]\nsystems:\n", 1)
+    assert re.search(r"exp\.yaml:7:6: paratopes\.G: expected a CSV file or \{random: \{count, seed, low, high\}\}, "
+                     r"got a list \[1, 2\]", error_of(tmp_path, text))
+
+
 def test_names_must_not_clash(tmp_path):
     np.savetxt(tmp_path / "mine.csv", np.full((16, 8), 0.6), delimiter=",")
     msg = error_of(tmp_path, config("{count: 4, seed: 1}", "{D1: 1}", "  G2: mine.csv\n"))
