@@ -187,6 +187,11 @@ def significance(x: Sequence[float], ref: Sequence[float]) -> float | None:
     return _level(welch_p(x, ref))
 
 
+def _column(runs: Sequence[Mapping[str, Any]], key: str, F_of: Mapping[str, float]) -> list[float]:
+    """The runs' values of T or stalls, or their F (per run id)."""
+    return [F_of[r["run_id"]] if key == "F" else r[key] for r in runs]
+
+
 def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str, str]] | None = None,
             reference: str | None = None, order: Sequence[str] | None = None, seed: int = 0,
             confidence: float = CONFIDENCE, n_boot: int = N_BOOT) -> dict[str, Any]:
@@ -224,9 +229,6 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
             continue
         F_of = {run["run_id"]: run["F"] for run in m["runs"]}
         ref_rs = [r for r in rs if r["system"] == reference]
-        def column(runs: Sequence[Mapping[str, Any]], key: str) -> list[float]:
-            return [F_of[r["run_id"]] if key == "F" else r[key] for r in runs]
-
         rows6: list[dict[str, Any]] = []
         pvalues: dict[str, list[float | None]] = {key: [] for key in METRICS6}
         for label in m["systems"]:
@@ -236,7 +238,7 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
             row = {"stage": stage, "world": world, "system": label, "reference": reference,
                    "n": len(sys_rs), "n_reference": len(ref_rs)}
             for key in METRICS6:
-                p = welch_p(column(sys_rs, key), column(ref_rs, key))
+                p = welch_p(_column(sys_rs, key, F_of), _column(ref_rs, key, F_of))
                 row[key] = _level(p)
                 pvalues[key].append(p)
             rows6.append(row)
