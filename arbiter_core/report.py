@@ -201,8 +201,9 @@ def report_markdown(summary: Mapping[str, Any], t5: str, t6: str, images: Sequen
                      f"mean F = {_fmt(st['mean_F'], 1)}, bad runs: F >= {_fmt(st['bad_threshold_F'], 1)}")
     ivs = summary["intervals"]
     lines += ["", "## Table 5: means of T, σ, F and μ, with % of good and bad runs", "",
-              f"Each cell: mean [low, high], the {100 * ivs['confidence']:g} % interval ({ivs['means']} "
-              f"for T, σ, F and μ; {ivs['shares']} for the shares of good, bad and completed runs).", "", t5,
+              f"Each cell: mean [low, high], a {100 * ivs['confidence']:g} % interval: {ivs['means']} of the "
+              f"mean ({ivs['n_boot']} resamples, seeded) for T, σ, F and μ; {ivs['shares']} for the shares "
+              f"of good, bad and completed runs.", "", t5,
               "## Table 6: significance levels against the reference", "",
               f"Test: {summary['ttest']}. Holm columns: {summary['multiple_tests']}.", "", t6]
     if images:

@@ -247,6 +247,6 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
                 row[f"{key}_holm"] = _level(p)
         table6.extend(rows6)
     return {"reference": reference, "ttest": TTEST_VARIANT, "multiple_tests": HOLM_VARIANT,
-            "intervals": {"confidence": confidence, "means": f"percentile bootstrap, {n_boot} resamples, "
-                          f"seed ci_seed(experiment seed, stage, system, metric)", "shares": "Wilson score"},
+            "intervals": {"confidence": confidence, "means": "percentile bootstrap", "n_boot": n_boot,
+                          "seed": "ci_seed(experiment seed, stage, system, metric)", "shares": "Wilson score"},
             "stages": out_stages, "table5": table5, "table6": table6}

@@ -185,7 +185,7 @@ def test_table6_csv_and_report_md(run_dir):
     cell = f"{first['F']:.0f} [{first['F_ci'][0]:.0f}, {first['F_ci'][1]:.0f}]"
     assert cell in md
     assert re.search(r"\| T \(Holm\) \| σ \(Holm\) \| F \(Holm\) \|", md)
-    assert "95 % interval" in md and "Holm" in md
+    assert "a 95 % interval: percentile bootstrap of the mean (2000 resamples, seeded)" in md and "Holm" in md
 
 
 def test_report_confidence_and_bootstrap_are_configurable(tmp_path):
