@@ -94,7 +94,7 @@ def test_hand_computed_steps(ex, total):
 
 def test_every_antibody_dying_restarts_at_equal_shares_of_the_total():
     # P = 0: S1 = 0, Sg = 0; C = 0 stays 0 -> restart at total / N each; nothing was carried.
-    net = net_of([[0.0], [0.0], [0.0]], None, [0.0, 0.0, 0.0])
+    net = net_of([[0.0], [0.0], [0.0]], [[0.0], [0.0], [0.0]], [0.0, 0.0, 0.0])
     step = idiotypic_step(net, ac.Presentation({0}, 0), 80.0, 0.65, 0.05, h=0.1, total=1.0)
     close(step.concentrations, [1 / 3, 1 / 3, 1 / 3])
     assert step.memory == 0.0
@@ -210,25 +210,25 @@ def test_bad_readings_are_named(params, key):
 # -- p_max = inf ------------------------------------------------------------------------------------
 
 def test_reinforce_without_an_upper_clamp():
-    net = ac.ImmuneNetwork([[0.9, 0.5]], p_max=math.inf)
+    net = ac.ImmuneNetwork([[0.9, 0.5]], np.zeros((1, 2)), p_max=math.inf)
     assert ac.reinforce(net, 0, dominant=0, tau=0.3, p_max=math.inf) == pytest.approx(1.2)
     assert ac.reinforce(net, 0, dominant=0, tau=0.3, p_max=math.inf) == pytest.approx(1.5)
     assert ac.reinforce(net, 0, dominant=1, tau=-0.7, p_max=math.inf) == 0.0   # still clamped at 0
-    capped = ac.ImmuneNetwork([[0.9, 0.5]])
+    capped = ac.ImmuneNetwork([[0.9, 0.5]], np.zeros((1, 2)))
     assert ac.reinforce(capped, 0, dominant=0, tau=0.3) == 1.0
 
 
 def test_a_paratope_above_one_needs_p_max_inf():
-    ac.ImmuneNetwork([[1.7]], p_max=math.inf)
+    ac.ImmuneNetwork([[1.7]], np.zeros((1, 1)), p_max=math.inf)
     with pytest.raises(ac.ArbiterInputError, match="paratope: expected values <= 1"):
-        ac.ImmuneNetwork([[1.7]])
+        ac.ImmuneNetwork([[1.7]], np.zeros((1, 1)))
 
 
 def test_roulette_eq15_with_unbounded_scores():
     # Eq. 15 with P[:, d] = (30, 3, 1) and alpha = 0 excluded: 3/4 and 1/4 for antibodies 1 and 2.
     arb = ac.create("arbiter", "probabilistic", condition="always",
                     cases={"always": {"mu": 1.0, "alternative": "roulette"}})
-    net = ac.ImmuneNetwork([[30.0], [3.0], [1.0]], p_max=math.inf)
+    net = ac.ImmuneNetwork([[30.0], [3.0], [1.0]], np.zeros((3, 1)), p_max=math.inf)
     rng = np.random.default_rng(11)
     arb.reset(net, rng)
     chosen = [arb.select(net, ac.Presentation({0}, 0), rng).chosen for _ in range(4000)]
