@@ -5,7 +5,8 @@
     arbiter validate CONFIG                 check an experiment file, run nothing
     arbiter run CONFIG [--out DIR] [--executor local|dask] [--scheduler ADDRESS]
                        [--workers N] [--force]
-    arbiter report DIR                      rebuild tables, summary and plots from DIR/runs.jsonl
+    arbiter report DIR [--html]             rebuild tables, summary and plots from DIR/runs.jsonl
+    arbiter replay DIR RUN_ID -o run.gif    animate one run from its trace (.gif, or .mp4 with ffmpeg)
     arbiter bench [--peer]                  run the benchmarks in benchmarks/
 
 Exit codes: 0 success, 2 bad input (a bad config, name, value or file), 1 anything
@@ -34,6 +35,16 @@ def _positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
     return value
 
 
@@ -77,7 +88,22 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("report", help="rebuild tables, summary.json and plots from DIR/runs.jsonl")
     s.add_argument("dir")
     s.add_argument("--no-plots", action="store_true")
+    s.add_argument("--html", action="store_true",
+                   help="also write DIR/report.html: self-contained, sortable tables, plots, run players")
+    s.add_argument("--html-runs", type=int, default=1, metavar="K",
+                   help="players in report.html: the K best and K worst runs (F) per system of the first "
+                        "stage (default 1; 0: none)")
     s.set_defaults(func=cmd_report)
+
+    s = sub.add_parser("replay", help="animate one run from its trace: maze, doors, robot, rays, caption, strip")
+    s.add_argument("dir", help="an output directory of 'arbiter run'")
+    s.add_argument("run_id", help="the run's id, or a unique prefix or substring of it")
+    s.add_argument("-o", "--output", default=None, help="animation file, .gif or .mp4 (default: replay.gif)")
+    s.add_argument("--speed", type=_positive_float, default=20.0,
+                   help="simulated seconds per second of animation (default 20)")
+    s.add_argument("--fps", type=_positive_float, default=10.0, help="frames per second (default 10)")
+    s.add_argument("--dpi", type=_positive_int, default=80, help="resolution (default 80: 640 px wide)")
+    s.set_defaults(func=cmd_replay)
 
     s = sub.add_parser("bench", help="run the benchmarks in benchmarks/ and print their JSON")
     s.add_argument("--peer", action="store_true", help="also run the peer benchmark (../shared/bench)")
@@ -160,6 +186,24 @@ def cmd_report(args: argparse.Namespace) -> int:
     print(f"Table 6: {summary['ttest']}\n")
     print(table6_markdown(summary["table6"]))
     print(f"report in {Path(args.dir) / 'report.md'}")
+    if args.html:
+        from .html_report import write_html_report
+        if args.html_runs < 0:
+            raise ArbiterInputError(f"--html-runs: expected a number >= 0, got {args.html_runs}")
+        print(f"html report in {write_html_report(args.dir, summary, runs_per_system=args.html_runs)}")
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    import time
+    from .replay import write_replay
+    from .scene import load_run
+    scene = load_run(args.dir, args.run_id)
+    out = args.output or "replay.gif"
+    t0 = time.perf_counter()
+    n = write_replay(scene, out, speed=args.speed, fps=args.fps, dpi=args.dpi)
+    print(f"{out}: {n} frames at {args.fps:g} fps ({args.speed:g}x) of run {scene.record['run_id']} "
+          f"in {time.perf_counter() - t0:.1f} s")
     return 0
 
 
