@@ -38,6 +38,16 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -90,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-plots", action="store_true")
     s.add_argument("--html", action="store_true",
                    help="also write DIR/report.html: self-contained, sortable tables, plots, run players")
-    s.add_argument("--html-runs", type=int, default=1, metavar="K",
+    s.add_argument("--html-runs", type=_non_negative_int, default=1, metavar="K",
                    help="players in report.html: the K best and K worst runs (F) per system of the first "
                         "stage (default 1; 0: none)")
     s.set_defaults(func=cmd_report)
@@ -188,8 +198,6 @@ def cmd_report(args: argparse.Namespace) -> int:
     print(f"report in {Path(args.dir) / 'report.md'}")
     if args.html:
         from .html_report import write_html_report
-        if args.html_runs < 0:
-            raise ArbiterInputError(f"--html-runs: expected a number >= 0, got {args.html_runs}")
         print(f"html report in {write_html_report(args.dir, summary, runs_per_system=args.html_runs)}")
     return 0
 

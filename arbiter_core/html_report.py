@@ -214,7 +214,8 @@ def build_html(out_dir: str | os.PathLike, summary: Mapping[str, Any], *, runs_p
                registry: Any | None = None) -> str:
     """The page's text (see the module docstring)."""
     out = Path(out_dir)
-    meta, _ = load_output(out)
+    meta, records = load_output(out)
+    traced = {r["run_id"] for r in records if r.get("trace")}
     name = html.escape(str(summary.get("experiment") or out.name))
     parts = [f"<h1>{name}</h1>",
              f"<p>{summary.get('n_runs', 0)} runs. Reference system for Table 6: "
@@ -233,7 +234,7 @@ def build_html(out_dir: str | os.PathLike, summary: Mapping[str, Any], *, runs_p
               f"<p>Test: {html.escape(str(summary.get('ttest', '')))}.</p>",
               table_html(t6, t6_cols, {"T": 1, "stalls": 1, "F": 1, "T_holm": 1, "stalls_holm": 1, "F_holm": 1},
                          "table6")]
-    picks = chosen_runs(summary, runs_per_system)
+    picks = [(rid, label) for rid, label in chosen_runs(summary, runs_per_system) if rid in traced]
     if picks:
         worlds: dict[str, Any] = {}
         runs = []

@@ -32,6 +32,8 @@ from .plotting import draw_world
 from .scene import RunScene, cast_rays, markers_in_view, sensor_origin
 
 FORMATS = (".gif", ".mp4")
+#: A GIF's frames are held in memory until written (about 0.35 MB each at 80 dpi).
+MAX_GIF_FRAMES = 6000
 #: Rays drawn of the laser (spread over its field of view) and of the camera's field.
 LASER_RAYS = 37
 CAMERA_RAYS = 13
@@ -244,9 +246,12 @@ def write_replay(scene: RunScene, output: str | os.PathLike, *, speed: float = 2
         raise ArbiterInputError(f"{out}: no such directory {out.parent}")
     if not scene.n:
         raise ArbiterInputError(f"run {scene.record['run_id']}: its trace has no iterations")
+    total = len(frame_iterations(scene.trace["time"].astype(float), scene.end_time, speed, fps))
+    if suffix == ".gif" and total > MAX_GIF_FRAMES:
+        raise ArbiterInputError(f"{out}: {total} frames is too many for a GIF (at most {MAX_GIF_FRAMES}); "
+                                f"raise --speed, lower --fps, or write .mp4")
     renderer = Renderer(scene, dpi=dpi)
     frames = render_frames(scene, speed=speed, fps=fps, renderer=renderer)
-    total = len(frame_iterations(scene.trace["time"].astype(float), scene.end_time, speed, fps))
     if progress is not None:
         frames = _counting(frames, total, progress)
     try:

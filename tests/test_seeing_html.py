@@ -106,6 +106,16 @@ def test_no_players_when_asked_for_none(report_dir, tmp_path):
     assert "arbiter-runs" not in text and "<canvas" not in text and 'id="table5"' in text
 
 
+def test_runs_without_traces_get_no_player(report_dir, tmp_path):
+    out, summary = report_dir
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    recs = [json.loads(line) for line in (copy / "runs.jsonl").read_text().splitlines()]
+    (copy / "runs.jsonl").write_text("".join(json.dumps({**r, "trace": None}) + "\n" for r in recs))
+    text = build_html(copy, summary, runs_per_system=1)
+    assert "arbiter-runs" not in text and 'id="table6"' in text
+
+
 def test_cli_report_html(report_dir, capsys):
     out, _ = report_dir
     code = cli.main(["report", str(out), "--html", "--html-runs", "0", "--no-plots"])

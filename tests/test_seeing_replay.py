@@ -169,6 +169,7 @@ def test_cli_replay_unknown_run_exits_2_with_suggestions(run_dir, tmp_path, caps
 @pytest.mark.parametrize("argv, message", [
     (["-o", "x.avi"], "expected an output file ending in .gif or .mp4"),
     (["-o", "missing/x.gif"], "no such directory"),
+    (["-o", "x.gif", "--speed", "0.1"], "30001 frames is too many for a GIF (at most 6000); raise --speed"),
 ])
 def test_cli_replay_bad_arguments_exit_2(run_dir, tmp_path, capsys, monkeypatch, argv, message):
     monkeypatch.chdir(tmp_path)
