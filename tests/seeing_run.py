@@ -1,4 +1,4 @@
-"""A small real experiment (maze M1, the Pioneer, I_D and R1, two runs each of 300 s)
+"""A small real experiment (maze M1, the Pioneer, I_D and R1, two runs each of 150 s)
 for the replay and HTML report tests."""
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ CONFIG = """\
 name: seeing
 seed: 7
 robot: pioneer3dx
-time_limit: 300
+time_limit: 150
 systems:
   I_D: {arbiter: idiotypic, params: {b: 80, k1: 0.65, k2: 0.05}}
   R1: {arbiter: R1}

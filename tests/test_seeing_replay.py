@@ -133,7 +133,7 @@ def test_the_gif_has_one_frame_per_step_of_simulated_time(run_dir, tmp_path):
     scene = load_run(run_dir, "R1/D1/1")
     out = tmp_path / "r.gif"
     n = write_replay(scene, out, speed=60.0, fps=5.0, dpi=50)
-    assert n == math.floor(scene.end_time * 5.0 / 60.0) + 1 == 26
+    assert n == math.floor(scene.end_time * 5.0 / 60.0) + 1 == 13
     im = Image.open(out)
     assert im.n_frames == n
     frames, durations = [], []
@@ -153,8 +153,8 @@ def test_cli_replay_writes_a_gif(run_dir, tmp_path, capsys):
                      "--dpi", "40"])
     stdout = capsys.readouterr().out
     assert code == 0 and out.is_file()
-    assert "7 frames at 2 fps (100x)" in stdout
-    assert Image.open(out).n_frames == 7
+    assert "4 frames at 2 fps (100x)" in stdout
+    assert Image.open(out).n_frames == 4
 
 
 def test_cli_replay_unknown_run_exits_2_with_suggestions(run_dir, tmp_path, capsys):
@@ -169,7 +169,7 @@ def test_cli_replay_unknown_run_exits_2_with_suggestions(run_dir, tmp_path, caps
 @pytest.mark.parametrize("argv, message", [
     (["-o", "x.avi"], "expected an output file ending in .gif or .mp4"),
     (["-o", "missing/x.gif"], "no such directory"),
-    (["-o", "x.gif", "--speed", "0.1"], "30001 frames is too many for a GIF (at most 6000); raise --speed"),
+    (["-o", "x.gif", "--speed", "0.1"], "15001 frames is too many for a GIF (at most 6000); raise --speed"),
 ])
 def test_cli_replay_bad_arguments_exit_2(run_dir, tmp_path, capsys, monkeypatch, argv, message):
     monkeypatch.chdir(tmp_path)
@@ -198,5 +198,5 @@ def test_mp4_without_ffmpeg_is_a_one_line_error(run_dir, tmp_path, capsys, monke
 def test_mp4_with_ffmpeg(run_dir, tmp_path):
     out = tmp_path / "r.mp4"
     n = write_replay(load_run(run_dir, "R1/D1/1"), out, speed=100.0, fps=4.0, dpi=40)
-    assert n == 13 and out.stat().st_size > 1000
+    assert n == 7 and out.stat().st_size > 1000
     assert out.read_bytes()[4:8] == b"ftyp"
