@@ -6,10 +6,10 @@ frames of ``1 / fps`` s each. Each frame: the maze with its doors (closed ones d
 as walls), the path so far with stalls (black squares, at each stall's start) and
 collisions (red crosses), the robot with its heading, laser rays and the camera's
 field cast against the geometry (:mod:`arbiter_core.scene`), the markers in view
-ringed; a caption with the time, dominant antigen, alpha, the chosen antibody and
-tau (Eq. 10 reinforcement); under it a strip over the whole run with a cursor: the
-normalized concentrations (Eq. 6) for idiotypic systems, S1 where the trace has it,
-else the chosen antibody.
+ringed; a caption with the time, dominant antigen, alpha (Eq. 6), the chosen antibody
+and tau (the RL score of Eq. 14); under it a strip over the whole run with a cursor:
+the normalized concentrations (Eq. 13) for idiotypic systems, S1 (Eq. 6) where the
+trace has it, else the chosen antibody.
 
 The static figure is drawn once; each frame restores it and redraws only the moving
 artists (blitting on the Agg canvas).
