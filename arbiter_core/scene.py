@@ -181,10 +181,11 @@ def cast_rays(segments: np.ndarray, origin: tuple[float, float], angles: np.ndar
     p, e = segments[None, :, 0, :], (segments[:, 1, :] - segments[:, 0, :])[None]
     w = p - np.asarray(origin, dtype=float)                                # 1 x S x 2
     denom = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]                  # R x S
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (w[..., 0] * e[..., 1] - w[..., 1] * e[..., 0]) / denom
-        s = (w[..., 0] * d[..., 1] - w[..., 1] * d[..., 0]) / denom
-    hit = (np.abs(denom) > 1e-12) & (t >= 0) & (s >= 0) & (s <= 1)
+    ok = np.abs(denom) > 1e-12                                             # not parallel
+    denom = np.where(ok, denom, 1.0)
+    t = (w[..., 0] * e[..., 1] - w[..., 1] * e[..., 0]) / denom
+    s = (w[..., 0] * d[..., 1] - w[..., 1] * d[..., 0]) / denom
+    hit = ok & (t >= 0) & (s >= 0) & (s <= 1)
     return np.minimum(np.where(hit, t, np.inf).min(axis=1), float(max_range))
 
 
