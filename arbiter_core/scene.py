@@ -126,7 +126,10 @@ def load_run(out_dir: str | os.PathLike, query: str, *, registry: Any | None = N
     robot = config.get("robot", "pioneer3dx")
     spec = reg.get("robot", robot)
     options = {"robot_radius": spec.radius, **dict(stage.get("world_options") or {})}
-    world_map = reg.open_world(rec["world"], **options).world_map()
+    sim = reg.open_world(rec["world"], **options)
+    if not callable(getattr(sim, "world_map", None)):
+        raise ArbiterInputError(f"world {rec['world']!r} gives no world_map(); a replay needs its geometry")
+    world_map = sim.world_map()
     laser, camera = sensor_fields(reg, spec, config.get("components") or {})
     delta = float(config.get("delta") or spec.delta)
     x, y = trace["x"].astype(float), trace["y"].astype(float)

@@ -8,8 +8,9 @@ import shutil
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from matplotlib.path import Path
 from PIL import Image
 
 from arbiter_core import cli
@@ -56,12 +57,16 @@ def test_an_unknown_run_id_suggests_the_closest():
 
 @settings(max_examples=40, deadline=None)
 @given(st.floats(0.3, 20.7), st.floats(0.3, 11.7), st.floats(-math.pi, math.pi))
+@example(5.5, 1.25, 0.0)  # inside an obstacle
+@example(1.5, 1.5, math.pi / 2)  # M1's start
 def test_rays_match_the_simulators_range_scan(x, y, theta):
     sim = get_registry().open_world("M1")
     try:
         sim.set_pose(x, y, theta)
     except ArbiterInputError:
-        return  # inside an obstacle or a wall
+        return  # touching an obstacle or a wall
+    if any(Path(p).contains_point((x, y)) for p in sim.world_map().obstacles):
+        return  # wholly inside an obstacle, whose one-sided outline the simulator's rays leave
     bearings = np.linspace(-math.pi / 2, math.pi / 2, 19)
     want = sim.range_scan(bearings, 8.0, offset=(0.15, 0.0))
     got = cast_rays(static_segments(sim.world_map()), sensor_origin((x, y, theta), (0.15, 0.0)),
