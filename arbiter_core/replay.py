@@ -138,7 +138,6 @@ class Renderer:
         self.cursor = add(sx.axvline(0.0, color="w", lw=1.2))
         self.caption = add(fig.text(0.07, 1 - 0.25 / height, "", fontsize=8, family="monospace", va="center"))
         self.animated = anim
-        self.ax, self.strip_ax = ax, sx
         self.canvas.draw()
         self.background = self.canvas.copy_from_bbox(fig.bbox)
         self.size = (wpx, hpx)
