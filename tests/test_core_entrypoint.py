@@ -37,7 +37,9 @@ def installed_plugin(tmp_path_factory):
     src = tmp_path_factory.mktemp("entrypoint_plugin") / "src"
     shutil.copytree(FIXTURE, src, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
     pip("uninstall", "-y", DIST, check=False)  # a leftover from an interrupted run
-    done = pip("install", "--no-deps", "--no-build-isolation", "--quiet", str(src), check=False)
+    # build isolation: pip fetches the fixture's own build requirements, so this works on any
+    # setuptools the test environment has (a fresh venv's 65.5 cannot build a wheel by itself)
+    done = pip("install", "--no-deps", "--quiet", str(src), check=False)
     if done.returncode != 0:
         pytest.fail(f"pip install of the fixture plugin failed:\n{done.stdout}\n{done.stderr}")
     importlib.invalidate_caches()

@@ -1,15 +1,18 @@
 """examples/plugin-template really installs: pip puts it into a temporary virtual
 environment, ``arbiter plugins`` lists its arbiter, and an experiment runs it.
 
-The venv is made with ``--system-site-packages`` so that numpy, pyyaml, ... and this
-project's own (editable) install are visible in it; only the template is installed
-there, so the test environment itself is never modified.
+The venv sees the packages of the test environment (numpy, pyyaml, ... and this project's
+own editable install) through a ``.pth`` file that adds this interpreter's site-packages,
+not those of the base interpreter (``--system-site-packages`` would give the base's, which
+a fresh venv does not share). Only the template is installed there, with build isolation
+(so the venv's old setuptools is not used), so the test environment itself is never modified.
 """
 from __future__ import annotations
 
 import json
 import os
 import shutil
+import site
 import subprocess
 import sys
 import textwrap
@@ -45,15 +48,18 @@ def venv(tmp_path_factory):
     src = base / "src"
     shutil.copytree(TEMPLATE, src, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
     env_dir = base / "venv"
-    with_pip = _pip_version() < (22, 3)         # older pips cannot install into another interpreter
-    cmd = [sys.executable, "-m", "venv", "--system-site-packages", str(env_dir)]
-    if not with_pip:
-        cmd.insert(4, "--without-pip")
-    subprocess.run(cmd, check=True, capture_output=True, timeout=120)
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(env_dir)],
+                   check=True, capture_output=True, timeout=120)
     python = env_dir / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
-    pip = [str(python), "-m", "pip"] if with_pip else [sys.executable, "-m", "pip", "--python", str(python)]
-    out = subprocess.run(pip + ["install", "--quiet", "--no-deps", "--no-build-isolation", "--no-index",
-                                "--disable-pip-version-check", str(src)],
+    purelib = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+                             check=True, capture_output=True, text=True, timeout=60).stdout.strip()
+    ours = [p for p in site.getsitepackages() if Path(p).is_dir()]
+    (Path(purelib) / "_arbiter_test_env.pth").write_text(
+        "import site; " + "; ".join(f"site.addsitedir({p!r})" for p in ours) + "\n", encoding="utf-8")
+    if _pip_version() < (22, 3):
+        pytest.skip("installing into another interpreter needs pip >= 22.3 (pip --python)")
+    out = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps",
+                          "--disable-pip-version-check", str(src)],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, f"pip install failed:\n{out.stdout}\n{out.stderr}"
     return python
@@ -76,6 +82,19 @@ def test_the_venv_uses_this_checkout_and_the_installed_template(venv):
     assert Path(core).resolve().is_relative_to(ROOT)           # the project under test, not another copy
     assert Path(plugin).resolve().is_relative_to(Path(prefix).resolve())   # installed into the venv
     assert not Path(plugin).resolve().is_relative_to(TEMPLATE)
+
+
+def test_the_venv_does_not_see_the_base_interpreters_packages(venv):
+    """Item 1 of issue 13: the nested venv sees this environment's site-packages, not the base's."""
+    import sysconfig
+    base = sysconfig.get_path("purelib", vars={"base": sys.base_prefix, "platbase": sys.base_prefix})
+    ours = {str(Path(p).resolve()) for p in site.getsitepackages()}
+    out = _run(venv, "-c", "import sys, json; print(json.dumps(sys.path))")
+    assert out.returncode == 0, out.stderr
+    seen = {str(Path(p).resolve()) for p in json.loads(out.stdout) if p}
+    assert ours <= seen or not ours
+    if str(Path(base).resolve()) not in ours:
+        assert str(Path(base).resolve()) not in seen
 
 
 def test_arbiter_plugins_lists_softmax_with_its_plugin_name(venv):
