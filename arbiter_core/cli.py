@@ -4,12 +4,13 @@
     arbiter render WORLD -o map.png         draw a world
     arbiter validate CONFIG                 check an experiment file, run nothing
     arbiter run CONFIG [--out DIR] [--executor local|dask] [--scheduler ADDRESS]
-                       [--workers N] [--force]
+                       [--connect-timeout S] [--workers N] [--force] [--progress-interval S]
     arbiter report DIR                      rebuild tables, summary and plots from DIR/runs.jsonl
     arbiter bench [--peer]                  run the benchmarks in benchmarks/
 
 Exit codes: 0 success, 2 bad input (a bad config, name, value or file), 1 anything
 else; errors are one line on stderr (``ARBITER_DEBUG=1`` shows the traceback).
+``ARBITER_DISABLE_PLUGIN_AUTOLOAD=1`` loads no third-party plugin.
 """
 from __future__ import annotations
 
@@ -22,9 +23,19 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from .errors import ArbiterInputError
+from .errors import ArbiterInputError, RunError
 
 PROG = "arbiter"
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds >= 0, got {text}")
+    return value
 
 
 def _positive_int(text: str) -> int:
@@ -67,11 +78,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--executor", default=None, help="executor kind: local (default) or dask")
     s.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="dask scheduler address, e.g. tcp://HOST:8786 (implies --executor dask)")
+    s.add_argument("--connect-timeout", type=_seconds, default=None, metavar="SECONDS",
+                   help="how long to wait for the dask scheduler (default: executor.timeout, else 10)")
     s.add_argument("--workers", type=_positive_int, default=None,
                    help="local worker processes (default: all cores; 1 runs in-process)")
     s.add_argument("--force", action="store_true",
                    help="discard results in DIR recorded with a different configuration")
     s.add_argument("--no-report", action="store_true", help="skip tables and plots (run 'arbiter report' later)")
+    s.add_argument("--progress-interval", type=_seconds, default=5.0, metavar="SECONDS",
+                   help="when stderr is not a terminal: a progress line at most every SECONDS (default 5; "
+                        "0: one per run)")
     s.set_defaults(func=cmd_run)
 
     s = sub.add_parser("report", help="rebuild tables, summary.json and plots from DIR/runs.jsonl")
@@ -89,9 +105,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def cmd_plugins(args: argparse.Namespace) -> int:
     from .registry import get_registry
-    rows = get_registry().as_table()
+    reg = get_registry()
+    rows = reg.as_table()
+    failures = reg.failures
     if args.json:
-        print(json.dumps([dict(zip(("kind", "name", "plugin", "description"), r)) for r in rows], indent=2))
+        out = [dict(zip(("kind", "name", "plugin", "description"), r)) for r in rows]
+        out += [{"kind": "failed-plugin", "name": f.plugin, "plugin": f.plugin, "description": f.dist,
+                 "error": f.error} for f in failures]
+        print(json.dumps(out, indent=2))
         return 0
     wn = max([len(r[1]) for r in rows] + [4])
     wp = max([len(r[2]) for r in rows] + [6])
@@ -103,6 +124,10 @@ def cmd_plugins(args: argparse.Namespace) -> int:
         print(f"  {name:<{wn}}  {plugin:<{wp}}  {desc}".rstrip())
     if not rows:
         print("no components registered")
+    if failures:
+        print("failed plugins (skipped; ARBITER_DISABLE_PLUGIN_AUTOLOAD=1 loads no third-party plugin):")
+        for f in failures:
+            print(f"  {f.plugin}  {f.dist}  {f.error}")
     return 0
 
 
@@ -142,7 +167,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     exp = _load(args.config)
     out = Path(args.out) if args.out else Path("results") / Path(args.config).stem
     summary = run_experiment(exp, out, executor_kind=args.executor, workers=args.workers,
-                             address=args.scheduler, force=args.force, report=not args.no_report)
+                             address=args.scheduler, force=args.force, report=not args.no_report,
+                             timeout=args.connect_timeout, progress_interval=args.progress_interval)
     if summary:
         print(f"Table 5 ({out})\n")
         print(table5_markdown(summary["table5"]))
@@ -228,6 +254,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except BrokenPipeError:
+        return 1
+    except RunError as exc:
+        if debug:
+            raise
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 1
     except Exception as exc:  # noqa: BLE001 - one line unless ARBITER_DEBUG
         if debug:

@@ -31,6 +31,7 @@ import json
 import math
 import os
 import re
+import sys
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -113,6 +114,8 @@ class Experiment:
     antibodies: tuple[str, ...] = ()
     antigens: tuple[str, ...] = ()
     uses_concentrations: dict[str, bool] = field(default_factory=dict)
+    #: The config file's directory: ``plugins`` modules not found on sys.path are looked for there.
+    base_dir: Path | None = None
 
     def stage(self, name: str) -> StageSpec:
         for s in self.stages:
@@ -162,12 +165,24 @@ def format_path(path: Iterable[Any]) -> str:
     return out
 
 
+class _Loader(yaml.SafeLoader):
+    """The safe loader, reading ``1e9``, ``1E+9`` and ``-2.5e-3`` as numbers: YAML 1.1
+    (PyYAML) wants a dot in a float, so it would read them as strings."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$|^[-+]?\.[0-9_]+[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
 def parse_yaml(text: str, filename: str = "<config>") -> tuple[Any, _Source]:
     """Parse YAML, recording each node's position; a syntax error or a duplicate key
-    is a :class:`ConfigError` with file:line:column."""
+    is a :class:`ConfigError` with file:line:column. Numbers in exponent form without
+    a dot (``1e9``) are numbers, not strings."""
     src = _Source(filename)
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=_Loader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "invalid YAML"
@@ -286,10 +301,10 @@ def _params(src: _Source, value: Any, path: Path_) -> dict[str, Any]:
     return copy.deepcopy(value)
 
 
-def _unknown(src: _Source, path: Path_, what: str, name: str, available: Iterable[str]) -> NoReturn:
+def _unknown(src: _Source, path: Path_, what: str, name: str, available: Iterable[str], note: str = "") -> NoReturn:
     available = sorted(available)
     src.fail(path, f"unknown {what} {name!r}{did_you_mean(name, available)}"
-             f"{';' if not did_you_mean(name, available) else ''} available: {', '.join(available) or 'none'}")
+             f"{';' if not did_you_mean(name, available) else ''} available: {', '.join(available) or 'none'}{note}")
 
 
 # -- matrices (paratope files) -----------------------------------------------------------
@@ -350,7 +365,7 @@ TOP_KEYS = ("name", "description", "seed", "robot", "time_limit", "delta", "p_ma
 STAGE_KEYS = ("name", "world", "systems", "runs", "time_limit", "world_options")
 SYSTEM_KEYS = ("arbiter", "params", "description")
 BEST_KEYS = ("best", "in", "by")
-EXECUTOR_KEYS = ("kind", "workers", "address")
+EXECUTOR_KEYS = ("kind", "workers", "address", "timeout")
 REPORT_KEYS = ("trajectories", "traces", "plots")
 
 
@@ -507,6 +522,8 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
                 else _int(src, exm["workers"], ("executor", "workers"), minimum=1),
                 "address": None if exm.get("address") is None
                 else _string(src, exm["address"], ("executor", "address"))}
+    if exm.get("timeout") is not None:
+        executor["timeout"] = _number(src, exm["timeout"], ("executor", "timeout"), positive=True)
     rep = _mapping(src, top.get("report", {}) or {}, ("report",), REPORT_KEYS)
     report = {"trajectories": _int(src, rep.get("trajectories", 3), ("report", "trajectories"), minimum=0),
               "traces": _bool(src, rep.get("traces", True), ("report", "traces")),
@@ -543,7 +560,7 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
     exp = Experiment(name=name, path=path, config=config, seed=seed, robot=robot, delta=delta,
                      p_max=p_max, plugins=plugins, components=components, paratopes=paratopes,
                      idiotope=idiotope, systems=systems, reference=reference, stages=stages,
-                     executor=executor, report=report, fingerprint=fingerprint(config))
+                     executor=executor, report=report, fingerprint=fingerprint(config), base_dir=base_dir)
     if check:
         check_components(exp, src, registry)
     return exp
@@ -602,22 +619,40 @@ def fingerprint(config: Mapping[str, Any]) -> str:
 _PLUGIN_REGISTRIES: dict[tuple[str, ...], Registry] = {}
 
 
-def experiment_registry(plugins: Iterable[str] = ()) -> Registry:
+def experiment_registry(plugins: Iterable[str] = (), base_dir: str | os.PathLike | None = None) -> Registry:
     """The registry an experiment's runs use: the entry points plus its ``plugins``
-    modules. Built once per process and per set of plugin modules."""
+    modules. Built once per process and per set of plugin modules.
+
+    A module not importable from ``sys.path`` is looked for in ``base_dir`` (the
+    config file's directory), which is then appended to ``sys.path``.
+    """
     key = tuple(plugins)
     if not key:
         return get_registry()
     reg = _PLUGIN_REGISTRIES.get(key)
     if reg is None:
-        mods = []
-        for i, name in enumerate(key):
-            try:
-                mods.append(importlib.import_module(name))
-            except ImportError as exc:
-                raise ArbiterInputError(f"plugins[{i}]: cannot import {name!r}: {exc}") from None
+        mods = [_import_plugin(i, name, base_dir) for i, name in enumerate(key)]
         reg = _PLUGIN_REGISTRIES[key] = registry_from_plugins(mods, entry_points=True)
     return reg
+
+
+def _import_plugin(i: int, name: str, base_dir: str | os.PathLike | None) -> Any:
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        top = name.split(".")[0]
+        beside = Path(base_dir) if base_dir is not None else None
+        if exc.name != top or beside is None or not ((beside / f"{top}.py").is_file()
+                                                     or (beside / top / "__init__.py").is_file()):
+            where = f" (nor in {beside})" if beside is not None else ""
+            raise ArbiterInputError(f"plugins[{i}]: cannot import {name!r}{where}: {exc}") from None
+        if str(beside) not in sys.path:
+            sys.path.append(str(beside))
+        importlib.invalidate_caches()
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        raise ArbiterInputError(f"plugins[{i}]: cannot import {name!r}: {exc}") from None
 
 
 def check_components(exp: Experiment, src: _Source | None = None,
@@ -627,7 +662,7 @@ def check_components(exp: Experiment, src: _Source | None = None,
     src = src or _Source(str(exp.path or "<config>"))
     if registry is None:
         try:
-            registry = experiment_registry(exp.plugins)
+            registry = experiment_registry(exp.plugins, exp.base_dir)
         except ArbiterInputError as exc:
             src.fail(("plugins",), str(exc))
 
@@ -640,7 +675,7 @@ def check_components(exp: Experiment, src: _Source | None = None,
             src.fail(path, f"{type(exc).__name__}: {exc}")
 
     if exp.robot not in registry.names("robot"):
-        _unknown(src, ("robot",), "robot", exp.robot, registry.names("robot"))
+        _unknown(src, ("robot",), "robot", exp.robot, registry.names("robot"), registry.failure_note())
     spec = registry.get("robot", exp.robot)
     kinds = {"sensor": spec.sensors, "detector": (spec.detector,), "antibody": spec.antibodies,
              "reinforcer": (spec.reinforcer,)}
@@ -667,7 +702,7 @@ def check_components(exp: Experiment, src: _Source | None = None,
     for label, s in exp.systems.items():
         path_ = ("systems", label, "arbiter")
         if s.arbiter not in registry.names("arbiter"):
-            _unknown(src, path_, "arbiter", s.arbiter, registry.names("arbiter"))
+            _unknown(src, path_, "arbiter", s.arbiter, registry.names("arbiter"), registry.failure_note())
         attempt(("systems", label, "params") if s.params else path_,
                 lambda s=s: registry.create("arbiter", s.arbiter, **s.params))
         exp.uses_concentrations[label] = bool(getattr(registry.get("arbiter", s.arbiter),
@@ -681,9 +716,32 @@ def check_components(exp: Experiment, src: _Source | None = None,
         opts.setdefault("robot_radius", spec.radius)
         if st.time_limit is not None:
             opts["time_limit"] = st.time_limit
-        attempt(("stages", i, "world"), lambda w=st.world, o=opts: registry.open_world(w, **o))
+        sim = attempt(("stages", i, "world"), lambda w=st.world, o=opts: registry.open_world(w, **o))
         opened.add(key)
+        _check_delta(src, exp.delta if exp.delta is not None else spec.delta, sim, exp.delta is not None, i, st)
     kind = exp.executor["kind"]
     if kind not in registry.names("executor"):
-        _unknown(src, ("executor", "kind"), "executor", kind, registry.names("executor"))
+        _unknown(src, ("executor", "kind"), "executor", kind, registry.names("executor"), registry.failure_note())
+    check = getattr(registry.get("executor", kind), "check_options", None)
+    if check is not None:
+        attempt(("executor",), lambda: check(**{k: v for k, v in exp.executor.items() if k != "kind"}))
     return registry
+
+
+def _check_delta(src: _Source, delta: float, sim: Any, explicit: bool, i: int, st: StageSpec) -> None:
+    """The iteration length must be a whole number (>= 1) of the world's physics steps,
+    as :class:`~arbiter_core.episode.Episode` requires; located at what set it."""
+    dt = getattr(sim, "dt", None)
+    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not dt > 0:
+        return
+    steps = delta / float(dt)
+    if abs(steps - round(steps)) <= 1e-9 and round(steps) >= 1:
+        return
+    if explicit:
+        path: Path_ = ("delta",)
+    elif "dt" in st.world_options:
+        path = ("stages", i, "world_options", "dt")
+    else:
+        path = ("stages", i, "world")
+    src.fail(path, f"delta {delta:g} s (the iteration length) is not a multiple of the dt={float(dt):g} s "
+             f"of world {st.world!r} in stage {st.name!r}")

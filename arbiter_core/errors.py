@@ -21,13 +21,13 @@ class ArbiterInputError(ArbiterError, ValueError):
 class UnknownComponentError(ArbiterInputError, KeyError):
     """A component name that no plugin registered."""
 
-    def __init__(self, kind: str, name: str, available: Iterable[str]):
+    def __init__(self, kind: str, name: str, available: Iterable[str], note: str = ""):
         self.kind, self.name = kind, name
         self.available = sorted(available)
         close = difflib.get_close_matches(name, self.available, n=1, cutoff=0.6)
         sep = f"; did you mean {close[0]!r}? " if close else "; "
         listing = ", ".join(self.available) if self.available else "none"
-        super().__init__(f"unknown {kind} {name!r}{sep}available: {listing}")
+        super().__init__(f"unknown {kind} {name!r}{sep}available: {listing}{note}")
 
     def __str__(self) -> str:  # KeyError would otherwise quote the message
         return self.args[0]
@@ -45,3 +45,8 @@ def did_you_mean(word: str, choices: Iterable[str]) -> str:
     """Return ``"; did you mean 'x'?"`` for the closest choice, or an empty string."""
     close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
     return f"; did you mean {close[0]!r}?" if close else ""
+
+
+class RunError(ArbiterError):
+    """A run of an experiment raised; the message names the run (id, stage, system,
+    paratope, seed) and the error."""

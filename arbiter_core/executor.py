@@ -43,6 +43,12 @@ class Executor(ABC):
         self.workers = workers
         self.address = address
 
+    @classmethod
+    def check_options(cls, **options: Any) -> None:
+        """Check the ``executor`` options of a config (``workers``, ``address``,
+        ``timeout``) without starting anything; raise ArbiterInputError on a bad one.
+        ``arbiter validate`` calls it; the default accepts everything."""
+
     @abstractmethod
     def map_unordered(self, fn: Callable[[dict], Any], tasks: Sequence[dict],
                       keys: Sequence[str] | None = None) -> Iterator[Any]:

@@ -21,8 +21,11 @@ import numpy as np
 
 from .config import (BUILTIN_PARATOPES, BestOf, ConfigError, Experiment, StageSpec,
                      experiment_registry, load_builtin_paratope, load_experiment, parse_experiment)
-from .registry import Registry
-from .runs import RUNS_FILE, TRACE_DIR, RunWriter, compact_trace, prepare_output, read_runs, trace_name
+from .errors import ArbiterInputError, RunError
+from .progress import make_progress
+from .registry import Registry, check_params
+from .runs import (RUNS_FILE, TRACE_DIR, OutputLock, RunWriter, check_output, compact_trace, make_output_dir,
+                   prepare_output, read_runs, trace_name)
 
 __all__ = [
     # planning and execution (this module)
@@ -93,6 +96,7 @@ def stage_tasks(exp: Experiment, stage: StageSpec, labels: Iterable[str]) -> lis
                     "idiotope": None if exp.idiotope is None else exp.idiotope.tolist(),
                     "time_limit": stage.time_limit, "delta": exp.delta, "p_max": exp.p_max,
                     "components": exp.components, "plugins": list(exp.plugins),
+                    "plugin_dir": None if exp.base_dir is None else str(exp.base_dir),
                     "trace": bool(exp.report["traces"]),
                     "uses_concentrations": exp.uses_concentrations.get(label),
                 })
@@ -120,17 +124,32 @@ def plan(exp: Experiment, records: Iterable[Mapping[str, Any]]) -> tuple[list[di
 def execute_task(task: Mapping[str, Any], registry: Registry | None = None) -> dict[str, Any]:
     """Run one task: an episode, summarized as a runs.jsonl record plus its compact trace.
 
-    Called in worker processes; the registry is built once per process.
+    Called in worker processes; the registry is built once per process. A run that
+    raises is a :class:`~arbiter_core.errors.RunError` naming it (an input error stays
+    an :class:`~arbiter_core.errors.ArbiterInputError`, with the run's name in front).
     """
-    from .episode import run_episode
-    reg = registry or experiment_registry(task.get("plugins") or ())
+    reg = registry or experiment_registry(task.get("plugins") or (), task.get("plugin_dir"))
     t0 = time.perf_counter()
-    res = run_episode(task["world"], task["arbiter"], np.asarray(task["paratope_values"], dtype=float),
+    try:
+        res = _episode(task, reg)
+    except Exception as exc:  # noqa: BLE001 - re-raised, naming the run
+        where = (f"run {task['run_id']} (stage {task['stage']}, system {task['system']}, "
+                 f"paratope {task['paratope']}, seed {task['seed']}) failed: {type(exc).__name__}: {exc}")
+        raise (ArbiterInputError if isinstance(exc, ArbiterInputError) else RunError)(where) from exc
+    return _summarize(task, reg, res, t0)
+
+
+def _episode(task: Mapping[str, Any], reg: Registry) -> Any:
+    from .episode import run_episode
+    return run_episode(task["world"], task["arbiter"], np.asarray(task["paratope_values"], dtype=float),
                       task["seed"], robot=task["robot"], idiotope=task.get("idiotope"),
                       arbiter_params=task.get("params") or {}, time_limit=task.get("time_limit"),
                       delta=task.get("delta"), world_options=task.get("world_options") or {},
                       components=task.get("components") or {}, p_max=task.get("p_max", 1.0),
                       record_trace=bool(task.get("trace", True)), run_id=task["run_id"], registry=reg)
+
+
+def _summarize(task: Mapping[str, Any], reg: Registry, res: Any, t0: float) -> dict[str, Any]:
     uses_c = task.get("uses_concentrations")
     if uses_c is None:
         uses_c = bool(getattr(reg.get("arbiter", task["arbiter"]), "uses_concentrations", False))
@@ -162,36 +181,53 @@ def execute_task(task: Mapping[str, Any], registry: Registry | None = None) -> d
 # -- running ----------------------------------------------------------------------------------
 
 def make_executor(registry: Registry, kind: str, *, workers: int | None = None,
-                  address: str | None = None) -> Any:
-    """An executor of registered ``kind`` (``local``, ``dask``, ...)."""
+                  address: str | None = None, timeout: float | None = None) -> Any:
+    """An executor of registered ``kind`` (``local``, ``dask``, ...); ``timeout`` (the
+    wait for a cluster, seconds) is passed only when given, to executors that take it."""
     cls = registry.get("executor", kind)
-    return cls(workers=workers, address=address)
+    options: dict[str, Any] = {"workers": workers, "address": address}
+    if timeout is not None:
+        options["timeout"] = timeout
+    check_params(f"executor {kind!r}", cls, options)
+    check = getattr(cls, "check_options", None)
+    if check is not None:
+        check(**options)
+    return cls(**options)
 
 
 def run_experiment(exp: Experiment, out_dir: str | os.PathLike, *, executor: Any | None = None,
                    executor_kind: str | None = None, workers: int | None = None,
                    address: str | None = None, force: bool = False, registry: Registry | None = None,
                    progress: bool | None = None, report: bool = True,
-                   log: Callable[[str], None] | None = None) -> dict[str, Any]:
+                   log: Callable[[str], None] | None = None, timeout: float | None = None,
+                   progress_interval: float = 5.0) -> dict[str, Any]:
     """Run every planned run of ``exp`` not yet in ``out_dir``/runs.jsonl, then build the report.
 
     ``executor`` is a ready :class:`~arbiter_core.executor.Executor`, or one is made
-    from ``executor_kind``/``workers``/``address`` (each defaulting to the config's
-    ``executor`` section). ``registry`` (default: the entry points plus the config's
+    from ``executor_kind``/``workers``/``address``/``timeout`` (each defaulting to the
+    config's ``executor`` section). ``registry`` (default: the entry points plus the config's
     ``plugins``) is used for validation and hooks, and for the runs themselves when
-    they run in-process. Returns the summary (also written to ``summary.json``).
+    they run in-process. ``out_dir`` is locked for the whole run (a second run on it is
+    refused). ``progress``: a bar (True), nothing (False), or by default a bar on a
+    terminal and a plain line every ``progress_interval`` seconds elsewhere.
+    Returns the summary (also written to ``summary.json``).
     """
     out = Path(out_dir)
     log = log or (lambda msg: print(msg, file=sys.stderr))
-    reg = registry or experiment_registry(exp.plugins)
+    reg = registry or experiment_registry(exp.plugins, exp.base_dir)
+    check_output(out)
     own_executor = executor is None
     if executor is None:
         kind = executor_kind or exp.executor["kind"]
         if executor_kind is None and address is not None:
             kind = "dask"
         executor = make_executor(reg, kind, workers=workers if workers is not None else exp.executor["workers"],
-                                 address=address if address is not None else exp.executor["address"])
+                                 address=address if address is not None else exp.executor["address"],
+                                 timeout=timeout if timeout is not None else exp.executor.get("timeout"))
+    lock = OutputLock(out)
     try:
+        make_output_dir(out)
+        lock.acquire()
         records = prepare_output(exp, out, force=force)
         fn = partial(execute_task, registry=registry) if (registry is not None and executor.in_process) \
             else execute_task
@@ -199,7 +235,7 @@ def run_experiment(exp: Experiment, out_dir: str | os.PathLike, *, executor: Any
         done = {r["run_id"] for r in records}
         total = exp.total_runs
         started = time.perf_counter()
-        bar = _progress(total, len(done), progress)
+        bar = make_progress(total, len(done), progress, interval=progress_interval)
         n_new = 0
         finished = False
         try:
@@ -211,24 +247,24 @@ def run_experiment(exp: Experiment, out_dir: str | os.PathLike, *, executor: Any
                         if complete:
                             break
                         raise RuntimeError("experiment planning is stuck: a stage waits for runs that cannot start")
-                    for result in executor.map_unordered(fn, todo, [t["run_id"] for t in todo]):
-                        if writer.write(result):
-                            records.append(result["record"])
-                            done.add(result["record"]["run_id"])
-                            n_new += 1
-                            if bar is not None:
+                    try:
+                        for result in executor.map_unordered(fn, todo, [t["run_id"] for t in todo]):
+                            if writer.write(result):
+                                records.append(result["record"])
+                                done.add(result["record"]["run_id"])
+                                n_new += 1
                                 bar.update(1)
+                    except RunError as exc:
+                        raise RunError(f"{exc}; the {len(done)} finished runs are kept in {out / RUNS_FILE}, "
+                                       f"and rerunning the same command resumes from them") from exc
             finished = True
         finally:
-            if bar is not None:
-                if finished and bar.n < bar.total:  # a chosen system was already in its stage
-                    bar.total = bar.n
-                    bar.refresh()
-                bar.close()
+            bar.close(finished)
         elapsed = time.perf_counter() - started
         log(f"{exp.name}: {n_new} runs done in {elapsed:.1f} s ({len(done) - n_new} already in {out / RUNS_FILE}) "
             f"on {executor.describe()}")
     finally:
+        lock.release()
         if own_executor:
             executor.close()
     summary: dict[str, Any] = {}
@@ -237,13 +273,3 @@ def run_experiment(exp: Experiment, out_dir: str | os.PathLike, *, executor: Any
         summary = build_report(out, registry=reg, run_wall_time=elapsed, runs_this_session=n_new)
     reg.notify("arbiter_experiment_end", experiment=exp, summary=summary)
     return summary
-
-
-def _progress(total: int, initial: int, enabled: bool | None) -> Any:
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    from tqdm import tqdm
-    tqdm.monitor_interval = 0  # no monitor thread: worker processes are forked
-    return tqdm(total=total, initial=initial, unit="run", desc="runs", file=sys.stderr, dynamic_ncols=True)

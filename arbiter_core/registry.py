@@ -4,13 +4,16 @@ Plugins are found through the ``arbiter`` entry-point group (built-ins included:
 they are entry points of this distribution, like any third-party plugin) and add
 their components through the :func:`~arbiter_core.hookspecs.arbiter_register`
 hook. ``ARBITER_DISABLE_PLUGIN_AUTOLOAD=1`` loads only this distribution's own
-entry points.
+entry points. An entry-point plugin that fails to import or whose hook raises is
+skipped and recorded in :attr:`Registry.failures` (``arbiter plugins`` lists it);
+only a lookup of a component it might have provided fails, saying so.
 """
 from __future__ import annotations
 
 import inspect
 import os
 import threading
+import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from importlib import metadata
@@ -51,6 +54,18 @@ class Entry:
     description: str = ""
 
 
+@dataclass(frozen=True)
+class PluginFailure:
+    """An entry-point plugin that was skipped: its name, distribution and error."""
+
+    plugin: str
+    dist: str
+    error: str
+
+    def __str__(self) -> str:
+        return f"plugin {self.plugin!r} (from {self.dist}) failed and was skipped: {self.error}"
+
+
 class Registry:
     """Components of every kind, keyed by name; filled by the ``arbiter_register`` hook."""
 
@@ -58,6 +73,17 @@ class Registry:
         self.plugin_manager = plugin_manager
         self._entries: dict[str, dict[str, Entry]] = {k: {} for k in KINDS}
         self._current_plugin = "<direct>"
+        #: Entry-point plugins skipped because they failed to load or register.
+        self.failures: list[PluginFailure] = []
+
+    def failure_note(self) -> str:
+        """``""``, or a note naming the failed plugins (which may have provided a
+        missing component) and how to turn third-party plugins off."""
+        if not self.failures:
+            return ""
+        names = ", ".join(f"{f.plugin!r} ({f.error})" for f in self.failures)
+        return (f"; note: plugin {names} failed to load and may provide it (see 'arbiter plugins'; "
+                f"{AUTOLOAD_ENV}=1 loads no third-party plugin)")
 
     # -- adding ---------------------------------------------------------------
     def _add(self, kind: str, name: str, obj: Any, description: str = "") -> None:
@@ -134,7 +160,7 @@ class Registry:
         try:
             return self._entries[kind][name]
         except (KeyError, TypeError):
-            raise UnknownComponentError(kind, str(name), self._entries[kind]) from None
+            raise UnknownComponentError(kind, str(name), self._entries[kind], note=self.failure_note()) from None
 
     def get(self, kind: str, name: str) -> Any:
         """The registered class (or spec, or factory) of ``kind`` named ``name``."""
@@ -168,7 +194,7 @@ class Registry:
         raise ArbiterInputError(
             f"unknown world {key!r}{did_you_mean(key, self._entries['world'])} "
             f"(expected a registered world: {', '.join(self.names('world')) or 'none'}; "
-            f"or a world file ending in {formats})")
+            f"or a world file ending in {formats}){self.failure_note()}")
 
     # -- observer hooks -------------------------------------------------------
     def observed(self, hook: str) -> bool:
@@ -187,6 +213,12 @@ class Registry:
             except Exception as exc:  # noqa: BLE001 - reported by plugin name
                 raise PluginError(
                     f"plugin {impl.plugin_name!r} failed in {hook}: {type(exc).__name__}: {exc}") from exc
+
+    def _forget(self, plugin: str) -> None:
+        """Drop every component ``plugin`` registered (it failed half-way)."""
+        for table in self._entries.values():
+            for name in [n for n, e in table.items() if e.plugin == plugin]:
+                del table[name]
 
     def as_table(self) -> list[tuple[str, str, str, str]]:
         """(kind, name, plugin, description) for every component, for ``arbiter plugins``."""
@@ -248,14 +280,18 @@ def _entry_points(autoload: bool = True) -> list[metadata.EntryPoint]:
     return sorted(chosen.values(), key=lambda e: (_dist_name(e) != DISTRIBUTION, e.name))
 
 
-def load_entry_point_plugins(pm: pluggy.PluginManager, *, autoload: bool | None = None) -> None:
-    """Register every plugin of the ``arbiter`` entry-point group with ``pm``.
+def load_entry_point_plugins(pm: pluggy.PluginManager, *, autoload: bool | None = None,
+                             failures: list[PluginFailure] | None = None) -> list[str]:
+    """Register every plugin of the ``arbiter`` entry-point group with ``pm``; return their names.
 
     With ``autoload`` false (default: unless ``ARBITER_DISABLE_PLUGIN_AUTOLOAD`` is
     set to a non-empty value other than 0) only this distribution's own entry points load.
+    A plugin that fails to import is a :class:`PluginError`, or, given a ``failures``
+    list, recorded there and skipped.
     """
     if autoload is None:
         autoload = os.environ.get(AUTOLOAD_ENV, "") in ("", "0")
+    loaded: list[str] = []
     for ep in _entry_points(autoload):
         dist = _dist_name(ep)
         if pm.get_plugin(ep.name) is not None or pm.is_blocked(ep.name):
@@ -263,45 +299,89 @@ def load_entry_point_plugins(pm: pluggy.PluginManager, *, autoload: bool | None 
         try:
             plugin = ep.load()
         except Exception as exc:  # noqa: BLE001 - reported by plugin name
-            raise PluginError(f"plugin {ep.name!r} (from {dist}) failed to load: {type(exc).__name__}: {exc}") from exc
+            if failures is None:
+                raise PluginError(f"plugin {ep.name!r} (from {dist}) failed to load: "
+                                  f"{type(exc).__name__}: {exc}") from exc
+            failures.append(PluginFailure(ep.name, dist, f"{type(exc).__name__}: {_one_line(exc)}"))
+            continue
         try:
             pm.register(plugin, name=ep.name)
         except pluggy.PluginValidationError as exc:
-            raise PluginError(f"plugin {ep.name!r} (from {dist}): {exc}") from exc
+            if failures is None:
+                raise PluginError(f"plugin {ep.name!r} (from {dist}): {exc}") from exc
+            failures.append(PluginFailure(ep.name, dist, _one_line(exc)))
+            continue
+        loaded.append(ep.name)
+    return loaded
 
 
-def build_registry(pm: pluggy.PluginManager) -> Registry:
-    """Check ``pm``'s hook implementations and let every plugin register its components."""
-    try:
-        pm.check_pending()
-    except pluggy.PluginValidationError as exc:
-        raise PluginError(f"plugin {pm.get_name(exc.plugin)!r}: {exc}") from exc
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def build_registry(pm: pluggy.PluginManager, *, tolerate: Iterable[str] = (),
+                   failures: list[PluginFailure] | None = None) -> Registry:
+    """Check ``pm``'s hook implementations and let every plugin register its components.
+
+    A plugin named in ``tolerate`` (the entry-point ones) that fails its check or its
+    ``arbiter_register`` is unregistered, its components removed and the failure kept
+    in the registry's :attr:`~Registry.failures`; any other failure is a :class:`PluginError`.
+    """
+    tolerate = set(tolerate)
+    failed = list(failures or [])
+    dists = {ep.name: _dist_name(ep) for ep in _safe_entry_points()}
+    while True:
+        try:
+            pm.check_pending()
+            break
+        except pluggy.PluginValidationError as exc:
+            name = pm.get_name(exc.plugin)
+            if name not in tolerate:
+                raise PluginError(f"plugin {name!r}: {exc}") from exc
+            pm.unregister(exc.plugin)
+            failed.append(PluginFailure(name, dists.get(name, "?"), _one_line(exc)))
     registry = Registry(pm)
     for impl in reversed(pm.hook.arbiter_register.get_hookimpls()):
         registry._current_plugin = impl.plugin_name
         try:
             impl.function(register=registry)
-        except (DuplicateComponentError, PluginError):
-            raise
         except Exception as exc:  # noqa: BLE001 - reported by plugin name
-            raise PluginError(
-                f"plugin {impl.plugin_name!r} failed in arbiter_register: {type(exc).__name__}: {exc}") from exc
+            if impl.plugin_name not in tolerate:
+                if isinstance(exc, (DuplicateComponentError, PluginError)):
+                    raise
+                raise PluginError(f"plugin {impl.plugin_name!r} failed in arbiter_register: "
+                                  f"{type(exc).__name__}: {exc}") from exc
+            registry._forget(impl.plugin_name)
+            pm.unregister(name=impl.plugin_name)
+            failed.append(PluginFailure(impl.plugin_name, dists.get(impl.plugin_name, "?"),
+                                        f"arbiter_register raised {type(exc).__name__}: {_one_line(exc)}"))
     registry._current_plugin = "<direct>"
+    registry.failures = failed
+    for failure in failed:
+        warnings.warn(f"{failure} ({AUTOLOAD_ENV}=1 loads no third-party plugin)", stacklevel=2)
     return registry
 
 
+def _safe_entry_points() -> list[metadata.EntryPoint]:
+    try:
+        return list(metadata.entry_points(group=ENTRY_POINT_GROUP))
+    except Exception:  # noqa: BLE001 - only used to name a failed plugin's distribution
+        return []
+
+
 def registry_from_plugins(plugins: Iterable[Any], *, entry_points: bool = False) -> Registry:
-    """A registry built from explicit plugin objects (and the entry points, if asked)."""
+    """A registry built from explicit plugin objects (and the entry points, if asked:
+    one of those that fails is skipped and recorded, see :func:`build_registry`)."""
     pm = make_plugin_manager()
-    if entry_points:
-        load_entry_point_plugins(pm)
+    failures: list[PluginFailure] = []
+    loaded = load_entry_point_plugins(pm, failures=failures) if entry_points else []
     for i, plugin in enumerate(plugins):
         name = getattr(plugin, "__name__", None) or f"plugin-{i}"
         try:
             pm.register(plugin, name=name)
         except pluggy.PluginValidationError as exc:
             raise PluginError(f"plugin {name!r}: {exc}") from exc
-    return build_registry(pm)
+    return build_registry(pm, tolerate=loaded, failures=failures)
 
 
 _lock = threading.Lock()
@@ -314,8 +394,9 @@ def get_registry() -> Registry:
     with _lock:
         if _registry is None:
             pm = make_plugin_manager()
-            load_entry_point_plugins(pm)
-            _registry = build_registry(pm)
+            failures: list[PluginFailure] = []
+            loaded = load_entry_point_plugins(pm, failures=failures)
+            _registry = build_registry(pm, tolerate=loaded, failures=failures)
         return _registry
 
 

@@ -5,6 +5,8 @@ record and trace as it arrives, :func:`read_runs` reads the records back.
 """
 from __future__ import annotations
 
+import errno
+import fcntl
 import hashlib
 import json
 import os
@@ -23,6 +25,7 @@ FORMAT = 1
 RUNS_FILE = "runs.jsonl"
 META_FILE = "experiment.json"
 TRACE_DIR = "traces"
+LOCK_FILE = ".arbiter.lock"
 
 
 def trace_name(rid: str) -> str:
@@ -139,12 +142,92 @@ def _first_difference(a: Any, b: Any, path: str = "") -> str:
     return f"{path}: {json.dumps(a, default=str)} -> {json.dumps(b, default=str)}"
 
 
+class OutputLock:
+    """An exclusive lock on an output directory: ``flock`` on ``DIR/.arbiter.lock``,
+    which holds the pid of the process holding it.
+
+    The lock belongs to the open file, so it ends with the process however the
+    process ends (a killed run never leaves a lock behind); the file itself stays.
+    """
+
+    def __init__(self, out_dir: Path):
+        self.path = Path(out_dir) / LOCK_FILE
+        self._fd: int | None = None
+
+    def acquire(self) -> "OutputLock":
+        """Take the lock, or raise ArbiterInputError naming the holder's pid."""
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise ArbiterInputError(f"{self.path.parent}: cannot write the output directory: "
+                                    f"{exc.strerror or exc}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+            os.close(fd)
+            if exc.errno in (errno.EWOULDBLOCK, errno.EACCES, errno.EAGAIN):
+                raise ArbiterInputError(f"{self.path.parent}: in use by another arbiter run (pid {holder}); "
+                                        f"wait for it to end, or --out another directory") from None
+            raise
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor ends the flock
+            self._fd = None
+
+    def __enter__(self) -> "OutputLock":
+        return self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def check_output(out_dir: Path) -> None:
+    """Refuse, before anything is written, an ``out_dir`` that cannot become a results
+    directory: a file, an unwritable place, or an existing directory holding other
+    things but no ``experiment.json`` (so not ours)."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ArbiterInputError(f"{out_dir}: exists and is not a directory; --out expects a directory")
+    if out_dir.is_dir():
+        if not os.access(out_dir, os.W_OK | os.X_OK):
+            raise ArbiterInputError(f"{out_dir}: cannot write the output directory: permission denied")
+        ours = {META_FILE, RUNS_FILE, TRACE_DIR, LOCK_FILE}
+        if not (out_dir / META_FILE).exists() and not (out_dir / RUNS_FILE).exists():
+            others = sorted(p.name for p in out_dir.iterdir() if p.name not in ours)
+            if others:
+                raise ArbiterInputError(
+                    f"{out_dir}: is not an arbiter results directory (no {META_FILE}, and it holds "
+                    f"{', '.join(others[:3])}{', ...' if len(others) > 3 else ''}); --out expects a new or "
+                    f"empty directory, or one an earlier run wrote")
+        return
+    parent = out_dir.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise ArbiterInputError(f"{out_dir}: cannot create the output directory: {parent} is not writable")
+
+
+def make_output_dir(out_dir: Path) -> None:
+    """``mkdir -p out_dir``, an OSError as one ArbiterInputError line."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ArbiterInputError(f"{out_dir}: cannot create the output directory: {exc.strerror or exc}") from None
+
+
 def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> list[dict[str, Any]]:
     """Create or reopen ``out_dir``; return the records already there.
 
     An existing directory whose recorded configuration differs in anything that
-    changes results is refused unless ``force``, which discards its results.
+    changes results is refused unless ``force``, which discards its results; one
+    without a finished run is simply taken over by the new configuration.
     """
+    check_output(out_dir)
     meta_path = out_dir / META_FILE
     runs_path = out_dir / RUNS_FILE
     if meta_path.exists():
@@ -153,7 +236,7 @@ def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> li
         except ValueError:
             old = None
         if not isinstance(old, dict) or old.get("fingerprint") != exp.fingerprint:
-            if not force:
+            if not force and read_runs(runs_path):
                 diff = ""
                 if isinstance(old, dict) and isinstance(old.get("config"), dict):
                     a = {k: v for k, v in old["config"].items() if k not in ("executor", "report", "name", "description")}
@@ -164,11 +247,11 @@ def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> li
                     f"use --force to discard them, or --out another directory")
             _discard(out_dir)
     elif runs_path.exists():
-        if not force:
+        if not force and read_runs(runs_path):
             raise ArbiterInputError(f"{out_dir}: has a {RUNS_FILE} but no {META_FILE}; "
                                     f"use --force to discard it, or --out another directory")
         _discard(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    make_output_dir(out_dir)
     meta = {"format": FORMAT, "name": exp.name, "fingerprint": exp.fingerprint,
             "config_file": str(exp.path) if exp.path else None, "config": exp.config,
             "antibodies": list(exp.antibodies), "antigens": list(exp.antigens),

@@ -294,6 +294,11 @@ def test_progress_bar_shows_done_and_total(tmp_path, capsys):
     assert "20/20" in err and "run" in err
 
 
-def test_progress_bar_is_quiet_off_a_terminal(tmp_path, capsys):
+def test_no_progress_bar_off_a_terminal_but_plain_lines(tmp_path, capsys):
     run_experiment(exp_of(tmp_path), tmp_path / "out", workers=1, log=lambda m: None, report=False)
-    assert "20/20" not in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "\r" not in err and "|" not in err                      # no bar redrawn in a log
+    assert err.splitlines()[0] == "runs: 0/20 done" and err.splitlines()[-1].startswith("runs: 20/20 done")
+    run_experiment(exp_of(tmp_path), tmp_path / "quiet", workers=1, log=lambda m: None, report=False,
+                   progress=False)
+    assert capsys.readouterr().err == ""
