@@ -560,7 +560,7 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
     exp = Experiment(name=name, path=path, config=config, seed=seed, robot=robot, delta=delta,
                      p_max=p_max, plugins=plugins, components=components, paratopes=paratopes,
                      idiotope=idiotope, systems=systems, reference=reference, stages=stages,
-                     executor=executor, report=report, fingerprint=fingerprint(config), base_dir=base_dir)
+                     executor=executor, report=report, fingerprint=fingerprint(config), base_dir=Path(base_dir).resolve())
     if check:
         check_components(exp, src, registry)
     return exp
@@ -616,7 +616,7 @@ def fingerprint(config: Mapping[str, Any]) -> str:
 
 # -- checks against the registry ------------------------------------------------------------
 
-_PLUGIN_REGISTRIES: dict[tuple[str, ...], Registry] = {}
+_PLUGIN_REGISTRIES: dict[tuple[tuple[str, ...], str | None], Registry] = {}
 
 
 def experiment_registry(plugins: Iterable[str] = (), base_dir: str | os.PathLike | None = None) -> Registry:
@@ -626,12 +626,13 @@ def experiment_registry(plugins: Iterable[str] = (), base_dir: str | os.PathLike
     A module not importable from ``sys.path`` is looked for in ``base_dir`` (the
     config file's directory), which is then appended to ``sys.path``.
     """
-    key = tuple(plugins)
-    if not key:
+    names = tuple(plugins)
+    if not names:
         return get_registry()
+    key = (names, None if base_dir is None else str(base_dir))
     reg = _PLUGIN_REGISTRIES.get(key)
     if reg is None:
-        mods = [_import_plugin(i, name, base_dir) for i, name in enumerate(key)]
+        mods = [_import_plugin(i, name, base_dir) for i, name in enumerate(names)]
         reg = _PLUGIN_REGISTRIES[key] = registry_from_plugins(mods, entry_points=True)
     return reg
 
