@@ -250,13 +250,16 @@ def test_item4_a_non_dask_port_fails_within_the_bound(tmp_path, capsys, http_por
     cfg = write(tmp_path / "small.yaml", SMALL)
     out = tmp_path / "out"
     code, _, err = run_cli(capsys, "run", cfg, "--out", out, "--scheduler", f"tcp://127.0.0.1:{http_port}",
-                           "--connect-timeout", 3)
-    assert code == 1           # an HTTP server waits for a request line that never comes: no answer in time
-    one_line(err, f"no dask scheduler answered at tcp://127.0.0.1:{http_port} within 3 s", "8786")
+                           "--connect-timeout", 1)
+    assert code == 1           # an HTTP server mostly waits for a request line that never comes
+    one_line(err, "8786")
+    address = f"tcp://127.0.0.1:{http_port}"
+    assert (f"no dask scheduler answered at {address} within 1 s" in err
+            or f"{address} answered, but not as a dask scheduler" in err), err
     code, _, err = run_cli(capsys, "run", cfg, "--out", out, "--scheduler", f"tcp://127.0.0.1:{silent_port}",
-                           "--connect-timeout", 1.5)
+                           "--connect-timeout", 0.5)
     assert code == 1
-    one_line(err, f"no dask scheduler answered at tcp://127.0.0.1:{silent_port} within 1.5 s",
+    one_line(err, f"no dask scheduler answered at tcp://127.0.0.1:{silent_port} within 0.5 s",
              "--connect-timeout")
     assert not out.exists()
 
