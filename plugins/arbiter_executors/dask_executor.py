@@ -45,7 +45,9 @@ def probe_scheduler(address: str, timeout: float) -> None:
 
     async def ask() -> dict:
         from distributed.comm import connect
-        comm = await connect(address, timeout=timeout)
+        from distributed.security import Security
+        # the client's TLS settings from the dask config, as Client itself would use
+        comm = await connect(address, timeout=timeout, **Security().get_connection_args("client"))
         try:
             await comm.write({"op": "identity"})
             return await comm.read()
