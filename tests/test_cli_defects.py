@@ -22,7 +22,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import experiment_fakes as fakes
 from arbiter_core import cli
 from arbiter_core.config import load_experiment, parse_yaml
 from arbiter_core.errors import ArbiterInputError
