@@ -560,7 +560,8 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
     exp = Experiment(name=name, path=path, config=config, seed=seed, robot=robot, delta=delta,
                      p_max=p_max, plugins=plugins, components=components, paratopes=paratopes,
                      idiotope=idiotope, systems=systems, reference=reference, stages=stages,
-                     executor=executor, report=report, fingerprint=fingerprint(config), base_dir=Path(base_dir).resolve())
+                     executor=executor, report=report, fingerprint=fingerprint(config),
+                     base_dir=Path(base_dir).resolve())
     if check:
         check_components(exp, src, registry)
     return exp
@@ -638,18 +639,20 @@ def experiment_registry(plugins: Iterable[str] = (), base_dir: str | os.PathLike
 
 
 def _import_plugin(i: int, name: str, base_dir: str | os.PathLike | None) -> Any:
+    top = name.split(".")[0]
+    beside = Path(base_dir) if base_dir is not None else None
     try:
         return importlib.import_module(name)
     except ModuleNotFoundError as exc:
-        top = name.split(".")[0]
-        beside = Path(base_dir) if base_dir is not None else None
-        if exc.name != top or beside is None or not ((beside / f"{top}.py").is_file()
-                                                     or (beside / top / "__init__.py").is_file()):
-            where = f" (nor in {beside})" if beside is not None else ""
+        found = beside is not None and ((beside / f"{top}.py").is_file() or (beside / top / "__init__.py").is_file())
+        if exc.name != top or not found:
+            where = f" (nor in {beside})" if exc.name == top and beside is not None else ""
             raise ArbiterInputError(f"plugins[{i}]: cannot import {name!r}{where}: {exc}") from None
-        if str(beside) not in sys.path:
-            sys.path.append(str(beside))
-        importlib.invalidate_caches()
+    except ImportError as exc:
+        raise ArbiterInputError(f"plugins[{i}]: cannot import {name!r}: {exc}") from None
+    if str(beside) not in sys.path:
+        sys.path.append(str(beside))
+    importlib.invalidate_caches()
     try:
         return importlib.import_module(name)
     except ImportError as exc:

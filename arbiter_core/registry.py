@@ -211,8 +211,13 @@ class Registry:
             try:
                 impl.function(*[kwargs[a] for a in impl.argnames])
             except Exception as exc:  # noqa: BLE001 - reported by plugin name
+                hint = f" ({AUTOLOAD_ENV}=1 loads no third-party plugin)" \
+                    if self._is_third_party(impl.plugin_name) else ""
                 raise PluginError(
-                    f"plugin {impl.plugin_name!r} failed in {hook}: {type(exc).__name__}: {exc}") from exc
+                    f"plugin {impl.plugin_name!r} failed in {hook}: {type(exc).__name__}: {exc}{hint}") from exc
+
+    def _is_third_party(self, plugin: str) -> bool:
+        return any(ep.name == plugin and _dist_name(ep) != DISTRIBUTION for ep in _safe_entry_points())
 
     def _forget(self, plugin: str) -> None:
         """Drop every component ``plugin`` registered (it failed half-way)."""

@@ -525,10 +525,17 @@ def test_item10_spawned_workers_get_the_directory_through_the_task(tmp_path):
 
 
 def test_item10_a_missing_plugin_names_both_places(tmp_path, capsys):
-    cfg = write(tmp_path / "x.yaml", SMALL.replace("plugins: [experiment_fakes]", "plugins: [nowhere_to_be_found]"))
+    cfg = write(tmp_path / "x.yaml", SMALL.replace("plugins: [experiment_fakes]",
+                                                   "plugins: [nowhere_to_be_found]"))
     code, _, err = run_cli(capsys, "validate", cfg)
     assert code == 2
     one_line(err, "x.yaml:4:", "cannot import 'nowhere_to_be_found'", f"(nor in {tmp_path.resolve()})")
+    write(tmp_path / "needs_more.py", "import not_installed_anywhere_xyz\n")   # found, but its import fails
+    cfg = write(tmp_path / "y.yaml", SMALL.replace("plugins: [experiment_fakes]", "plugins: [needs_more]"))
+    code, _, err = run_cli(capsys, "validate", cfg)
+    assert code == 2
+    one_line(err, "y.yaml:4:", "cannot import 'needs_more'", "No module named 'not_installed_anywhere_xyz'")
+    assert "nor in" not in err
 
 
 # -- item 14: progress when stderr is not a terminal ---------------------------------------------------
