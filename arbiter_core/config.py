@@ -42,7 +42,7 @@ import numpy as np
 import yaml
 
 from .errors import ArbiterInputError, did_you_mean
-from .registry import Registry, get_registry, registry_from_plugins
+from .registry import Registry, check_params, get_registry, registry_from_plugins
 
 BUILTIN_PARATOPES = ("D1", "D2", "D3")
 METRICS = ("F", "T", "stalls")
@@ -726,9 +726,12 @@ def check_components(exp: Experiment, src: _Source | None = None,
     kind = exp.executor["kind"]
     if kind not in registry.names("executor"):
         _unknown(src, ("executor", "kind"), "executor", kind, registry.names("executor"), registry.failure_note())
-    check = getattr(registry.get("executor", kind), "check_options", None)
+    cls = registry.get("executor", kind)
+    options = {k: v for k, v in exp.executor.items() if k != "kind"}   # what run passes, see make_executor
+    attempt(("executor",), lambda: check_params(f"executor {kind!r}", cls, options))
+    check = getattr(cls, "check_options", None)
     if check is not None:
-        attempt(("executor",), lambda: check(**{k: v for k, v in exp.executor.items() if k != "kind"}))
+        attempt(("executor",), lambda: check(**options))
     return registry
 
 

@@ -129,6 +129,10 @@ def test_item2_validate_checks_the_executor_options(tmp_path, capsys):
     assert code == 2
     one_line(err, "e.yaml:", "executor", "expected a dask scheduler address like tcp://HOST:8786",
              "'notanaddress'")
+    cfg = write(tmp_path / "l.yaml", SMALL + "executor: {kind: local, timeout: 5}\n")
+    code, _, err = run_cli(capsys, "validate", cfg)                     # run would refuse it: so does validate
+    assert code == 2
+    one_line(err, "l.yaml:15:", "executor 'local': unknown parameter 'timeout'")
     cfg = write(tmp_path / "t.yaml", SMALL + "executor: {timeout: -1}\n")
     code, _, err = run_cli(capsys, "validate", cfg)
     assert code == 2
