@@ -48,6 +48,7 @@ class IterationRecord:
     collided: bool
     stalled: bool                    # a stall antigen presented in this iteration
     concentrations: tuple[float, ...] | None
+    S1: tuple[float, ...] | None = None  # Eq. 6 for every antibody, before this iteration's Eq. 14
 
 
 @dataclass
@@ -75,6 +76,7 @@ class EpisodeResult:
     antibody_usage: list[int]
     final_paratope: np.ndarray
     trace: list[IterationRecord] = field(default_factory=list)
+    initial_paratope: np.ndarray | None = None
 
     @property
     def mu_rate(self) -> float:
@@ -180,6 +182,7 @@ class Episode:
             self.network = ImmuneNetwork(P0.copy(), idiotope, p_max=p_max)
         elif self.arbiter is not None:
             raise ArbiterInputError("paratope: expected an N x L matrix when an arbiter selects")
+        self.initial_paratope = None if self.network is None else self.network.paratope.copy()
 
         self.spec, self.sim, self.seed, self.p_max = spec, sim, seed, p_max
         self.world_name, self.arbiter_name = world_name, arbiter_name
@@ -222,15 +225,16 @@ class Episode:
         sim, readings, presentation = self.sim, self.readings, self.presentation
         N = len(self.antibodies)
         t0, pose0, doors0, odo0 = sim.time, sim.pose, sim.doors_crossed, sim.odometer
+        S1 = None
         if self.network is not None:
             check_presentation(self.network, presentation)
+            S1 = strength_of_match(self.network.paratope, presentation)
         if chosen is None:
             if self.arbiter is None:
                 raise ArbiterInputError("chosen: expected an antibody index when the episode has no arbiter")
             selection: Selection = self.arbiter.select(self.network, presentation, self.rng)
         else:
-            alpha = int(np.argmax(strength_of_match(self.network.paratope, presentation))) \
-                if self.network is not None else int(chosen)
+            alpha = int(np.argmax(S1)) if S1 is not None else int(chosen)
             selection = Selection(alpha, int(chosen))
         chosen = selection.chosen
         if not 0 <= chosen < N:
@@ -270,7 +274,8 @@ class Episode:
         record = IterationRecord(
             self.iterations - 1, t0, pose0, tuple(sorted(presentation.presenting)), presentation.dominant,
             selection.alpha, chosen, tau, collided, stalled,
-            tuple(self.network.concentrations.tolist()) if self._keep_conc else None)
+            tuple(self.network.concentrations.tolist()) if self._keep_conc else None,
+            None if S1 is None else tuple(S1.tolist()))
         if self.record_trace:
             self.trace.append(record)
         if self._observe:
@@ -295,7 +300,7 @@ class Episode:
             T=float(sim.time), stalls=self.stalls, completed=bool(sim.completed), iterations=self.iterations,
             mu_count=self.mu, stall_iterations=self.stall_iters, stall_differences=self.stall_diffs,
             collisions=self.collisions, doors_crossed=int(sim.doors_crossed), antibody_usage=list(self.usage),
-            final_paratope=paratope, trace=self.trace)
+            final_paratope=paratope, trace=self.trace, initial_paratope=self.initial_paratope)
         if self._registry is not None and not self._ended:
             self._ended = True
             self._registry.notify("arbiter_episode_end", episode=self.info, result=result)

@@ -82,6 +82,13 @@ class Antibody(ABC):
     def start(self, readings: Readings) -> None:
         """Called when the antibody is chosen, before its first command."""
 
+    def nominal_action(self) -> tuple[float | None, float | None]:
+        """The (angular deg/s, linear m/s) speeds of Table 2; None where the speed varies.
+
+        ``arbiter analyze`` compares antibodies' actions by these; the default is unknown.
+        """
+        return None, None
+
     @abstractmethod
     def command(self, readings: Readings) -> tuple[float, float]:
         """Called at every physics step while the antibody runs.

@@ -32,7 +32,8 @@ def trace_name(rid: str) -> str:
 
 def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
     """A run's trace in compact columns (float32, int8): enough to draw its
-    trajectory, antibody choices and concentration timeline."""
+    trajectory, antibody choices and concentration timeline, S1 per antibody (Eq. 6)
+    and the initial paratope (from which Eq. 14 replays P over time)."""
     t = res.trace
     n = len(t)
     out = {
@@ -50,6 +51,10 @@ def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
     }
     if uses_concentrations and n and t[0].concentrations is not None:
         out["concentrations"] = np.array([r.concentrations for r in t], dtype=np.float32)
+    if n and t[0].S1 is not None:
+        out["S1"] = np.array([r.S1 for r in t], dtype=np.float32)
+    if getattr(res, "initial_paratope", None) is not None:
+        out["initial_paratope"] = np.asarray(res.initial_paratope, dtype=np.float64)
     return out
 
 

@@ -67,6 +67,10 @@ class FixedAntibody(Antibody):
     def command(self, readings: Readings) -> tuple[float, float]:
         return self._cmd
 
+    def nominal_action(self) -> tuple[float | None, float | None]:
+        """Table 2's fixed (angular deg/s, linear m/s)."""
+        return self.angular, self.linear
+
 
 def turn_law(error: float, gain: float, max_turn: float) -> float:
     """omega = gain * error, saturated at +-max_turn (rad/s)."""
@@ -102,6 +106,10 @@ class _Reactive(Antibody):
         self.sensor = sensor
         if (sensor,) != type(self).needs:
             self.needs = (sensor,)       # a renamed sensor: the instance's needs shadow the class's
+
+    def nominal_action(self) -> tuple[float | None, float | None]:
+        """Table 2: a variable angular speed (None) and the linear speed in m/s."""
+        return None, self.v
 
     def _reading(self, readings: Readings) -> Any:
         try:

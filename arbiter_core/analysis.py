@@ -1,0 +1,404 @@
+"""``arbiter analyze DIR``: how the alternatives an arbiter chooses rank, succeed,
+resemble alpha and relate to past use (the paper's Section 6, items 1-4).
+
+Reads a results directory written with traces (``experiment.json``, ``runs.jsonl``,
+``traces/*.npz`` carrying S1 and the initial paratope) and writes
+``analysis.json``, ``analysis.md`` and ``plots/analysis_<world>_<system>.png``,
+one group per world and system:
+
+- ``difference_rates``: the share of iterations with chosen != alpha, stall / free;
+- ``rank_histogram``: the chosen antibody's rank by S1 (Eq. 6; alpha is rank 1) when
+  it is not alpha, stall / free;
+- ``success_rate``: the share of iterations with tau > 0 for alpha and for
+  alternative choices, stall / free;
+- ``similarity``: the distance of the chosen alternative to alpha against a
+  uniformly random other antibody, by action (Table 2), idiotope row (Table 3) and
+  paratope row at that moment (P replayed through Eq. 14);
+- ``memory``: concentration against iterations since the antibody last ran.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ArbiterInputError
+from .network import TABLE3_IDIOTOPE
+from .runs import META_FILE, RUNS_FILE, read_runs
+
+#: Output files, relative to the results directory.
+JSON_FILE = "analysis.json"
+MD_FILE = "analysis.md"
+PLOT_PREFIX = "plots/analysis_"
+SPLITS = ("stall", "free")
+MEASURES = ("action", "idiotope", "paratope")
+#: Upper edges (exclusive) of the memory bins of iterations since last run: 1, 2, 3-4, 5-8, ...
+MEMORY_EDGES = (2, 3, 5, 9, 17, 33, 65, 129, 257, 513, 1025)
+#: Largest difference tolerated between the replayed and the traced final paratope.
+REPLAY_TOLERANCE = 1e-4
+
+
+# -- the four items, on one trace (pure functions, tested on hand-built traces) ------------------
+
+def alternative_rank(S1: np.ndarray, alpha: int, chosen: int) -> int:
+    """Rank of ``chosen`` by S1 when alpha holds rank 1: 2 + the antibodies other than
+    alpha ahead of it (higher S1, or equal S1 and a lower index, as
+    :func:`arbiter_core.immune.ranked` orders them)."""
+    s = S1[chosen]
+    ahead = (S1 > s) | ((S1 == s) & (np.arange(len(S1)) < chosen))
+    ahead[alpha] = False
+    return 2 + int(ahead.sum())
+
+
+def replay_paratope(initial: np.ndarray, chosen: np.ndarray, dominant: np.ndarray, tau: np.ndarray,
+                    p_max: float = 1.0) -> np.ndarray:
+    """P at the start of every iteration (iterations x N x L), replayed from the initial
+    paratope through Eq. 14: P[chosen, d] <- min(p_max, max(0, P[chosen, d] + tau))."""
+    P = np.array(initial, dtype=float)
+    out = np.empty((len(chosen),) + P.shape)
+    for t, (c, d, r) in enumerate(zip(chosen.tolist(), dominant.tolist(), tau.tolist())):
+        out[t] = P
+        P[c, d] = min(p_max, max(0.0, P[c, d] + r))
+    return out
+
+
+def iterations_since_run(chosen: np.ndarray, n: int) -> np.ndarray:
+    """For every iteration t and antibody i, t minus the last iteration before t in
+    which i ran (0 where it has not run yet)."""
+    last = np.full(n, -1)
+    out = np.zeros((len(chosen), n), dtype=np.int64)
+    for t, c in enumerate(chosen.tolist()):
+        out[t] = np.where(last >= 0, t - last, 0)
+        last[c] = t
+    return out
+
+
+def _distances(rows: np.ndarray, alpha: int, chosen: int) -> tuple[float, float]:
+    """(distance chosen-alpha, mean distance of the other antibodies to alpha)."""
+    d = np.linalg.norm(rows - rows[alpha], axis=1)
+    others = np.delete(d, alpha)
+    return float(d[chosen]), float(others.mean())
+
+
+class _Group:
+    """Accumulates the items over the runs of one world and system."""
+
+    def __init__(self, world: str, system: str, arbiter: str, n: int):
+        self.world, self.system, self.arbiter, self.n = world, system, arbiter, n
+        self.runs = self.iterations = 0
+        self.counts = {s: [0, 0] for s in SPLITS}                         # [iterations, differing]
+        self.ranks = {s: np.zeros(n + 2, dtype=np.int64) for s in SPLITS}
+        self.success = {s: {k: [0, 0] for k in ("alpha", "alternative")} for s in SPLITS}
+        self.dist = {m: [[], []] for m in MEASURES}                       # [chosen], [baseline]
+        self.mem_sum = np.zeros(len(MEMORY_EDGES) + 1)
+        self.mem_n = np.zeros(len(MEMORY_EDGES) + 1, dtype=np.int64)
+        self.mem_gap: list[np.ndarray] = []
+        self.mem_conc: list[np.ndarray] = []
+        self.replay_error = 0.0
+
+    def add(self, tr: Mapping[str, np.ndarray], actions: np.ndarray | None, idiotope: np.ndarray,
+            p_max: float) -> None:
+        alpha, chosen = tr["alpha"].astype(int), tr["chosen"].astype(int)
+        stalled, tau, S1 = tr["stalled"].astype(bool), tr["tau"].astype(float), tr["S1"].astype(float)
+        self.runs += 1
+        self.iterations += len(chosen)
+        P = None
+        if "initial_paratope" in tr:
+            P = replay_paratope(tr["initial_paratope"], chosen, tr["dominant"].astype(int), tau, p_max)
+            if len(chosen):
+                final = np.array(P[-1])
+                c, d = chosen[-1], int(tr["dominant"][-1])
+                final[c, d] = min(p_max, max(0.0, final[c, d] + tau[-1]))
+                err = float(np.abs(final - tr["final_paratope"]).max())
+                self.replay_error = max(self.replay_error, err)
+        for t in range(len(chosen)):
+            split = "stall" if stalled[t] else "free"
+            differs = chosen[t] != alpha[t]
+            self.counts[split][0] += 1
+            kind = "alternative" if differs else "alpha"
+            self.success[split][kind][0] += 1
+            self.success[split][kind][1] += bool(tau[t] > 0)
+            if not differs:
+                continue
+            self.counts[split][1] += 1
+            self.ranks[split][alternative_rank(S1[t], alpha[t], chosen[t])] += 1
+            rows = {"action": actions, "idiotope": idiotope, "paratope": None if P is None else P[t]}
+            for m in MEASURES:
+                if rows[m] is not None:
+                    dc, db = _distances(rows[m], alpha[t], chosen[t])
+                    self.dist[m][0].append(dc)
+                    self.dist[m][1].append(db)
+        if "concentrations" in tr and len(chosen):
+            gap = iterations_since_run(chosen, self.n)
+            conc = tr["concentrations"].astype(float)
+            ran = gap > 0
+            bins = np.searchsorted(MEMORY_EDGES, gap[ran], side="right")
+            np.add.at(self.mem_sum, bins, conc[ran])
+            np.add.at(self.mem_n, bins, 1)
+            self.mem_gap.append(gap[ran])
+            self.mem_conc.append(conc[ran])
+
+    def result(self) -> dict[str, Any]:
+        rates = {s: {"iterations": c[0], "differing": c[1], "rate": c[1] / c[0] if c[0] else None}
+                 for s, c in self.counts.items()}
+        total, diff = sum(c[0] for c in self.counts.values()), sum(c[1] for c in self.counts.values())
+        rates["all"] = {"iterations": total, "differing": diff, "rate": diff / total if total else None}
+        ranks = {s: {str(r): int(v) for r, v in enumerate(h) if v} for s, h in self.ranks.items()}
+        success = {s: {k: {"iterations": v[0], "successes": v[1], "rate": v[1] / v[0] if v[0] else None,
+                           "interval": _wilson(v[1], v[0])}
+                       for k, v in kinds.items()} for s, kinds in self.success.items()}
+        similarity: dict[str, Any] = {}
+        for m in MEASURES:
+            dc, db = (np.array(x) for x in self.dist[m])
+            if not len(dc):
+                similarity[m] = None
+                continue
+            mc, mb = float(dc.mean()), float(db.mean())
+            similarity[m] = {"n": int(len(dc)), "chosen_distance": mc, "baseline_distance": mb,
+                             "ratio": mc / mb if mb > 0 else None,
+                             "closer_share": float(np.mean(dc < db))}
+        told = {m: abs(math.log(v["ratio"])) for m, v in similarity.items()
+                if v and v["ratio"] and v["ratio"] > 0}
+        memory = None
+        if self.mem_n.sum():
+            lows = (1,) + MEMORY_EDGES
+            bins = [{"from": lo, "to": (hi - 1 if hi else None), "n": int(n),
+                     "mean_concentration": float(s / n)}
+                    for lo, hi, n, s in zip(lows, MEMORY_EDGES + (None,), self.mem_n, self.mem_sum) if n]
+            memory = {"bins": bins, "spearman": _spearman(np.concatenate(self.mem_gap),
+                                                          np.concatenate(self.mem_conc))}
+        return {"world": self.world, "system": self.system, "arbiter": self.arbiter, "runs": self.runs,
+                "iterations": self.iterations, "difference_rates": rates, "rank_histogram": ranks,
+                "success_rate": success, "similarity": similarity,
+                "most_telling_similarity": max(told, key=told.get) if told else None,
+                "memory": memory, "paratope_replay_max_error": self.replay_error}
+
+
+def _wilson(k: int, n: int, z: float = 1.959963984540054) -> list[float] | None:
+    """Wilson 95% interval of a proportion k / n."""
+    if not n:
+        return None
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return [max(0.0, centre - half), min(1.0, centre + half)]
+
+
+def _spearman(x: np.ndarray, y: np.ndarray) -> float | None:
+    from scipy.stats import spearmanr
+    if len(x) < 3 or np.all(x == x[0]) or np.all(y == y[0]):
+        return None
+    return float(spearmanr(x, y).statistic)
+
+
+# -- the results directory -------------------------------------------------------------------
+
+def _action_rows(meta: Mapping[str, Any], registry: Any) -> np.ndarray | None:
+    """Antibodies' Table 2 speeds (angular, linear), each axis scaled by its range
+    over the antibodies; a variable angular speed counts as 0 (its turn law is symmetric)."""
+    config = meta.get("config", {})
+    comps = config.get("components") or {}
+    rows = []
+    for name in meta.get("antibodies", []):
+        try:
+            ab = registry.create("antibody", name, **dict(comps.get(name, {})))
+        except ArbiterInputError:
+            return None
+        rows.append(ab.nominal_action())
+    if not rows or all(a is None and v is None for a, v in rows):
+        return None
+    arr = np.array([[0.0 if a is None else a, 0.0 if v is None else v] for a, v in rows], dtype=float)
+    span = arr.max(axis=0) - arr.min(axis=0)
+    span[span == 0] = 1.0
+    return arr / span
+
+
+def _idiotope(meta: Mapping[str, Any], shape: tuple[int, int]) -> np.ndarray:
+    from .config import read_matrix
+    spec = meta.get("config", {}).get("idiotope")
+    if spec:
+        path = Path(spec["source"])
+        if not path.is_absolute() and meta.get("config_file"):
+            path = Path(meta["config_file"]).parent / path
+        return read_matrix(path)
+    return TABLE3_IDIOTOPE if shape == TABLE3_IDIOTOPE.shape else np.zeros(shape)
+
+
+def analyze(out_dir: str | os.PathLike, *, plots: bool = True, registry: Any = None) -> dict[str, Any]:
+    """Analyze the traces in ``out_dir``; write analysis.json, analysis.md and plots; return the JSON."""
+    from .config import experiment_registry
+    out = Path(out_dir)
+    meta_path = out / META_FILE
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ArbiterInputError(f"{meta_path}: not found; expected a results directory of 'arbiter run'") from None
+    except ValueError:
+        raise ArbiterInputError(f"{meta_path}: not valid JSON") from None
+    records = [r for r in read_runs(out / RUNS_FILE) if r.get("trace")]
+    if not records:
+        raise ArbiterInputError(f"{out / RUNS_FILE}: no runs with traces; run with report: {{traces: true}}")
+    config = meta.get("config", {})
+    reg = registry or experiment_registry(config.get("plugins") or ())
+    actions = _action_rows(meta, reg)
+    p_max = float(config.get("p_max", 1.0))
+    groups: dict[tuple[str, str], _Group] = {}
+    idiotope = None
+    for rec in records:
+        path = out / rec["trace"]
+        try:
+            with np.load(path) as npz:
+                tr = {k: npz[k] for k in npz.files}
+        except FileNotFoundError:
+            raise ArbiterInputError(f"{path}: trace of run {rec['run_id']!r} not found") from None
+        except (ValueError, OSError) as exc:
+            raise ArbiterInputError(f"{path}: not a readable trace ({exc})") from None
+        if "S1" not in tr:
+            raise ArbiterInputError(f"{path}: trace has no S1 column; rerun the experiment with this "
+                                    f"version of arbiter (--force) to record it")
+        n = tr["S1"].shape[1]
+        if idiotope is None:
+            idiotope = _idiotope(meta, (n, tr["final_paratope"].shape[1]))
+        key = (rec["world"], rec["system"])
+        if key not in groups:
+            groups[key] = _Group(rec["world"], rec["system"], rec.get("arbiter", rec["system"]), n)
+        groups[key].add(tr, actions, idiotope, p_max)
+    result = {"source": str(out), "experiment": meta.get("name"),
+              "antibodies": meta.get("antibodies", []),
+              "groups": [g.result() for _, g in sorted(groups.items())]}
+    images = _plot(out, result["groups"]) if plots else []
+    _write(out / JSON_FILE, json.dumps(result, indent=2) + "\n")
+    _write(out / MD_FILE, markdown(result, images))
+    return result
+
+
+def _write(path: Path, text: str) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+# -- the summary -------------------------------------------------------------------------------
+
+def _pct(x: float | None) -> str:
+    return "n/a" if x is None else f"{100 * x:.1f}%"
+
+
+def markdown(result: Mapping[str, Any], images: list[str] = ()) -> str:
+    """analysis.md: per world and system, one paragraph per item saying what the data show."""
+    lines = [f"# Analysis of {result.get('experiment') or result['source']}", ""]
+    for g in result["groups"]:
+        lines += [f"## {g['system']} in {g['world']} ({g['runs']} runs, {g['iterations']} iterations)", ""]
+        r = g["difference_rates"]
+        lines += [f"**Difference rates.** The chosen antibody differs from alpha in {_pct(r['stall']['rate'])} "
+                  f"of stall iterations ({r['stall']['differing']} of {r['stall']['iterations']}) and "
+                  f"{_pct(r['free']['rate'])} of free ones ({r['free']['differing']} of "
+                  f"{r['free']['iterations']}); {_pct(r['all']['rate'])} overall.", ""]
+        parts = []
+        for s in SPLITS:
+            h = g["rank_histogram"][s]
+            total = sum(h.values())
+            if not total:
+                parts.append(f"no {s} alternatives")
+                continue
+            top = sorted(h.items(), key=lambda kv: -kv[1])[:3]
+            mean = sum(int(k) * v for k, v in h.items()) / total
+            parts.append(f"{s}: {total} alternatives, mean rank {mean:.1f}, most often rank "
+                         + ", ".join(f"{k} ({100 * v / total:.0f}%)" for k, v in top))
+        lines += ["**Rank of alternatives by S1** (alpha is rank 1). " + "; ".join(parts) + ".", ""]
+        sr = g["success_rate"]
+        parts = [f"{s}: alpha {_pct(sr[s]['alpha']['rate'])} (n={sr[s]['alpha']['iterations']}), "
+                 f"alternatives {_pct(sr[s]['alternative']['rate'])} (n={sr[s]['alternative']['iterations']})"
+                 for s in SPLITS]
+        verdict = _success_verdict(sr)
+        lines += ["**Success (tau > 0).** " + "; ".join(parts) + f". {verdict}", ""]
+        parts = []
+        for m in MEASURES:
+            v = g["similarity"][m]
+            if v is None:
+                parts.append(f"{m}: not available")
+            else:
+                parts.append(f"{m}: chosen {v['chosen_distance']:.3f} vs random other {v['baseline_distance']:.3f} "
+                             f"(ratio {v['ratio']:.2f}, closer than the baseline in {_pct(v['closer_share'])})"
+                             if v["ratio"] is not None else f"{m}: baseline distance 0")
+        told = g["most_telling_similarity"]
+        lines += ["**Similarity to alpha** (distance; lower is more similar). " + "; ".join(parts)
+                  + (f". The measure that separates chosen alternatives from random ones most is {told}."
+                     if told else "."), ""]
+        mem = g["memory"]
+        if mem is None:
+            lines += ["**Memory.** This system keeps no concentrations.", ""]
+        else:
+            b = mem["bins"]
+            rho = mem["spearman"]
+            trend = ("falls" if rho < 0 else "rises") if rho is not None else "does not change"
+            lines += [f"**Memory.** Concentration {trend} with the iterations since an antibody last ran "
+                      f"(Spearman {rho if rho is None else f'{rho:+.2f}'}): mean "
+                      + ", ".join(f"{x['mean_concentration']:.2f} at {x['from']}"
+                                  f"{'' if x['to'] == x['from'] else '-' + (str(x['to']) if x['to'] else '')}"
+                                  f" (n={x['n']})" for x in b) + ".", ""]
+        lines += [f"![{Path(p).stem}]({p})" for p in images if _slug(g) in p] + [""]
+    return "\n".join(lines)
+
+
+def _success_verdict(sr: Mapping[str, Any]) -> str:
+    a, b = sr["stall"]["alternative"], sr["stall"]["alpha"]
+    if a["interval"] is None or b["interval"] is None:
+        return "Too few stall choices of one kind to compare."
+    if a["interval"][0] > b["interval"][1]:
+        return "In stalls, alternatives succeed more often than alpha (95% intervals apart)."
+    if a["interval"][1] < b["interval"][0]:
+        return "In stalls, alternatives succeed less often than alpha (95% intervals apart)."
+    return "In stalls, the 95% intervals of alternatives and alpha overlap."
+
+
+# -- plots -------------------------------------------------------------------------------------
+
+def _slug(g: Mapping[str, Any]) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", f"{g['world']}_{g['system']}")
+
+
+def _plot(out: Path, groups: list[dict[str, Any]]) -> list[str]:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    (out / "plots").mkdir(exist_ok=True)
+    images = []
+    for g in groups:
+        fig = Figure(figsize=(12, 3.2), dpi=100)
+        FigureCanvasAgg(fig)
+        ax = fig.subplots(1, 4)
+        for k, s in enumerate(SPLITS):
+            h = g["rank_histogram"][s]
+            ranks = sorted(int(r) for r in h)
+            ax[0].bar([r + 0.4 * k - 0.2 for r in ranks], [h[str(r)] for r in ranks], width=0.4, label=s)
+        ax[0].set(title="rank of alternatives by S1", xlabel="rank (alpha = 1)", ylabel="iterations")
+        ax[0].legend(fontsize=7)
+        sr = g["success_rate"]
+        xs = np.arange(len(SPLITS))
+        for k, kind in enumerate(("alpha", "alternative")):
+            ax[1].bar(xs + 0.4 * k - 0.2, [sr[s][kind]["rate"] or 0 for s in SPLITS], width=0.4, label=kind)
+        ax[1].set(title="success (tau > 0)", xticks=xs, xticklabels=list(SPLITS), ylim=(0, 1))
+        ax[1].legend(fontsize=7)
+        sim = [g["similarity"][m] for m in MEASURES]
+        xs = np.arange(len(MEASURES))
+        ax[2].bar(xs - 0.2, [v["chosen_distance"] if v else 0 for v in sim], width=0.4, label="chosen")
+        ax[2].bar(xs + 0.2, [v["baseline_distance"] if v else 0 for v in sim], width=0.4, label="random other")
+        ax[2].set(title="distance to alpha", xticks=xs, xticklabels=list(MEASURES))
+        ax[2].legend(fontsize=7)
+        if g["memory"]:
+            b = g["memory"]["bins"]
+            ax[3].plot([x["from"] for x in b], [x["mean_concentration"] for x in b], marker="o")
+            ax[3].set_xscale("log", base=2)
+        ax[3].set(title="concentration vs iterations since run", xlabel="iterations since last run")
+        fig.suptitle(f"{g['system']} in {g['world']}")
+        fig.tight_layout()
+        name = f"{PLOT_PREFIX}{_slug(g)}.png"
+        fig.savefig(out / name)
+        images.append(name)
+    return images
