@@ -1,0 +1,152 @@
+"""A probabilistic arbiter with the four features the paper's Section 6 asks for.
+
+Alpha is the antibody of best match S1 (Eq. 6). Each iteration:
+
+1. ``memory``: a use-memory m_i, m <- (1 - ``decay``) m, then m_chosen += 1;
+2. ``weighted``: an alternative to alpha is drawn with probability proportional to
+   exp((w z(S1_i) + (1 - w) s z(m_i)) / ``temperature``) over the antibodies other
+   than alpha, z standardising over those antibodies and s = +1 when
+   ``recency`` is ``"prefer"`` (recent use is a reason to choose), -1 for ``"avoid"``;
+   without ``memory`` the exponent is z(S1_i) / ``temperature``; without
+   ``weighted`` the draw is uniform;
+3. ``rates``: the alternative is taken with probability ``mu_stall`` when a stall
+   antigen (``stall_antigens``) presents and ``mu_free`` otherwise; without
+   ``rates`` with the single probability ``mu``;
+4. ``similar``: each alternative's weight is also multiplied by
+   exp(-``similar`` d_i / mean(d)), d_i the distance of its ``similarity`` row
+   (``"idiotope"``, Table 3, or ``"paratope"``) to alpha's; 0 turns it off.
+
+The defaults come from ``arbiter analyze`` on the paper protocol (I_D in M1); see
+docs/assumptions.md. With every feature off (and ``mu`` 0) it runs alpha always.
+"""
+from __future__ import annotations
+
+import numbers
+from collections.abc import Sequence
+
+import numpy as np
+
+from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
+from arbiter_core.immune import check_presentation, strength_of_match
+from arbiter_core.validation import check_number
+
+#: I_D's difference rate in stall iterations in M1 (50 of 144), `arbiter analyze` on examples/paper.yaml.
+MU_STALL = 0.347
+#: I_D's difference rate in free iterations in M1 (1748 of 30724), the same analysis.
+MU_FREE = 0.057
+#: The memory's decay per iteration: I_D's death rate k2 (Eq. 11), which decays concentrations.
+DECAY = 0.05
+RECENCY = ("prefer", "avoid")
+SIMILARITY = ("idiotope", "paratope")
+DEFAULT_STALL_ANTIGENS = (5, 6)
+
+
+def _flag(name: str, value: object) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ArbiterInputError(f"{name}: expected true or false, got {value!r}")
+    return bool(value)
+
+
+def _choice(name: str, value: object, options: Sequence[str]) -> str:
+    if value not in options:
+        raise ArbiterInputError(f"{name}: expected one of {', '.join(options)}, got {value!r}")
+    return str(value)
+
+
+def _z(x: np.ndarray) -> np.ndarray:
+    """Standardised x (mean 0, sd 1); zeros where x is constant."""
+    sd = x.std()
+    return (x - x.mean()) / sd if sd > 1e-12 else np.zeros_like(x)
+
+
+class MemoryArbiter(Arbiter):
+    """Alpha by S1 (Eq. 6), or an alternative drawn by S1, use-memory and similarity.
+
+    Parameters: ``memory``, ``weighted``, ``rates`` (features 1-3, true/false),
+    ``similar`` (feature 4, a factor >= 0; 0 is off), ``decay``, ``w``,
+    ``temperature``, ``recency``, ``mu_stall``, ``mu_free``, ``mu``, ``similarity``,
+    ``stall_antigens``; see the module docstring.
+    """
+
+    name = "memory"
+    uses_concentrations = False
+
+    def __init__(self, memory: bool = True, weighted: bool = True, rates: bool = True,
+                 similar: float = 1.0, decay: float = DECAY, w: float = 0.5, temperature: float = 1.0,
+                 recency: str = "prefer", mu_stall: float = MU_STALL, mu_free: float = MU_FREE,
+                 mu: float = 0.0, similarity: str = "idiotope",
+                 stall_antigens: Sequence[int] = DEFAULT_STALL_ANTIGENS):
+        self.memory = _flag("memory", memory)
+        self.weighted = _flag("weighted", weighted)
+        self.rates = _flag("rates", rates)
+        self.similar = check_number("similar", similar, low=0.0)
+        self.decay = check_number("decay", decay, low=0.0, high=1.0)
+        self.w = check_number("w", w, low=0.0, high=1.0)
+        self.temperature = check_number("temperature", temperature, low=0.0, strict_low=True)
+        self.recency = _choice("recency", recency, RECENCY)
+        self.mu_stall = check_number("mu_stall", mu_stall, low=0.0, high=1.0)
+        self.mu_free = check_number("mu_free", mu_free, low=0.0, high=1.0)
+        self.mu = check_number("mu", mu, low=0.0, high=1.0)
+        self.similarity = _choice("similarity", similarity, SIMILARITY)
+        if isinstance(stall_antigens, (str, bytes)) or not isinstance(stall_antigens, Sequence):
+            raise ArbiterInputError(f"stall_antigens: expected a list of antigen indices, got {stall_antigens!r}")
+        for k, j in enumerate(stall_antigens):
+            if isinstance(j, bool) or not isinstance(j, numbers.Integral) or j < 0:
+                raise ArbiterInputError(f"stall_antigens[{k}]: expected an antigen index (integer >= 0), got {j!r}")
+        self.stall_antigens = frozenset(int(j) for j in stall_antigens)
+        self.m = np.zeros(0)
+
+    def reset(self, network: ImmuneNetwork, rng: np.random.Generator) -> None:
+        """The use-memory starts empty."""
+        self.m = np.zeros(network.n_antibodies)
+
+    def rate(self, presentation: Presentation) -> float:
+        """Feature 3: the probability of taking an alternative in this presentation."""
+        if not self.rates:
+            return self.mu
+        stalled = not self.stall_antigens.isdisjoint(presentation.presenting)
+        return self.mu_stall if stalled else self.mu_free
+
+    def alternative_probabilities(self, network: ImmuneNetwork, S1: np.ndarray, alpha: int) -> np.ndarray:
+        """Features 2 and 4: each antibody's probability of being the alternative (0 for alpha)."""
+        others = np.delete(np.arange(len(S1)), alpha)
+        out = np.zeros(len(S1))
+        out[others] = self._weights(network, S1, alpha, others)
+        return out
+
+    def _weights(self, network: ImmuneNetwork, S1: np.ndarray, alpha: int, others: np.ndarray) -> np.ndarray:
+        logit = np.zeros(len(others))
+        if self.weighted:
+            score = _z(S1[others])
+            if self.memory:
+                sign = 1.0 if self.recency == "prefer" else -1.0
+                score = self.w * score + (1.0 - self.w) * sign * _z(self.m[others])
+            logit += score / self.temperature
+        if self.similar > 0:
+            rows = network.idiotope if self.similarity == "idiotope" else network.paratope
+            d = np.linalg.norm(rows[others] - rows[alpha], axis=1)
+            scale = d.mean()
+            if scale > 0:
+                logit -= self.similar * d / scale
+        p = np.exp(logit - logit.max())
+        return p / p.sum()
+
+    def select(self, network: ImmuneNetwork, presentation: Presentation,
+               rng: np.random.Generator) -> Selection:
+        """Alpha (Eq. 6), or with probability ``rate`` an alternative drawn by
+        :meth:`alternative_probabilities`; then the use-memory is updated."""
+        check_presentation(network, presentation)
+        S1 = strength_of_match(network.paratope, presentation)
+        scores = S1.tolist()
+        alpha = scores.index(max(scores))
+        chosen = alpha
+        mu = self.rate(presentation)
+        if len(scores) > 1 and mu > 0 and rng.random() < mu:
+            others = np.delete(np.arange(len(scores)), alpha)
+            cum = np.cumsum(self._weights(network, S1, alpha, others))
+            k = int(np.searchsorted(cum, rng.random() * cum[-1], side="right"))
+            chosen = int(others[min(k, len(others) - 1)])
+        if self.memory:
+            self.m *= 1.0 - self.decay
+            self.m[chosen] += 1.0
+        return Selection(alpha, chosen)
