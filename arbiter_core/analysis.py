@@ -14,7 +14,11 @@ one group per world and system:
 - ``similarity``: the distance of the chosen alternative to alpha against a
   uniformly random other antibody, by action (Table 2), idiotope row (Table 3) and
   paratope row at that moment (P replayed through Eq. 14);
-- ``memory``: concentration against iterations since the antibody last ran.
+- ``memory``: concentration against iterations since the antibody last ran;
+- ``choice_fit``: the maximum-likelihood (grid) parameters of the memory arbiter's
+  choice rule, exp((w z(S1) + (1 - w) s z(m)) / T - similar d / mean(d)), for the
+  alternatives this system chose, m its use-memory replayed with decay
+  :data:`FIT_DECAY` and d the idiotope row distance to alpha.
 """
 from __future__ import annotations
 
@@ -40,6 +44,13 @@ SPLITS = ("stall", "free")
 MEASURES = ("action", "idiotope", "paratope")
 #: Upper edges (exclusive) of the memory bins of iterations since last run: 1, 2, 3-4, 5-8, ...
 MEMORY_EDGES = (2, 3, 5, 9, 17, 33, 65, 129, 257, 513, 1025)
+#: The grid of the choice fit: w, temperature, memory sign (+1 prefer recent use) and similar.
+FIT_W = tuple(round(0.1 * k, 1) for k in range(11))
+FIT_T = (0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0)
+FIT_SIGN = (1, -1)
+FIT_SIMILAR = (0.0, 0.25, 0.5, 1.0, 2.0)
+#: Decay per iteration of the use-memory replayed for the fit: I_D's death rate k2 (Eq. 11).
+FIT_DECAY = 0.05
 #: Largest difference tolerated between the replayed and the traced final paratope.
 REPLAY_TOLERANCE = 1e-4
 
@@ -79,6 +90,33 @@ def iterations_since_run(chosen: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
+def _z(x: np.ndarray) -> np.ndarray:
+    sd = x.std()
+    return (x - x.mean()) / sd if sd > 1e-12 else np.zeros_like(x)
+
+
+def choice_fit(zS: np.ndarray, zM: np.ndarray, D: np.ndarray, y: np.ndarray) -> dict[str, Any] | None:
+    """Grid maximum likelihood of the choice rule on K alternatives: zS, zM, D are K x (N-1)
+    (standardised S1, standardised use-memory, idiotope distance over its mean) and y the
+    index of the chosen one among them; returns the best parameters and mean log-likelihoods."""
+    if not len(y):
+        return None
+    rows = np.arange(len(y))
+
+    def loglik(w: float, T: float, sign: int, sim: float) -> float:
+        L = (w * zS + (1 - w) * sign * zM) / T - sim * D
+        L -= L.max(axis=1, keepdims=True)
+        return float((L[rows, y] - np.log(np.exp(L).sum(axis=1))).mean())
+
+    grid = [(loglik(w, T, sg, sm), w, T, sg, sm) for w in FIT_W for T in FIT_T for sg in FIT_SIGN
+            for sm in FIT_SIMILAR]
+    ll, w, T, sign, sim = max(grid, key=lambda r: r[0])
+    return {"n": int(len(y)), "w": w, "temperature": T, "recency": "prefer" if sign > 0 else "avoid",
+            "similar": sim, "loglik": ll, "loglik_uniform": float(-np.log(zS.shape[1])),
+            "loglik_without_similar": max(r[0] for r in grid if r[4] == 0.0),
+            "decay": FIT_DECAY}
+
+
 def _distances(rows: np.ndarray, alpha: int, chosen: int) -> tuple[float, float]:
     """(distance chosen-alpha, mean distance of the other antibodies to alpha)."""
     d = np.linalg.norm(rows - rows[alpha], axis=1)
@@ -101,6 +139,7 @@ class _Group:
         self.mem_gap: list[np.ndarray] = []
         self.mem_conc: list[np.ndarray] = []
         self.replay_error = 0.0
+        self.fit: list[list[np.ndarray]] = [[], [], [], []]                 # zS, zM, D, y
 
     def add(self, tr: Mapping[str, np.ndarray], actions: np.ndarray | None, idiotope: np.ndarray,
             p_max: float) -> None:
@@ -117,6 +156,7 @@ class _Group:
                 final[c, d] = min(p_max, max(0.0, final[c, d] + tau[-1]))
                 err = float(np.abs(final - tr["final_paratope"]).max())
                 self.replay_error = max(self.replay_error, err)
+        use = np.zeros(self.n)                                            # use-memory, for the fit
         for t in range(len(chosen)):
             split = "stall" if stalled[t] else "free"
             differs = chosen[t] != alpha[t]
@@ -125,7 +165,18 @@ class _Group:
             self.success[split][kind][0] += 1
             self.success[split][kind][1] += bool(tau[t] > 0)
             if not differs:
+                use *= 1.0 - FIT_DECAY
+                use[chosen[t]] += 1.0
                 continue
+            others = np.delete(np.arange(self.n), alpha[t])
+            d = np.linalg.norm(idiotope[others] - idiotope[alpha[t]], axis=1)
+            scale = d.mean()
+            for store, value in zip(self.fit, (_z(S1[t, others]), _z(use[others]),
+                                               d / scale if scale > 0 else d,
+                                               np.array([int(np.flatnonzero(others == chosen[t])[0])]))):
+                store.append(value)
+            use *= 1.0 - FIT_DECAY
+            use[chosen[t]] += 1.0
             self.counts[split][1] += 1
             self.ranks[split][alternative_rank(S1[t], alpha[t], chosen[t])] += 1
             rows = {"action": actions, "idiotope": idiotope, "paratope": None if P is None else P[t]}
@@ -177,7 +228,14 @@ class _Group:
                 "iterations": self.iterations, "difference_rates": rates, "rank_histogram": ranks,
                 "success_rate": success, "similarity": similarity,
                 "most_telling_similarity": max(told, key=told.get) if told else None,
-                "memory": memory, "paratope_replay_max_error": self.replay_error}
+                "memory": memory, "choice_fit": self._choice_fit(),
+                "paratope_replay_max_error": self.replay_error}
+
+    def _choice_fit(self) -> dict[str, Any] | None:
+        if not self.fit[3]:
+            return None
+        zS, zM, D = (np.array(x) for x in self.fit[:3])
+        return choice_fit(zS, zM, D, np.concatenate(self.fit[3]))
 
 
 def _wilson(k: int, n: int, z: float = 1.959963984540054) -> list[float] | None:
@@ -343,6 +401,13 @@ def markdown(result: Mapping[str, Any], images: list[str] = ()) -> str:
                       + ", ".join(f"{x['mean_concentration']:.2f} at {x['from']}"
                                   f"{'' if x['to'] == x['from'] else '-' + (str(x['to']) if x['to'] else '')}"
                                   f" (n={x['n']})" for x in b) + ".", ""]
+        fit = g.get("choice_fit")
+        if fit:
+            lines += [f"**Choice fit.** The memory arbiter's rule fits these {fit['n']} alternatives best with "
+                      f"w = {fit['w']:g}, temperature {fit['temperature']:g}, recent use a reason to "
+                      f"{fit['recency']} and similar = {fit['similar']:g} (mean log-likelihood "
+                      f"{fit['loglik']:.3f}; {fit['loglik_without_similar']:.3f} with similar = 0; "
+                      f"{fit['loglik_uniform']:.3f} for a uniform draw).", ""]
         lines += [f"![{Path(p).stem}]({p})" for p in images if _slug(g) in p] + [""]
     return "\n".join(lines)
 

@@ -228,3 +228,19 @@ def test_real_small_run_through_the_cli(tmp_path, capsys):
     by = {g["system"]: g for g in res["groups"]}
     assert by["I_D"]["memory"] is not None and by["R8"]["memory"] is None
     assert (out / "plots" / "analysis_M1_I_D.png").exists() and (out / "analysis.md").exists()
+
+
+def test_choice_fit_recovers_the_parameters_of_simulated_choices():
+    from arbiter_core.analysis import choice_fit
+    rng = np.random.default_rng(4)
+    K, M = 1500, 15
+    zS, zM, D = rng.normal(size=(K, M)), rng.normal(size=(K, M)), rng.uniform(0, 2, (K, M))
+    L = (0.7 * zS + 0.3 * zM) / 0.5 - 1.0 * D
+    p = np.exp(L - L.max(axis=1, keepdims=True))
+    p /= p.sum(axis=1, keepdims=True)
+    y = np.array([rng.choice(M, p=row) for row in p])
+    fit = choice_fit(zS, zM, D, y)
+    assert fit["recency"] == "prefer" and fit["n"] == K
+    assert 0.6 <= fit["w"] <= 0.8 and 0.4 <= fit["temperature"] <= 0.7 and 0.5 <= fit["similar"] <= 2.0
+    assert fit["loglik"] > fit["loglik_without_similar"] > fit["loglik_uniform"]
+    assert choice_fit(zS[:0], zM[:0], D[:0], y[:0]) is None

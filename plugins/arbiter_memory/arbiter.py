@@ -36,6 +36,12 @@ MU_STALL = 0.347
 MU_FREE = 0.057
 #: The memory's decay per iteration: I_D's death rate k2 (Eq. 11), which decays concentrations.
 DECAY = 0.05
+#: The weight of S1 against memory and the temperature: `arbiter analyze`'s choice fit to
+#: I_D's 1798 alternatives in M1 (maximum likelihood; recent use a reason to prefer).
+W, TEMPERATURE = 0.8, 0.4
+#: Feature 4's factor on the idiotope distance: the fit prefers 0 given S1 and memory (mean
+#: log-likelihood -0.545 at 0, -0.558 at 0.5); 0.5 keeps the feature present for the ablation.
+SIMILAR = 0.5
 RECENCY = ("prefer", "avoid")
 SIMILARITY = ("idiotope", "paratope")
 DEFAULT_STALL_ANTIGENS = (5, 6)
@@ -72,7 +78,7 @@ class MemoryArbiter(Arbiter):
     uses_concentrations = False
 
     def __init__(self, memory: bool = True, weighted: bool = True, rates: bool = True,
-                 similar: float = 1.0, decay: float = DECAY, w: float = 0.5, temperature: float = 1.0,
+                 similar: float = SIMILAR, decay: float = DECAY, w: float = W, temperature: float = TEMPERATURE,
                  recency: str = "prefer", mu_stall: float = MU_STALL, mu_free: float = MU_FREE,
                  mu: float = 0.0, similarity: str = "idiotope",
                  stall_antigens: Sequence[int] = DEFAULT_STALL_ANTIGENS):
