@@ -460,7 +460,7 @@ def _plot(out: Path, groups: list[dict[str, Any]]) -> list[str]:
             b = g["memory"]["bins"]
             ax[3].plot([x["from"] for x in b], [x["mean_concentration"] for x in b], marker="o")
             ax[3].set_xscale("log", base=2)
-        ax[3].set(title="concentration vs iterations since run", xlabel="iterations since last run")
+        ax[3].set(title="concentration vs past use", xlabel="iterations since last run")
         fig.suptitle(f"{g['system']} in {g['world']}")
         fig.tight_layout()
         name = f"{PLOT_PREFIX}{_slug(g)}.png"
