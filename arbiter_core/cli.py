@@ -3,10 +3,10 @@
     arbiter plugins                         every registered component, by kind, with its plugin
     arbiter render WORLD -o map.png         draw a world
     arbiter validate CONFIG                 check an experiment file, run nothing
+    arbiter analyze DIR [--no-plots]        rank, success, similarity and memory of alternatives
     arbiter run CONFIG [--out DIR] [--executor local|dask] [--scheduler ADDRESS]
                        [--workers N] [--force]
     arbiter report DIR                      rebuild tables, summary and plots from DIR/runs.jsonl
-    arbiter analyze DIR [--no-plots]        rank, success, similarity and memory of alternatives
     arbiter bench [--peer]                  run the benchmarks in benchmarks/
 
 Exit codes: 0 success, 2 bad input (a bad config, name, value or file), 1 anything
@@ -62,6 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("config")
     s.set_defaults(func=cmd_validate)
 
+    s = sub.add_parser("analyze", help="analyze DIR's traces: how alternatives to alpha rank, succeed, "
+                       "resemble alpha and relate to past use (analysis.json, analysis.md, plots)")
+    s.add_argument("dir")
+    s.add_argument("--no-plots", action="store_true")
+    s.set_defaults(func=cmd_analyze)
+
     s = sub.add_parser("run", help="run an experiment (resumes an existing output directory)")
     s.add_argument("config")
     s.add_argument("--out", default=None, help="output directory (default: results/<config name>)")
@@ -79,12 +85,6 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("dir")
     s.add_argument("--no-plots", action="store_true")
     s.set_defaults(func=cmd_report)
-
-    s = sub.add_parser("analyze", help="analyze DIR's traces: how alternatives to alpha rank, succeed, "
-                       "resemble alpha and relate to past use (analysis.json, analysis.md, plots)")
-    s.add_argument("dir")
-    s.add_argument("--no-plots", action="store_true")
-    s.set_defaults(func=cmd_analyze)
 
     s = sub.add_parser("bench", help="run the benchmarks in benchmarks/ and print their JSON")
     s.add_argument("--peer", action="store_true", help="also run the peer benchmark (../shared/bench)")
@@ -143,6 +143,18 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis import JSON_FILE, MD_FILE, analyze
+    result = analyze(args.dir, plots=not args.no_plots)
+    for g in result["groups"]:
+        r = g["difference_rates"]
+        print(f"{g['world']} {g['system']}: {g['runs']} runs, difference rate stall "
+              f"{r['stall']['rate'] if r['stall']['rate'] is not None else float('nan'):.3f}, free "
+              f"{r['free']['rate'] if r['free']['rate'] is not None else float('nan'):.3f}")
+    print(f"analysis in {Path(args.dir) / JSON_FILE} and {Path(args.dir) / MD_FILE}")
+    return 0
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .experiment import run_experiment
     from .report import table5_markdown, table6_markdown
@@ -167,18 +179,6 @@ def cmd_report(args: argparse.Namespace) -> int:
     print(f"Table 6: {summary['ttest']}\n")
     print(table6_markdown(summary["table6"]))
     print(f"report in {Path(args.dir) / 'report.md'}")
-    return 0
-
-
-def cmd_analyze(args: argparse.Namespace) -> int:
-    from .analysis import JSON_FILE, MD_FILE, analyze
-    result = analyze(args.dir, plots=not args.no_plots)
-    for g in result["groups"]:
-        r = g["difference_rates"]
-        print(f"{g['world']} {g['system']}: {g['runs']} runs, difference rate stall "
-              f"{r['stall']['rate'] if r['stall']['rate'] is not None else float('nan'):.3f}, free "
-              f"{r['free']['rate'] if r['free']['rate'] is not None else float('nan'):.3f}")
-    print(f"analysis in {Path(args.dir) / JSON_FILE} and {Path(args.dir) / MD_FILE}")
     return 0
 
 

@@ -75,8 +75,8 @@ class EpisodeResult:
     doors_crossed: int
     antibody_usage: list[int]
     final_paratope: np.ndarray
-    trace: list[IterationRecord] = field(default_factory=list)
     initial_paratope: np.ndarray | None = None
+    trace: list[IterationRecord] = field(default_factory=list)
 
     @property
     def mu_rate(self) -> float:
@@ -299,8 +299,9 @@ class Episode:
             world=self.world_name, arbiter=self.arbiter_name, seed=self.seed,
             T=float(sim.time), stalls=self.stalls, completed=bool(sim.completed), iterations=self.iterations,
             mu_count=self.mu, stall_iterations=self.stall_iters, stall_differences=self.stall_diffs,
+            initial_paratope=self.initial_paratope,
             collisions=self.collisions, doors_crossed=int(sim.doors_crossed), antibody_usage=list(self.usage),
-            final_paratope=paratope, trace=self.trace, initial_paratope=self.initial_paratope)
+            final_paratope=paratope, trace=self.trace)
         if self._registry is not None and not self._ended:
             self._ended = True
             self._registry.notify("arbiter_episode_end", episode=self.info, result=result)
