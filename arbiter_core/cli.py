@@ -3,6 +3,7 @@
     arbiter plugins                         every registered component, by kind, with its plugin
     arbiter render WORLD -o map.png         draw a world
     arbiter validate CONFIG                 check an experiment file, run nothing
+    arbiter analyze DIR [--no-plots]        rank, success, similarity and memory of alternatives
     arbiter run CONFIG [--out DIR] [--executor local|dask] [--scheduler ADDRESS]
                        [--connect-timeout S] [--workers N] [--force] [--progress-interval S]
     arbiter report DIR [--html]             rebuild tables, summary and plots from DIR/runs.jsonl
@@ -92,6 +93,12 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("validate", help="check an experiment config the way 'run' would, run nothing")
     s.add_argument("config")
     s.set_defaults(func=cmd_validate)
+
+    s = sub.add_parser("analyze", help="analyze DIR's traces: how alternatives to alpha rank, succeed, "
+                       "resemble alpha and relate to past use (analysis.json, analysis.md, plots)")
+    s.add_argument("dir")
+    s.add_argument("--no-plots", action="store_true")
+    s.set_defaults(func=cmd_analyze)
 
     s = sub.add_parser("run", help="run an experiment (resumes an existing output directory)")
     s.add_argument("config")
@@ -197,6 +204,18 @@ def cmd_validate(args: argparse.Namespace) -> int:
         runs = ", ".join(f"{n} from {p}" for p, n in st.runs.items())
         print(f"  {st.name} in {st.world}: {systems}; {runs} each; time limit "
               f"{'world default' if st.time_limit is None else f'{st.time_limit:g} s'}")
+    return 0
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis import JSON_FILE, MD_FILE, analyze
+    result = analyze(args.dir, plots=not args.no_plots)
+    for g in result["groups"]:
+        r = g["difference_rates"]
+        print(f"{g['world']} {g['system']}: {g['runs']} runs, difference rate stall "
+              f"{r['stall']['rate'] if r['stall']['rate'] is not None else float('nan'):.3f}, free "
+              f"{r['free']['rate'] if r['free']['rate'] is not None else float('nan'):.3f}")
+    print(f"analysis in {Path(args.dir) / JSON_FILE} and {Path(args.dir) / MD_FILE}")
     return 0
 
 
