@@ -2,9 +2,9 @@
 
     arbiter plugins                         every registered component, by kind, with its plugin
     arbiter render WORLD -o map.png         draw a world
-    arbiter validate CONFIG                 check an experiment file, run nothing
+    arbiter validate CONFIG [--set PATH=VALUE ...]   check an experiment file, run nothing
     arbiter run CONFIG [--out DIR] [--executor local|dask] [--scheduler ADDRESS]
-                       [--workers N] [--force]
+                       [--workers N] [--force] [--set PATH=VALUE ...]
     arbiter report DIR                      rebuild tables, summary and plots from DIR/runs.jsonl
     arbiter bench [--peer]                  run the benchmarks in benchmarks/
 
@@ -59,6 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("validate", help="check an experiment config the way 'run' would, run nothing")
     s.add_argument("config")
+    _add_set(s)
     s.set_defaults(func=cmd_validate)
 
     s = sub.add_parser("run", help="run an experiment (resumes an existing output directory)")
@@ -72,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true",
                    help="discard results in DIR recorded with a different configuration")
     s.add_argument("--no-report", action="store_true", help="skip tables and plots (run 'arbiter report' later)")
+    _add_set(s)
     s.set_defaults(func=cmd_run)
 
     s = sub.add_parser("report", help="rebuild tables, summary.json and plots from DIR/runs.jsonl")
@@ -83,6 +85,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--peer", action="store_true", help="also run the peer benchmark (../shared/bench)")
     s.set_defaults(func=cmd_bench)
     return p
+
+
+def _add_set(s: argparse.ArgumentParser) -> None:
+    s.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", dest="overrides",
+                   help="override one value of the file before validation (repeatable); PATH as a sweep "
+                        "axis's (e.g. stages.0.runs), VALUE as YAML (e.g. --set 'stages.0.runs={D1: 1}')")
 
 
 # -- commands -----------------------------------------------------------------------------
@@ -119,13 +127,25 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
-def _load(config: str) -> Any:
+def _load(config: str, overrides: list[str] | None = None) -> Any:
     from .config import load_experiment
-    return load_experiment(config)
+    return load_experiment(config, overrides=overrides or ())
+
+
+def _validate_sweep(args: argparse.Namespace, sweep: Any) -> int:
+    axes = ", ".join(f"{a.name} ({a.path}: {len(a.values)} values)" for a in sweep.axes)
+    print(f"{args.config}: ok: sweep {sweep.name!r}, {len(sweep.cells)} cells, {sweep.total_runs} runs; axes {axes}")
+    for st in sweep.base.stages:
+        runs = ", ".join(f"{n} from {p}" for p, n in st.runs.items())
+        print(f"  {st.name} in {st.world}: {len(st.systems)} systems; {runs} each (in the first cell)")
+    return 0
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    exp = _load(args.config)
+    from .sweep import Sweep
+    exp = _load(args.config, args.overrides)
+    if isinstance(exp, Sweep):
+        return _validate_sweep(args, exp)
     print(f"{args.config}: ok: experiment {exp.name!r}, {exp.total_runs} runs in {len(exp.stages)} stages")
     for st in exp.stages:
         systems = ", ".join(e if isinstance(e, str) else f"best of {{{', '.join(e.among)}}} in {e.stage} by {e.by}"
@@ -139,10 +159,12 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from .experiment import run_experiment
     from .report import table5_markdown, table6_markdown
-    exp = _load(args.config)
+    exp = _load(args.config, args.overrides)
     out = Path(args.out) if args.out else Path("results") / Path(args.config).stem
     summary = run_experiment(exp, out, executor_kind=args.executor, workers=args.workers,
                              address=args.scheduler, force=args.force, report=not args.no_report)
+    if summary.get("sweep"):
+        return _print_sweep(summary, out)
     if summary:
         print(f"Table 5 ({out})\n")
         print(table5_markdown(summary["table5"]))
@@ -155,11 +177,23 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from .report import build_report, table5_markdown, table6_markdown
     summary = build_report(args.dir, plots=False if args.no_plots else None)
+    if summary.get("sweep"):
+        return _print_sweep(summary, Path(args.dir))
     print("Table 5\n")
     print(table5_markdown(summary["table5"]))
     print(f"Table 6: {summary['ttest']}\n")
     print(table6_markdown(summary["table6"]))
     print(f"report in {Path(args.dir) / 'report.md'}")
+    return 0
+
+
+def _print_sweep(summary: dict[str, Any], out: Path) -> int:
+    from .sweep_report import MAX_TABLE_ROWS, sweep_markdown
+    axes = [a["name"] for a in summary["sweep"]]
+    print(f"Sweep of {len(summary['cells'])} cells ({out / 'sweep.csv'})\n")
+    if len(summary["rows"]) <= MAX_TABLE_ROWS:
+        print(sweep_markdown(axes, summary["rows"]))
+    print(f"results in {out}")
     return 0
 
 

@@ -31,17 +31,20 @@ import json
 import math
 import os
 import re
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 import yaml
 
 from .errors import ArbiterInputError, did_you_mean
 from .registry import Registry, get_registry, registry_from_plugins
+
+if TYPE_CHECKING:
+    from .sweep import Sweep
 
 BUILTIN_PARATOPES = ("D1", "D2", "D3")
 METRICS = ("F", "T", "stalls")
@@ -110,6 +113,8 @@ class Experiment:
     executor: dict[str, Any]
     report: dict[str, Any]
     fingerprint: str = ""
+    #: The sweep cell this experiment is (axis name -> value); empty outside a sweep.
+    cell: dict[str, Any] = field(default_factory=dict)
     antibodies: tuple[str, ...] = ()
     antigens: tuple[str, ...] = ()
     uses_concentrations: dict[str, bool] = field(default_factory=dict)
@@ -346,7 +351,8 @@ def _matrix_hash(m: np.ndarray | None) -> str | None:
 # -- parsing the configuration -------------------------------------------------------------
 
 TOP_KEYS = ("name", "description", "seed", "robot", "time_limit", "delta", "p_max", "plugins",
-            "components", "paratopes", "idiotope", "systems", "reference", "stages", "executor", "report")
+            "components", "paratopes", "idiotope", "systems", "reference", "stages", "executor", "report",
+            "sweep")
 STAGE_KEYS = ("name", "world", "systems", "runs", "time_limit", "world_options")
 SYSTEM_KEYS = ("arbiter", "params", "description")
 BEST_KEYS = ("best", "in", "by")
@@ -355,7 +361,7 @@ REPORT_KEYS = ("trajectories", "traces", "plots")
 
 
 def load_experiment(path: str | os.PathLike, *, registry: Registry | None = None,
-                    check: bool = True) -> Experiment:
+                    check: bool = True, overrides: Sequence[str] = ()) -> Experiment | Sweep:
     """Read, parse and validate an experiment file; see :func:`parse_experiment`."""
     p = Path(path)
     try:
@@ -367,20 +373,64 @@ def load_experiment(path: str | os.PathLike, *, registry: Registry | None = None
     except (OSError, UnicodeDecodeError) as exc:
         raise ArbiterInputError(f"{p}: cannot read: {exc}") from None
     return parse_experiment(text, filename=str(p), base_dir=p.parent, default_name=p.stem,
-                            registry=registry, check=check, path=p)
+                            registry=registry, check=check, path=p, overrides=overrides)
 
 
 def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | None = None,
                      default_name: str = "experiment", registry: Registry | None = None,
-                     check: bool = True, path: Path | None = None) -> Experiment:
-    """Validate the whole configuration ``text``.
+                     check: bool = True, path: Path | None = None, overrides: Sequence[str] = ()) -> Experiment | Sweep:
+    """Validate the whole configuration ``text``: an :class:`Experiment`, or for a file
+    with a ``sweep`` key a :class:`~arbiter_core.sweep.Sweep` of them (one per cell).
+
+    ``overrides`` (``PATH=VALUE`` strings, as ``arbiter run --set``) change the parsed
+    file before validation; an error they cause names the ``--set``.
+    """
+    data, src = parse_yaml(text, filename)
+
+    def build(d: Any) -> Any:
+        kw = dict(base_dir=base_dir, default_name=default_name, registry=registry, check=check, path=path)
+        if isinstance(d, dict) and "sweep" in d:
+            from .sweep import sweep_from_data  # the sweep layer builds on this module
+            return sweep_from_data(d, src, **kw)
+        return experiment_from_data(d, src, **kw)
+
+    if not overrides:
+        return build(data)
+    from .addressing import apply_overrides
+    try:
+        return build(apply_overrides(data, overrides))
+    except ConfigError as exc:
+        message = str(exc)  # which --set caused it? (the file alone, or one --set alone, may fail the same way)
+    culprit = " ".join(f"--set {o}" for o in overrides)
+    for candidates in ([], *([o] for o in overrides)):
+        try:
+            build(apply_overrides(data, candidates))
+        except ArbiterInputError as exc:
+            if str(exc) == message:
+                if not candidates:
+                    raise ConfigError(message) from None  # the file's own problem
+                culprit = f"--set {candidates[0]}"
+                break
+    raise ConfigError(f"{culprit}: {strip_where(message, filename)}") from None
+
+
+def strip_where(message: str, filename: str) -> str:
+    """``message`` without its leading ``filename:line:column:`` (for errors whose
+    value came from elsewhere than the file's text)."""
+    m = re.match(re.escape(filename) + r"(:\d+:\d+)?: ", message)
+    return message[m.end():] if m else message
+
+
+def experiment_from_data(data: Any, src: _Source, *, base_dir: Path | None = None,
+                         default_name: str = "experiment", registry: Registry | None = None,
+                         check: bool = True, path: Path | None = None) -> Experiment:
+    """Validate a parsed configuration (``data``, positions in ``src``) as one experiment.
 
     With ``check`` (the default) every component is also checked against the
     registry: the robot and its components (with the ``components`` parameters),
     every system's arbiter created with its parameters, every world opened once,
     every paratope's shape against the robot, the executor kind.
     """
-    data, src = parse_yaml(text, filename)
     if data is None:
         src.fail((), "empty configuration; expected a mapping with at least 'systems' and 'stages'")
     base_dir = base_dir or Path.cwd()

@@ -23,6 +23,7 @@ from .config import (BUILTIN_PARATOPES, BestOf, ConfigError, Experiment, StageSp
                      experiment_registry, load_builtin_paratope, load_experiment, parse_experiment)
 from .registry import Registry
 from .runs import RUNS_FILE, TRACE_DIR, RunWriter, compact_trace, prepare_output, read_runs, trace_name
+from .sweep import Sweep, cell_id
 
 __all__ = [
     # planning and execution (this module)
@@ -82,8 +83,11 @@ def stage_tasks(exp: Experiment, stage: StageSpec, labels: Iterable[str]) -> lis
         system = exp.systems[label]
         for pname, count in stage.runs.items():
             for rep in range(count):
-                seed = derive_seed(exp.seed, stage.name, stage.world, label, pname, rep)
-                rid = run_id(stage.name, stage.world, label, pname, rep, seed)
+                coords = (stage.name, stage.world, label, pname, rep)
+                seed = derive_seed(exp.seed, exp.cell, *coords) if exp.cell else derive_seed(exp.seed, *coords)
+                rid = run_id(*coords, seed)
+                if exp.cell:  # a sweep's cell: its id prefixes the run id
+                    rid = f"{cell_id(exp.cell)}/{rid}"
                 tasks.append({
                     "run_id": rid, "stage": stage.name, "world": stage.world,
                     "world_options": stage.world_options, "system": label, "arbiter": system.arbiter,
@@ -96,13 +100,19 @@ def stage_tasks(exp: Experiment, stage: StageSpec, labels: Iterable[str]) -> lis
                     "trace": bool(exp.report["traces"]),
                     "uses_concentrations": exp.uses_concentrations.get(label),
                 })
+                if exp.cell:
+                    tasks[-1]["cell"] = exp.cell
     return tasks
 
 
-def plan(exp: Experiment, records: Iterable[Mapping[str, Any]]) -> tuple[list[dict[str, Any]], bool]:
+def plan(exp: Experiment | Sweep, records: Iterable[Mapping[str, Any]]) -> tuple[list[dict[str, Any]], bool]:
     """Every task that can be planned given ``records`` and whether the plan is
-    complete (False while a stage waits for an earlier one)."""
+    complete (False while a stage waits for an earlier one). For a :class:`Sweep`,
+    every cell's tasks (each cell's ``best`` entries chosen from its own runs)."""
     records = list(records)
+    if isinstance(exp, Sweep):
+        plans = [plan(cell, records) for cell in exp.cells]
+        return [t for tasks, _ in plans for t in tasks], all(complete for _, complete in plans)
     tasks: list[dict[str, Any]] = []
     complete = True
     for stage in exp.stages:
@@ -153,6 +163,8 @@ def execute_task(task: Mapping[str, Any], registry: Registry | None = None) -> d
         "trace": f"{TRACE_DIR}/{trace_name(task['run_id'])}" if task.get("trace", True) else None,
         "wall_time": round(time.perf_counter() - t0, 4),
     }
+    if "cell" in task:
+        record["cell"] = task["cell"]
     trace = None
     if task.get("trace", True):
         trace = compact_trace(res, uses_c)
@@ -168,7 +180,7 @@ def make_executor(registry: Registry, kind: str, *, workers: int | None = None,
     return cls(workers=workers, address=address)
 
 
-def run_experiment(exp: Experiment, out_dir: str | os.PathLike, *, executor: Any | None = None,
+def run_experiment(exp: Experiment | Sweep, out_dir: str | os.PathLike, *, executor: Any | None = None,
                    executor_kind: str | None = None, workers: int | None = None,
                    address: str | None = None, force: bool = False, registry: Registry | None = None,
                    progress: bool | None = None, report: bool = True,
@@ -195,7 +207,8 @@ def run_experiment(exp: Experiment, out_dir: str | os.PathLike, *, executor: Any
         records = prepare_output(exp, out, force=force)
         fn = partial(execute_task, registry=registry) if (registry is not None and executor.in_process) \
             else execute_task
-        reg.notify("arbiter_experiment_start", experiment=exp)
+        for one in _experiments(exp):
+            reg.notify("arbiter_experiment_start", experiment=one)
         done = {r["run_id"] for r in records}
         total = exp.total_runs
         started = time.perf_counter()
@@ -235,8 +248,14 @@ def run_experiment(exp: Experiment, out_dir: str | os.PathLike, *, executor: Any
     if report:
         from .report import build_report
         summary = build_report(out, registry=reg, run_wall_time=elapsed, runs_this_session=n_new)
-    reg.notify("arbiter_experiment_end", experiment=exp, summary=summary)
+    for one in _experiments(exp):
+        reg.notify("arbiter_experiment_end", experiment=one, summary=summary)
     return summary
+
+
+def _experiments(exp: Experiment | Sweep) -> list[Experiment]:
+    """The experiments the hooks hear of: one, or a sweep's cells (with the sweep's summary)."""
+    return exp.cells if isinstance(exp, Sweep) else [exp]
 
 
 def _progress(total: int, initial: int, enabled: bool | None) -> Any:

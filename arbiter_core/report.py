@@ -61,6 +61,10 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
     out = Path(out_dir)
     meta, records = load_output(out)
     config = meta.get("config") or {}
+    if "sweep" in config:
+        from .sweep_report import build_sweep_report  # the sweep layer builds on this module
+        return build_sweep_report(out, meta, records, plots=plots, run_wall_time=run_wall_time,
+                                  runs_this_session=runs_this_session)
     stage_list = [(s["name"], s["world"]) for s in config.get("stages", [])] or None
     if stage_list is not None:
         known = {s for s, _ in stage_list}

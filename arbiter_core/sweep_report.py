@@ -1,0 +1,167 @@
+"""A sweep's report: ``sweep.csv``, ``summary.json``, ``report.md`` and the sweep plots.
+
+One row per (cell, stage, system), in the cells' product order (the axes and their
+values as written), then the stages and systems in the order of the file. Each
+cell's stages are scored on their own: phi, and so F, comes from the runs of that
+cell's stage alone (Eqs. 16-17), as if the cell were an experiment of its own.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .report import _fmt, _json_default, _write
+from .stats import stage_metrics
+from .sweep import CSV_COLUMNS, format_value
+
+#: Digits of each metric in report.md (sweep.csv keeps full precision).
+_DIGITS = {"completed_pct": 0, "T": 1, "stalls": 2, "F": 1, "mu_pct": 1, "idiotypic_difference_pct": 1,
+           "idiotypic_difference_stall_pct": 1, "idiotypic_difference_free_pct": 1,
+           "concentration_memory_pct": 1}
+_HEADINGS = {"n": "n", "completed_pct": "Completed (%)", "T": "T", "stalls": "σ", "F": "F", "mu_pct": "μ (%)",
+             "idiotypic_difference_pct": "Idiotypic diff. (%)", "idiotypic_difference_stall_pct": "in stalls (%)",
+             "idiotypic_difference_free_pct": "free (%)", "concentration_memory_pct": "Conc. memory (%)"}
+#: Largest number of rows report.md shows as a table (the CSV always has all).
+MAX_TABLE_ROWS = 120
+
+
+def sweep_rows(meta: Mapping[str, Any],
+               records: Sequence[Mapping[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The rows of sweep.csv and, for each row, its per-run samples (for intervals):
+    ``completed`` as ``(k, n)``, every other metric as the list of per-run values in
+    the metric's unit (percent for the ``_pct`` metrics), empty where it does not apply."""
+    config = meta["config"]
+    rows: list[dict[str, Any]] = []
+    samples: list[dict[str, Any]] = []
+    for cell in config["cells"]:
+        prefix = cell["id"] + "/"
+        cell_records = [r for r in records if str(r["run_id"]).startswith(prefix)]
+        cfg = cell["config"]
+        uses = cell.get("uses_concentrations") or {}
+        for st in cfg["stages"]:
+            rs = [r for r in cell_records if r["stage"] == st["name"]]
+            if not rs:
+                continue
+            m = stage_metrics(rs, list(cfg["systems"]))
+            F_of = {run["run_id"]: run["F"] for run in m["runs"]}
+            for label, s in m["systems"].items():
+                srs = [r for r in rs if r["system"] == label]
+                conc = uses.get(label, any(r.get("idiotypic_difference_stall") is not None
+                                           or r.get("idiotypic_difference_free") is not None for r in srs))
+                mu = [100.0 * float(r["mu_rate"]) for r in srs]
+                sample = {
+                    "completed": (sum(bool(r["completed"]) for r in srs), len(srs)),
+                    "T": [float(r["T"]) for r in srs], "stalls": [float(r["stalls"]) for r in srs],
+                    "F": [F_of[r["run_id"]] for r in srs], "mu_pct": mu,
+                    "idiotypic_difference_pct": mu if conc else [],
+                    "idiotypic_difference_stall_pct": [100.0 * float(r["idiotypic_difference_stall"]) for r in srs
+                                                       if r.get("idiotypic_difference_stall") is not None],
+                    "idiotypic_difference_free_pct": [100.0 * float(r["idiotypic_difference_free"]) for r in srs
+                                                      if r.get("idiotypic_difference_free") is not None],
+                    "concentration_memory_pct": [100.0 * float(r["concentration_memory"]) for r in srs
+                                                 if r.get("concentration_memory") is not None],
+                }
+                rows.append({**cell["cell"], "stage": st["name"], "world": st["world"], "system": label,
+                             "n": s["n"], "completed_pct": s["completed_pct"], "T": s["T"],
+                             "stalls": s["stalls"], "F": s["F"], "mu_pct": s["mu_pct"],
+                             "idiotypic_difference_pct": s["mu_pct"] if conc else None,
+                             "idiotypic_difference_stall_pct": _mean(sample["idiotypic_difference_stall_pct"]),
+                             "idiotypic_difference_free_pct": _mean(sample["idiotypic_difference_free_pct"]),
+                             "concentration_memory_pct": _mean(sample["concentration_memory_pct"])})
+                samples.append(sample)
+    return rows, samples
+
+
+def _mean(values: Sequence[float]) -> float | None:
+    return float(np.mean(values)) if len(values) else None
+
+
+def sweep_csv(axes: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> str:
+    """sweep.csv: the axes, then :data:`~arbiter_core.sweep.CSV_COLUMNS`; empty where
+    a metric does not apply; axis values as in cell ids, numbers at full precision."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*axes, *CSV_COLUMNS])
+    for r in rows:
+        w.writerow([format_value(r[a]) for a in axes] + ["" if r[k] is None else r[k] for k in CSV_COLUMNS])
+    return buf.getvalue()
+
+
+def sweep_markdown(axes: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> str:
+    """The rows as a Markdown table (rounded)."""
+    metrics = [k for k in CSV_COLUMNS if k not in ("stage", "world", "system")]
+    head = [*axes, "Stage", "World", "System", *(_HEADINGS[k] for k in metrics)]
+    lines = ["| " + " | ".join(head) + " |",
+             "|" + "|".join(["---"] * (len(axes) + 3) + ["---:"] * len(metrics)) + "|"]
+    for r in rows:
+        cells = [format_value(r[a]) for a in axes] + [r["stage"], r["world"], r["system"]]
+        cells += [str(r["n"])] + ["" if r[k] is None else _fmt(r[k], _DIGITS[k]) for k in metrics[1:]]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Mapping[str, Any]], *,
+                       plots: bool | None = None, run_wall_time: float | None = None,
+                       runs_this_session: int | None = None) -> dict[str, Any]:
+    """Write sweep.csv, summary.json, report.md and (unless disabled) the sweep plots."""
+    config = meta["config"]
+    axes = [a["name"] for a in config["sweep"]]
+    prefixes = tuple(c["id"] + "/" for c in config["cells"])
+    records = [r for r in records if str(r["run_id"]).startswith(prefixes)]
+    rows, samples = sweep_rows(meta, records)
+    _write(out / "sweep.csv", sweep_csv(axes, rows))
+    want_plots = plots if plots is not None else (config.get("report") or {}).get("plots", True)
+    images: list[str] = []
+    if want_plots and rows:
+        from .sweep_plots import sweep_plots
+        images = sweep_plots(out, config["sweep"], rows, samples)
+    planned = sum(_planned_runs(c["config"]) for c in config["cells"])
+    summary: dict[str, Any] = {
+        "experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),
+        "n_runs": len(records), "planned_runs": planned, "sweep": config["sweep"],
+        "cells": [{"id": c["id"], "cell": c["cell"],
+                   "n_runs": sum(1 for r in records if str(r["run_id"]).startswith(c["id"] + "/"))}
+                  for c in config["cells"]],
+        "rows": rows, "plots": images,
+    }
+    if run_wall_time is not None:
+        summary["wall_time_s"] = round(run_wall_time, 2)
+        summary["runs_this_session"] = runs_this_session
+    _write(out / "summary.json", json.dumps(summary, indent=2, default=_json_default) + "\n")
+    _write(out / "report.md", sweep_report_markdown(summary, axes, rows, images))
+    return summary
+
+
+def _planned_runs(cfg: Mapping[str, Any]) -> int:
+    return sum(len(st["systems"]) * sum(st["runs"].values()) for st in cfg["stages"])
+
+
+def sweep_report_markdown(summary: Mapping[str, Any], axes: Sequence[str], rows: Sequence[Mapping[str, Any]],
+                          images: Sequence[str]) -> str:
+    """report.md of a sweep: what was swept, the table (or a pointer to the CSV), the plots."""
+    spec = summary["sweep"]
+    lines = [f"# {summary['experiment']}: a sweep of {len(summary['cells'])} cells", ""]
+    for a in spec:
+        lines.append(f"- axis `{a['name']}`: `{a['path']}` in {', '.join(format_value(v) for v in a['values'])}")
+    lines += ["", f"{summary['n_runs']} of {summary['planned_runs']} planned runs recorded "
+              f"(a stage choosing its best system counts it once)."]
+    if summary.get("wall_time_s") is not None:
+        lines.append(f"Last `arbiter run`: {summary.get('runs_this_session')} runs in {summary['wall_time_s']} s "
+                     f"wall time.")
+    lines += ["", "Each cell's stages are scored on their own: phi, and so F, from the runs of that cell's "
+              "stage (Eqs. 16-17). Per-cell Tables 5 and 6 are not drawn here; every run is in `runs.jsonl` "
+              "with its `cell`.", "", "## Results", "", "All rows: [sweep.csv](sweep.csv).", ""]
+    if len(rows) <= MAX_TABLE_ROWS:
+        lines.append(sweep_markdown(axes, rows))
+    else:
+        lines.append(f"({len(rows)} rows: too many to show here.)")
+    if images:
+        lines += ["## Plots", ""]
+        lines += [f"![{Path(i).stem}]({i})" for i in images]
+    return "\n".join(lines) + "\n"
