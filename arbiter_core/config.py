@@ -389,7 +389,7 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
 
     def build(d: Any) -> Any:
         kw = dict(base_dir=base_dir, default_name=default_name, registry=registry, check=check, path=path)
-        if isinstance(d, dict) and "sweep" in d:
+        if isinstance(d, dict) and d.get("sweep") is not None:
             from .sweep import sweep_from_data  # the sweep layer builds on this module
             return sweep_from_data(d, src, **kw)
         return experiment_from_data(d, src, **kw)

@@ -179,7 +179,7 @@ def sweep_from_data(data: dict[str, Any], src: _Source, **kwargs: Any) -> Sweep:
     problem``) when one axis value alone causes the problem, else at the cell.
     """
     axes = parse_axes(data["sweep"], src)
-    base = {k: v for k, v in data.items() if k != "sweep"}
+    base = {k: v for k, v in data.items() if k != "sweep"}  # the file without its sweep
     first = experiment_from_data(base, src, **kwargs)  # the file's own problems, located in it
     sweep = Sweep(first.name, kwargs.get("path"), axes)
 

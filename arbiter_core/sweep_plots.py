@@ -41,12 +41,14 @@ def band(metric: str, sample: Mapping[str, Any]) -> tuple[float, float] | None:
 
 
 def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
-                samples: Sequence[Mapping[str, Any]]) -> list[str]:
-    """Draw every metric that applies to some row; return the paths relative to ``out``."""
+                samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS)) -> list[str]:
+    """Draw each of ``metrics`` (default: all) that applies to some row; return the
+    paths relative to ``out``."""
     (out / "plots").mkdir(exist_ok=True)
     systems = list(dict.fromkeys(r["system"] for r in rows))
     images = []
-    for metric, label in METRIC_LABELS.items():
+    for metric in metrics:
+        label = METRIC_LABELS[metric]
         if all(r[metric] is None for r in rows):
             continue
         if len(axes) == 1:
@@ -93,7 +95,8 @@ def _lines(axis: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], samples: 
         ax.set_xlabel(f"{axis['name']} ({axis['path']})", fontsize=8)
         ax.set_ylabel(label, fontsize=8)
         ax.set_title(f"{stage} in {world}", fontsize=9)
-        ax.legend(fontsize=7)
+        if ax.lines:
+            ax.legend(fontsize=7)
     fig.suptitle(f"{label}: mean per cell, 95 % band", fontsize=10)
     fig.tight_layout()
     return fig

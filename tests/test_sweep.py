@@ -1,0 +1,391 @@
+"""Sweeps: the cartesian product of the axes, dotted-path addressing (and --set),
+per-cell validation, run ids and seeds, sweep.csv against a hand computation, the
+sweep plots, and the CLI on examples/sweep-small.yaml."""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import experiment_fakes as fakes
+from arbiter_core import cli
+from arbiter_core.addressing import apply_overrides, parse_override, parse_path, set_value
+from arbiter_core.config import ConfigError, load_experiment, parse_experiment
+from arbiter_core.errors import ArbiterInputError
+from arbiter_core.experiment import derive_seed, plan, run_experiment, run_id
+from arbiter_core.report import build_report
+from arbiter_core.runs import RUNS_FILE, prepare_output, read_runs
+from arbiter_core.sweep import CSV_COLUMNS, Axis, Sweep, cell_id, cells_of
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ROOT / "examples" / "sweep-small.yaml"
+
+SWEEP = fakes.CONFIG + """\
+sweep:
+  b: {path: systems.I_D.params.b, values: [10, 80]}
+  len: {path: stages.0.world_options.length, values: [2, 3]}
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "sweep.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
+    code = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+# -- the cartesian product ---------------------------------------------------------------------
+
+def test_cells_are_the_product_with_the_last_axis_fastest():
+    axes = [Axis("b", "systems.I_D.params.b", (10, 40, 80)), Axis("k1", "systems.I_D.params.k1", (0.575, 0.65))]
+    cells = cells_of(axes)
+    assert cells == [{"b": 10, "k1": 0.575}, {"b": 10, "k1": 0.65}, {"b": 40, "k1": 0.575},
+                     {"b": 40, "k1": 0.65}, {"b": 80, "k1": 0.575}, {"b": 80, "k1": 0.65}]
+    assert [cell_id(c) for c in cells[:2]] == ["b=10,k1=0.575", "b=10,k1=0.65"]
+    assert cell_id({"runs": {"D1": 1}, "world": "M2", "on": True}) == 'runs={"D1":1},world=M2,on=true'
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.lists(st.integers(-50, 50), min_size=1, max_size=4, unique=True), min_size=1, max_size=3))
+def test_product_covers_every_combination_once(value_lists):
+    axes = [Axis(f"a{i}", f"systems.S.params.p{i}", tuple(v)) for i, v in enumerate(value_lists)]
+    cells = cells_of(axes)
+    assert len(cells) == math.prod(len(v) for v in value_lists)
+    assert len({cell_id(c) for c in cells}) == len(cells)
+    for c in cells:
+        assert list(c) == [a.name for a in axes]
+        assert all(c[a.name] in a.values for a in axes)
+
+
+# -- dotted paths ----------------------------------------------------------------------------------
+
+def test_set_value_reaches_params_lists_and_creates_absent_keys():
+    data = {"systems": {"I_D": {"arbiter": "idiotypic", "params": {"b": 80}}, "R8": "R8", "I_D.v2": {"arbiter": "x"}},
+            "stages": [{"world": "M1", "runs": {"D1": 6}}, {"world": "M2", "runs": {"D1": 6}}]}
+    set_value(data, parse_path("systems.I_D.params.b"), 10)
+    set_value(data, parse_path("stages.1.world"), "M3")
+    set_value(data, parse_path("stages.0.runs.D1"), 2)
+    set_value(data, parse_path("stages.0.world_options.dt"), 0.05)   # absent mapping created
+    set_value(data, parse_path("systems.R8.params.p"), 0.5)          # short form expanded
+    set_value(data, parse_path("systems.I_D.v2.params.k1"), 0.6)     # a label with a dot
+    set_value(data, parse_path("time_limit"), 200)
+    assert data["systems"]["I_D"]["params"] == {"b": 10}
+    assert data["stages"][1]["world"] == "M3" and data["stages"][0]["runs"] == {"D1": 2}
+    assert data["stages"][0]["world_options"] == {"dt": 0.05}
+    assert data["systems"]["R8"] == {"arbiter": "R8", "params": {"p": 0.5}}
+    assert data["systems"]["I_D.v2"]["params"] == {"k1": 0.6}
+    assert data["time_limit"] == 200
+
+
+@pytest.mark.parametrize("path, message", [
+    ("stages.2.world", "stages[2]: index out of range, stages has 2 items"),
+    ("stages.first.world", "stages is a list: expected an index (a number), got 'first'"),
+    ("systems.I_D.params.b.x", "systems.I_D.params.b is an integer, not a mapping or a list"),
+])
+def test_set_value_errors_name_the_part_that_cannot_be_followed(path, message):
+    data = {"systems": {"I_D": {"params": {"b": 80}}}, "stages": [{}, {}]}
+    with pytest.raises(ArbiterInputError, match=message.replace("[", r"\[").replace("]", r"\]")
+                       .replace("(", r"\(").replace(")", r"\)")):
+        set_value(data, parse_path(path), 1)
+
+
+@pytest.mark.parametrize("bad", ["", "a..b", ".a", "a b"])
+def test_parse_path_rejects_malformed_paths(bad):
+    with pytest.raises(ArbiterInputError, match="expected a dotted path"):
+        parse_path(bad)
+
+
+def test_overrides_parse_values_as_yaml_and_leave_the_input_alone():
+    assert parse_override("stages.0.runs={D1: 1}")[2] == {"D1": 1}
+    assert parse_override("sweep.b.values=[10,80]")[2] == [10, 80]
+    assert parse_override("p_max=.inf")[2] == math.inf
+    data = {"time_limit": 30, "stages": [{"runs": {"D1": 2}}]}
+    out = apply_overrides(data, ["time_limit=200", "stages.0.runs={D1: 1}"])
+    assert out == {"time_limit": 200, "stages": [{"runs": {"D1": 1}}]}
+    assert data == {"time_limit": 30, "stages": [{"runs": {"D1": 2}}]}
+    with pytest.raises(ArbiterInputError, match="--set time_limit: expected PATH=VALUE"):
+        apply_overrides(data, ["time_limit"])
+
+
+# -- loading a sweep ----------------------------------------------------------------------------
+
+def test_every_cell_is_an_experiment_with_its_values(tmp_path):
+    sw = load_experiment(write(tmp_path, SWEEP))
+    assert isinstance(sw, Sweep)
+    assert [c.cell for c in sw.cells] == [{"b": 10, "len": 2}, {"b": 10, "len": 3}, {"b": 80, "len": 2},
+                                         {"b": 80, "len": 3}]
+    for c in sw.cells:
+        assert c.systems["I_D"].params == {"b": c.cell["b"], "k1": 0.65, "k2": 0.05}
+        assert c.stages[0].world_options == {"length": c.cell["len"]}
+        assert c.stages[1].world_options == {"length": 2}
+    assert sw.total_runs == 4 * 20
+    assert len({c.fingerprint for c in sw.cells}) == 4
+
+
+def test_run_ids_and_seeds_carry_the_cell_and_a_plain_file_keeps_its_own(tmp_path):
+    plain = load_experiment(write(tmp_path, fakes.CONFIG, "plain.yaml"))
+    tasks, _ = plan(plain, [])
+    t = tasks[0]
+    seed = derive_seed(7, "s1", "fake-line", "I_D", "D1", 0)   # the formula of docs/experiments.md
+    assert (t["seed"], t["run_id"]) == (seed, run_id("s1", "fake-line", "I_D", "D1", 0, seed))
+    assert all("cell" not in t for t in tasks)
+    sw = load_experiment(write(tmp_path, SWEEP))
+    stasks, complete = plan(sw, [])
+    assert not complete  # stage s2 chooses per cell, after that cell's s1
+    assert len(stasks) == 4 * (12 + 4)  # s1, and the I_D runs of s2 (its best system waits)
+    assert len({t["run_id"] for t in stasks}) == 64
+    first = next(t for t in stasks if t["cell"] == {"b": 80, "len": 2} and t["run_id"].endswith("/D1/0/" + str(t["seed"])))
+    cell_seed = derive_seed(7, {"b": 80, "len": 2}, "s1", "fake-line", "I_D", "D1", 0)
+    assert first["seed"] == cell_seed != seed
+    assert first["run_id"] == f"b=80,len=2/s1/fake-line/I_D/D1/0/{cell_seed}"
+    assert len({t["seed"] for t in stasks}) == 64  # every cell's runs have their own seeds
+
+
+def test_paper_yaml_plans_todays_run_ids():
+    exp = load_experiment(ROOT / "examples" / "paper.yaml")
+    tasks, _ = plan(exp, [])
+    for t in tasks:
+        s = derive_seed(2010, t["stage"], t["world"], t["system"], t["paratope"], t["replicate"])
+        assert t["run_id"] == f"{t['stage']}/{t['world']}/{t['system']}/{t['paratope']}/{t['replicate']}/{s}"
+
+
+def _line_of(text: str, start: str) -> int:
+    return next(i for i, line in enumerate(text.splitlines(), 1) if line.startswith(start))
+
+
+@pytest.mark.parametrize("old, new, axis, expected", [
+    ("values: [10, 80]", "values: [10, -1]", "b", "sweep.b: value -1: systems.I_D.params: b: expected a number"),
+    ("systems.I_D.params.b", "systems.I_D.parms.b", "b",
+     "sweep.b: value 10: systems.I_D.parms: unknown key 'parms'; did you mean 'params'?"),
+    ("stages.0.world_options.length", "stages.5.world_options.length", "len",
+     "sweep.len: value 2: path stages.5.world_options.length: stages[5]: index out of range, stages has 2 items"),
+    ("stages.0.world_options.length", "stages.0.world_options.lenght", "len",
+     "sweep.len: value 2: stages[0].world: "),
+])
+def test_a_bad_axis_is_one_line_at_the_axis(tmp_path, old, new, axis, expected):
+    text = SWEEP.replace(old, new, 1)
+    with pytest.raises(ConfigError) as err:
+        load_experiment(write(tmp_path, text))
+    msg = str(err.value)
+    where = f"{tmp_path / 'sweep.yaml'}:{_line_of(text, '  ' + axis + ':')}:{len(axis) + 5}: "
+    assert msg.startswith(where + expected) and "\n" not in msg
+
+
+@pytest.mark.parametrize("sweep, expected", [
+    ("sweep: {b: {path: systems.I_D.params.b, values: []}}", "sweep.b.values: expected a non-empty list"),
+    ("sweep: {b: {path: systems.I_D.params.b, values: [1, 1]}}", "sweep.b.values[1]: value 1 is listed twice"),
+    ("sweep: {b: {path: executor.kind, values: [local]}}", "sweep.b.path: a sweep cannot vary 'executor'"),
+    ("sweep: {F: {path: time_limit, values: [10]}}", "sweep.F: axis name 'F' is a column of sweep.csv"),
+    ("sweep: {b: {path: time_limit, value: [10]}}", "sweep.b.value: unknown key 'value'; did you mean 'values'?"),
+    ("sweep: {b: {path: time_limit, values: [10]}, c: {path: time_limit, values: [20]}}",
+     "sweep.c.path: axis 'b' already sweeps time_limit"),
+    ("sweep: []", "sweep: expected a mapping of axis name"),
+])
+def test_a_malformed_sweep_is_reported_at_its_key(tmp_path, sweep, expected):
+    with pytest.raises(ConfigError, match=expected.replace("[", r"\[").replace("]", r"\]")):
+        load_experiment(write(tmp_path, fakes.CONFIG + sweep + "\n"))
+
+
+def test_an_interaction_of_two_axes_is_reported_at_the_cell(tmp_path):
+    # each value is fine alone (with the file's other values), M1 with a length option is not
+    text = fakes.CONFIG + """\
+sweep:
+  w: {path: stages.0.world, values: [fake-line, M1]}
+  len: {path: stages.0.world_options.length, values: [2]}
+"""
+    with pytest.raises(ConfigError) as err:
+        load_experiment(write(tmp_path, text))
+    msg = str(err.value)
+    assert msg.startswith(f"{tmp_path / 'sweep.yaml'}:{_line_of(text, 'sweep:') + 1}:3: sweep: cell w=M1,len=2: "
+                          f"stages[0].world: ")
+    assert "length" in msg
+
+
+def test_set_overrides_the_file_and_errors_name_the_set(tmp_path):
+    p = write(tmp_path, SWEEP)
+    sw = load_experiment(p, overrides=["sweep.b.values=[40]", "stages.0.runs={D1: 1}"])
+    assert [c.cell for c in sw.cells] == [{"b": 40, "len": 2}, {"b": 40, "len": 3}]
+    assert sw.cells[0].stages[0].runs == {"D1": 1}
+    plain = load_experiment(p, overrides=["sweep=null"])
+    with pytest.raises(ConfigError, match=r"^--set time_limit=soon: time_limit: expected a finite number"):
+        load_experiment(p, overrides=["stages.0.runs={D1: 1}", "time_limit=soon"])
+    with pytest.raises(ConfigError, match=r"^--set stages.0.runs.D9=1: stages\[0\].runs.D9: unknown paratope"):
+        load_experiment(p, overrides=["stages.0.runs.D9=1"])
+    with pytest.raises(ArbiterInputError, match=r"^--set stages.4.runs=1: stages\[4\]: index out of range"):
+        load_experiment(p, overrides=["stages.4.runs=1"])
+    # a problem of the file itself is reported as the file's, not blamed on a --set
+    with pytest.raises(ConfigError, match=r"^\S+sweep.yaml:5:1: time_limt: unknown key"):
+        load_experiment(write(tmp_path, SWEEP.replace("time_limit: 30", "time_limt: 30")),
+                        overrides=["stages.0.runs={D1: 1}"])
+    assert plain is not None
+
+
+def test_sweep_null_by_set_is_a_plain_experiment(tmp_path):
+    exp = load_experiment(write(tmp_path, SWEEP), overrides=["sweep=null"])
+    assert not isinstance(exp, Sweep) and exp.total_runs == 20
+
+
+# -- sweep.csv against a hand computation ----------------------------------------------------------
+
+HAND = """\
+name: hand
+seed: 1
+robot: fakebot
+plugins: [experiment_fakes]
+systems:
+  I_D: {arbiter: idiotypic}
+  FR: {arbiter: fake-random}
+stages:
+  - {name: s1, world: fake-line, systems: [I_D, FR], runs: {D1: 2}}
+sweep:
+  p: {path: systems.FR.params.p, values: [0.1, 0.9]}
+"""
+
+
+def _record(cell, system, rep, T, stalls, completed, mu, stall=None, free=None, memory=None):
+    rid = f"{cell_id(cell)}/s1/fake-line/{system}/D1/{rep}/0"
+    rec = {"run_id": rid, "cell": cell, "stage": "s1", "world": "fake-line", "system": system, "paratope": "D1",
+           "replicate": rep, "seed": 0, "T": T, "stalls": stalls, "completed": completed, "mu_rate": mu,
+           "idiotypic_difference_stall": stall, "idiotypic_difference_free": free, "antibody_usage": None,
+           "trace": None}
+    if memory is not None:
+        rec["concentration_memory"] = memory
+    return rec
+
+
+def test_sweep_csv_matches_a_hand_computation(tmp_path):
+    sw = load_experiment(write(tmp_path, HAND))
+    out = tmp_path / "out"
+    prepare_output(sw, out)
+    c1, c2 = {"p": 0.1}, {"p": 0.9}
+    recs = [
+        # cell p=0.1: mean T 25, mean sigma 2, phi 12.5
+        _record(c1, "I_D", 0, 10.0, 1, True, 0.2, stall=0.5, free=0.1, memory=0.01),
+        _record(c1, "I_D", 1, 20.0, 3, True, 0.4, stall=None, free=0.3, memory=0.03),
+        _record(c1, "FR", 0, 30.0, 0, False, 0.1),
+        _record(c1, "FR", 1, 40.0, 4, True, 0.3),
+        # cell p=0.9: mean T 50, mean sigma 1, phi 50
+        _record(c2, "I_D", 0, 60.0, 2, False, 0.0, stall=0.0, free=0.0),
+        _record(c2, "I_D", 1, 40.0, 0, True, 0.5, stall=None, free=0.5),
+        _record(c2, "FR", 0, 50.0, 1, True, 1.0),
+        _record(c2, "FR", 1, 50.0, 1, True, 0.0),
+    ]
+    (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in recs))
+    summary = build_report(out, plots=False)
+    rows = list(csv.reader(io.StringIO((out / "sweep.csv").read_text())))
+    assert rows[0] == ["p", *CSV_COLUMNS]
+    got = [dict(zip(rows[0], r)) for r in rows[1:]]
+    assert [(r["p"], r["system"]) for r in got] == [("0.1", "I_D"), ("0.1", "FR"), ("0.9", "I_D"), ("0.9", "FR")]
+    # F = (T + phi sigma) / 2 with the cell's own phi (12.5, then 50)
+    expect = [
+        dict(n=2, completed_pct=100, T=15, stalls=2, F=((10 + 12.5) / 2 + (20 + 37.5) / 2) / 2, mu_pct=30,
+             idiotypic_difference_pct=30, idiotypic_difference_stall_pct=50, idiotypic_difference_free_pct=20,
+             concentration_memory_pct=2),
+        dict(n=2, completed_pct=50, T=35, stalls=2, F=((30 + 0) / 2 + (40 + 50) / 2) / 2, mu_pct=20),
+        dict(n=2, completed_pct=50, T=50, stalls=1, F=((60 + 100) / 2 + (40 + 0) / 2) / 2, mu_pct=25,
+             idiotypic_difference_pct=25, idiotypic_difference_stall_pct=0, idiotypic_difference_free_pct=25),
+        dict(n=2, completed_pct=100, T=50, stalls=1, F=((50 + 50) / 2 + (50 + 50) / 2) / 2, mu_pct=50),
+    ]
+    for row, exp in zip(got, expect):
+        assert row["stage"] == "s1" and row["world"] == "fake-line"
+        for col in CSV_COLUMNS[3:]:
+            if col in exp:
+                assert float(row[col]) == pytest.approx(exp[col]), col
+            else:
+                assert row[col] == "", col  # does not apply: no concentrations (or no memory recorded)
+    assert summary["n_runs"] == 8 and [c["n_runs"] for c in summary["cells"]] == [4, 4]
+    report = (out / "report.md").read_text()
+    assert "[sweep.csv](sweep.csv)" in report and "`systems.FR.params.p` in 0.1, 0.9" in report
+
+
+def test_a_sweep_runs_every_cell_and_chooses_best_per_cell(tmp_path):
+    sw = load_experiment(write(tmp_path, SWEEP), overrides=["stages.0.runs={D1: 2}", "stages.1.runs={D1: 1}"])
+    out = tmp_path / "out"
+    summary = run_experiment(sw, out, workers=1, progress=False, log=lambda m: None)
+    recs = read_runs(out / RUNS_FILE)
+    assert len(recs) == sw.total_runs == 4 * (6 + 2) == summary["n_runs"]
+    for cell in sw.cells:
+        prefix = cell_id(cell.cell) + "/"
+        mine = [r for r in recs if r["run_id"].startswith(prefix)]
+        assert all(r["cell"] == cell.cell for r in mine) and len(mine) == 8
+        # stage s2 ran I_D and the best (lowest mean F) of FR1, FR2 in this cell's own s1
+        s1 = [r for r in summary["rows"] if r["b"] == cell.cell["b"] and r["len"] == cell.cell["len"]
+              and r["stage"] == "s1"]
+        best = min((r for r in s1 if r["system"] != "I_D"), key=lambda r: r["F"])["system"]
+        assert {r["system"] for r in mine if r["stage"] == "s2"} == {"I_D", best}
+
+
+def test_sweep_plots_lines_for_one_axis_and_heatmaps_for_two(tmp_path):
+    from arbiter_core.report import load_output
+    from arbiter_core.sweep_plots import sweep_plots
+    from arbiter_core.sweep_report import sweep_rows
+    reduce = ["stages.0.runs={D1: 2}", "stages.1.runs={D1: 1}", "stages.0.systems=[I_D, FR1]"]
+    one_axis = "sweep={b: {path: systems.I_D.params.b, values: [10, 40, 80]}}"
+    for overrides in (reduce, [*reduce, one_axis]):
+        out = tmp_path / str(len(overrides))
+        run_experiment(load_experiment(write(tmp_path, SWEEP), overrides=overrides), out, workers=1,
+                       progress=False, log=lambda m: None, report=False)
+        meta, recs = load_output(out)
+        rows, samples = sweep_rows(meta, recs)
+        images = sweep_plots(out, meta["config"]["sweep"], rows, samples,
+                             metrics=("F", "concentration_memory_pct"))
+        assert images == ["plots/sweep_F.png"]  # no record has a concentration memory
+        assert (out / images[0]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# -- the command line --------------------------------------------------------------------------
+
+REDUCE = ["--set", "time_limit=20", "--set", "stages.0.runs={D1: 1}"]
+
+
+def test_cli_validate_says_cells_and_runs(capsys):
+    code, out, _ = run_cli(capsys, "validate", str(SMALL))
+    assert code == 0
+    assert "sweep 'sweep-small', 4 cells, 24 runs" in out
+    code, out, _ = run_cli(capsys, "validate", str(SMALL), *REDUCE)
+    assert code == 0 and "4 cells, 4 runs" in out
+
+
+def test_cli_runs_the_small_sweep_reduced_and_reports_it(tmp_path, capsys):
+    out = tmp_path / "small"
+    code, text, err = run_cli(capsys, "run", str(SMALL), "--out", str(out), "--workers", "1", *REDUCE)
+    assert code == 0, err
+    assert "Sweep of 4 cells" in text and "| b | k1 |" in text
+    rows = list(csv.DictReader(io.StringIO((out / "sweep.csv").read_text())))
+    assert [(r["b"], r["k1"]) for r in rows] == [("10", "0.575"), ("10", "0.65"), ("80", "0.575"), ("80", "0.65")]
+    assert all(r["system"] == "I_D" and r["n"] == "1" and r["world"] == "M1" for r in rows)
+    assert all(float(r["T"]) <= 20 and r["idiotypic_difference_pct"] != "" for r in rows)
+    recs = read_runs(out / RUNS_FILE)
+    assert sorted(cell_id(r["cell"]) for r in recs) == ["b=10,k1=0.575", "b=10,k1=0.65", "b=80,k1=0.575",
+                                                        "b=80,k1=0.65"]
+    plots = {p.name for p in (out / "plots").glob("sweep_*.png")}
+    applies = {c for c in CSV_COLUMNS[4:] if any(r[c] != "" for r in rows)}  # a plot per metric that applies
+    assert plots == {f"sweep_{c}.png" for c in applies} and {"F", "T", "completed_pct"} <= applies
+    report = (out / "report.md").read_text()
+    assert "a sweep of 4 cells" in report and "(plots/sweep_F.png)" in report
+    (out / "sweep.csv").unlink()
+    code, text, _ = run_cli(capsys, "report", str(out), "--no-plots")
+    assert code == 0 and (out / "sweep.csv").exists() and "Sweep of 4 cells" in text
+    # another --set is another configuration: refused in the same --out
+    code, _, err = run_cli(capsys, "run", str(SMALL), "--out", str(out), "--workers", "1",
+                           "--set", "time_limit=30", "--set", "stages.0.runs={D1: 1}")
+    assert code == 2 and "holds results of a different configuration" in err and err.count("\n") == 1
+
+
+def test_cli_bad_set_is_exit_2_one_line(capsys):
+    code, _, err = run_cli(capsys, "validate", str(SMALL), "--set", "sweep.b.values=[10, -5]")
+    assert code == 2 and err.count("\n") == 1
+    assert "--set sweep.b.values=[10, -5]: sweep.b: value -5: systems.I_D.params: b:" in err
+    code, _, err = run_cli(capsys, "validate", str(SMALL), "--set", "stages.0.world=M9")
+    assert code == 2 and "--set stages.0.world=M9: stages[0].world" in err
