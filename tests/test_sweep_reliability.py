@@ -1,0 +1,130 @@
+"""Reliability of long studies: a sweep killed with SIGKILL and rerun ends with every
+run exactly once; a Dask worker killed mid-sweep (a real LocalCluster on loopback,
+worker processes) is survived with nothing lost or duplicated, and both give the
+records of an uninterrupted in-process run."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+import experiment_fakes as fakes
+from arbiter_core.config import load_experiment
+from arbiter_core.experiment import run_experiment
+from arbiter_core.runs import RUNS_FILE, read_runs
+
+TESTS = Path(__file__).resolve().parent
+# 2 cells x (s1: 3 systems x 2 runs, s2: I_D and s1's best x 2 runs) = 20 runs
+SWEEP = fakes.CONFIG.replace("runs: {D1: 2, D2: 2}", "runs: {D1: 2}").replace("runs: {D1: 2, D3: 2}", "runs: {D3: 2}") + """\
+sweep:
+  b: {path: systems.I_D.params.b, values: [10, 80]}
+"""
+# the same sweep, each physics step slowed down so it can be interrupted (results unchanged)
+SLOW = SWEEP.replace("    world: fake-line\n    systems: [I_D, FR1, FR2]",
+                     "    world: fake-line\n    world_options: {sleep: 0.001}\n    systems: [I_D, FR1, FR2]")
+TOTAL = 20
+
+
+def write(tmp_path: Path, text: str, name: str) -> Path:
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def content(out: Path) -> dict[str, dict]:
+    """runs.jsonl by run id, without the wall time; asserts one line per run."""
+    lines = (out / RUNS_FILE).read_text().splitlines()
+    recs = read_runs(out / RUNS_FILE)
+    assert len(lines) == len(recs) == len({r["run_id"] for r in recs})
+    return {r["run_id"]: {k: v for k, v in r.items() if k != "wall_time"} for r in recs}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("ref")
+    out = tmp / "out"
+    run_experiment(load_experiment(write(tmp, SWEEP, "sweep.yaml")), out, workers=1, progress=False,
+                   log=lambda m: None, report=False)
+    ref = content(out)
+    assert len(ref) == TOTAL
+    return ref
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(TESTS) + os.pathsep + env.get("PYTHONPATH", "")
+    env.pop("ARBITER_DEBUG", None)
+    return env
+
+
+@pytest.mark.slow
+def test_sweep_killed_with_sigkill_and_rerun_has_every_run_once(tmp_path, reference):
+    cfg = write(tmp_path, SLOW, "slow.yaml")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "arbiter_core.cli", "run", str(cfg), "--out", str(out), "--workers", "2",
+           "--no-report"]
+    proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            if (out / RUNS_FILE).exists() and len(read_runs(out / RUNS_FILE)) >= 4:
+                break
+            if proc.poll() is not None:
+                pytest.fail(f"finished before it could be killed: {proc.stderr.read()}")
+            time.sleep(0.005)
+        os.killpg(proc.pid, signal.SIGKILL)  # the driver and its worker processes
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    before = {r["run_id"]: r for r in read_runs(out / RUNS_FILE)}
+    assert 4 <= len(before) < TOTAL
+    done = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    after = content(out)
+    assert set(after) == set(reference)          # every planned run, each exactly once
+    assert after == reference                    # with the outcomes of an uninterrupted run
+    for rid, r in before.items():                # what was written before the kill is kept
+        assert {k: v for k, v in r.items() if k != "wall_time"} == after[rid]
+    assert all(r["cell"] in ({"b": 10}, {"b": 80}) for r in after.values())
+
+
+@pytest.mark.slow
+def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, reference, monkeypatch):
+    pytest.importorskip("distributed")
+    from distributed import Client, LocalCluster
+    monkeypatch.setenv("PYTHONPATH", str(TESTS) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    sweep = load_experiment(write(tmp_path, SLOW, "slow.yaml"))
+    out = tmp_path / "out"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      host="127.0.0.1", silence_logs=50) as cluster, \
+            Client(cluster.scheduler_address) as client:
+        pids = list(client.run(os.getpid).values())
+        assert len(pids) == 2
+        killed: list[int] = []
+
+        def killer() -> None:
+            deadline = time.time() + 60
+            while time.time() < deadline:
+                if (out / RUNS_FILE).exists() and len(read_runs(out / RUNS_FILE)) >= 3:
+                    os.kill(pids[0], signal.SIGKILL)
+                    killed.append(pids[0])
+                    return
+                time.sleep(0.005)
+
+        t = threading.Thread(target=killer, daemon=True)
+        t.start()
+        run_experiment(sweep, out, executor_kind="dask", address=cluster.scheduler_address,
+                       progress=False, log=lambda m: None, report=False)
+        t.join(5)
+    assert killed, "the worker was not killed"
+    got = content(out)
+    assert set(got) == set(reference)  # content() asserted one line per run: nothing duplicated
+    assert got == reference
