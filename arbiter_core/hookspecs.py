@@ -61,7 +61,8 @@ def arbiter_register(register: "Registry") -> None:
 @hookspec
 def arbiter_experiment_start(experiment: Any) -> None:
     """Called once before the first run of an experiment, in the process that
-    drives it. ``experiment`` is the validated :class:`~arbiter_core.config.Experiment`."""
+    drives it. ``experiment`` is the validated :class:`~arbiter_core.config.Experiment`
+    (for a sweep: once per cell, each cell an ``Experiment`` with its ``cell``)."""
 
 
 @hookspec

@@ -2,7 +2,7 @@
 # b (Eq. 11) and k1 (Eq. 12), 2 x 2 = 4 cells, 6 runs each (3 from D1, 3 from D2).
 # Each cell is validated, planned and scored as an experiment of its own (phi and F
 # from that cell's runs, Eqs. 16-17); all cells' runs share one executor and one
-# output directory. Run it (about half a minute on 2 cores) with:
+# output directory. Run it (about ten seconds on 2 cores) with:
 #   arbiter run examples/sweep-small.yaml          # results/sweep-small/sweep.csv, plots/sweep_*.png
 # Reduce it from the command line, e.g. --set time_limit=60 --set 'stages.0.runs={D1: 1}'.
 # The format is documented in docs/experiments.md ("Sweeps").

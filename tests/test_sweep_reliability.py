@@ -103,7 +103,7 @@ def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, ref
     monkeypatch.setenv("PYTHONPATH", str(TESTS) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     sweep = load_experiment(write(tmp_path, SLOW, "slow.yaml"))
     out = tmp_path / "out"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                       host="127.0.0.1", silence_logs=50) as cluster, \
             Client(cluster.scheduler_address) as client:
         pids = list(client.run(os.getpid).values())
