@@ -20,6 +20,7 @@ from typing import Any
 
 import yaml
 
+from .config import _kind
 from .errors import ArbiterInputError
 
 _PART = re.compile(r"^[^.\s]+$")
@@ -34,13 +35,6 @@ def parse_path(text: str) -> tuple[str, ...]:
         raise ArbiterInputError(f"{text!r}: expected a dotted path such as systems.I_D.params.b "
                                 f"(keys joined by '.', list indices as numbers)")
     return parts
-
-
-def _kind(value: Any) -> str:
-    if value is None:
-        return "null"
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-            list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
 
 
 def _mapping_key(node: dict, parts: tuple[str, ...], i: int) -> tuple[Any, int]:

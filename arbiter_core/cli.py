@@ -138,6 +138,9 @@ def _validate_sweep(args: argparse.Namespace, sweep: Any) -> int:
     for st in sweep.base.stages:
         runs = ", ".join(f"{n} from {p}" for p, n in st.runs.items())
         print(f"  {st.name} in {st.world}: {len(st.systems)} systems; {runs} each (in the first cell)")
+    from .sweep import cell_id
+    ids = [cell_id(c.cell) for c in sweep.cells]
+    print(f"  cells: {'; '.join(ids[:12])}{f'; ... ({len(ids) - 12} more)' if len(ids) > 12 else ''}")
     return 0
 
 

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from .addressing import parse_path, set_value
-from .config import ConfigError, Experiment, _name, _Source, experiment_from_data, strip_where
+from .config import ConfigError, Experiment, _kind, _name, _Source, experiment_from_data, strip_where
 from .errors import ArbiterInputError, did_you_mean
 
 AXIS_KEYS = ("path", "values")
@@ -138,7 +138,7 @@ def parse_axes(raw: Any, src: _Source) -> list[Axis]:
         if name in CSV_COLUMNS:
             src.fail(where, f"axis name {name!r} is a column of sweep.csv; choose another name", key=True)
         if not isinstance(spec, dict):
-            src.fail(where, f"expected {{path: DOTTED.PATH, values: [...]}}, got {_kind_of(spec)}")
+            src.fail(where, f"expected {{path: DOTTED.PATH, values: [...]}}, got {_kind(spec)}")
         for k in spec:
             if k not in AXIS_KEYS:
                 src.fail(where + (k,), f"unknown key {k!r}{did_you_mean(str(k), AXIS_KEYS)} "
@@ -158,17 +158,13 @@ def parse_axes(raw: Any, src: _Source) -> list[Axis]:
         seen_paths[parts] = name
         values = spec["values"]
         if not isinstance(values, list) or not values:
-            src.fail(where + ("values",), f"expected a non-empty list of values, got {_kind_of(values)}")
+            src.fail(where + ("values",), f"expected a non-empty list of values, got {_kind(values)}")
         ids = [format_value(v) for v in values]
         for i, v in enumerate(ids):
             if v in ids[:i]:
                 src.fail(where + ("values", i), f"value {v} is listed twice")
         axes.append(Axis(name, spec["path"], tuple(values)))
     return axes
-
-
-def _kind_of(value: Any) -> str:
-    return "null" if value is None else type(value).__name__
 
 
 def sweep_from_data(data: dict[str, Any], src: _Source, **kwargs: Any) -> Sweep:

@@ -3,6 +3,7 @@ per-cell validation, run ids and seeds, sweep.csv against a hand computation, th
 sweep plots, and the CLI on examples/sweep-small.yaml."""
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import json
@@ -16,7 +17,7 @@ from hypothesis import strategies as st
 import experiment_fakes as fakes
 from arbiter_core import cli
 from arbiter_core.addressing import apply_overrides, parse_override, parse_path, set_value
-from arbiter_core.config import ConfigError, load_experiment, parse_experiment
+from arbiter_core.config import ConfigError, load_experiment
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.experiment import derive_seed, plan, run_experiment, run_id
 from arbiter_core.report import build_report
@@ -86,6 +87,32 @@ def test_set_value_reaches_params_lists_and_creates_absent_keys():
     assert data["systems"]["R8"] == {"arbiter": "R8", "params": {"p": 0.5}}
     assert data["systems"]["I_D.v2"]["params"] == {"k1": 0.6}
     assert data["time_limit"] == 200
+
+
+KEYS = st.sampled_from(["systems", "I_D", "params", "b", "k1", "stages", "runs", "D1"])
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(KEYS, min_size=1, max_size=5), st.integers(-5, 5), st.dictionaries(KEYS, st.integers(0, 9)))
+def test_set_value_puts_the_value_at_its_path_and_changes_nothing_else(parts, value, other):
+    data = {"other": dict(other), "stages": [{"runs": {"D1": 1}}]}
+    before = copy.deepcopy(data)
+    # a path through the stages list needs an index; one through an existing number cannot go on
+    blocked = (parts[0] == "stages" and len(parts) > 1) or \
+        (parts[0] == "other" and len(parts) > 2 and parts[1] in other)
+    if blocked:
+        with pytest.raises(ArbiterInputError):
+            set_value(data, tuple(parts), value)
+        assert data == before  # nothing half-set
+        return
+    set_value(data, tuple(parts), value)
+    node = data
+    for part in parts[:-1]:
+        node = node[part]
+    assert node[parts[-1]] == value
+    for key in ("other", "stages"):
+        if parts[0] != key:
+            assert data[key] == before[key]
 
 
 @pytest.mark.parametrize("path, message", [
@@ -217,7 +244,6 @@ def test_set_overrides_the_file_and_errors_name_the_set(tmp_path):
     sw = load_experiment(p, overrides=["sweep.b.values=[40]", "stages.0.runs={D1: 1}"])
     assert [c.cell for c in sw.cells] == [{"b": 40, "len": 2}, {"b": 40, "len": 3}]
     assert sw.cells[0].stages[0].runs == {"D1": 1}
-    plain = load_experiment(p, overrides=["sweep=null"])
     with pytest.raises(ConfigError, match=r"^--set time_limit=soon: time_limit: expected a finite number"):
         load_experiment(p, overrides=["stages.0.runs={D1: 1}", "time_limit=soon"])
     with pytest.raises(ConfigError, match=r"^--set stages.0.runs.D9=1: stages\[0\].runs.D9: unknown paratope"):
@@ -228,7 +254,6 @@ def test_set_overrides_the_file_and_errors_name_the_set(tmp_path):
     with pytest.raises(ConfigError, match=r"^\S+sweep.yaml:5:1: time_limt: unknown key"):
         load_experiment(write(tmp_path, SWEEP.replace("time_limit: 30", "time_limt: 30")),
                         overrides=["stages.0.runs={D1: 1}"])
-    assert plain is not None
 
 
 def test_sweep_null_by_set_is_a_plain_experiment(tmp_path):
