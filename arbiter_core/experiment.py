@@ -163,11 +163,11 @@ def execute_task(task: Mapping[str, Any], registry: Registry | None = None) -> d
         "trace": f"{TRACE_DIR}/{trace_name(task['run_id'])}" if task.get("trace", True) else None,
         "wall_time": round(time.perf_counter() - t0, 4),
     }
-    if "cell" in task:
-        record["cell"] = task["cell"]
     trace = None
     if task.get("trace", True):
         trace = compact_trace(res, uses_c)
+    if "cell" in task:
+        record["cell"] = task["cell"]
     return {"record": record, "trace": trace}
 
 
