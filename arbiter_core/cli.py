@@ -2,9 +2,9 @@
 
     arbiter plugins                         every registered component, by kind, with its plugin
     arbiter render WORLD -o map.png         draw a world
-    arbiter validate CONFIG [--set PATH=VALUE ...]   check an experiment file, run nothing
+    arbiter validate CONFIG                 check an experiment file, run nothing
     arbiter run CONFIG [--out DIR] [--executor local|dask] [--scheduler ADDRESS]
-                       [--workers N] [--force] [--set PATH=VALUE ...]
+                       [--workers N] [--force]
     arbiter report DIR                      rebuild tables, summary and plots from DIR/runs.jsonl
     arbiter bench [--peer]                  run the benchmarks in benchmarks/
 
@@ -64,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("run", help="run an experiment (resumes an existing output directory)")
     s.add_argument("config")
+    _add_set(s)
     s.add_argument("--out", default=None, help="output directory (default: results/<config name>)")
     s.add_argument("--executor", default=None, help="executor kind: local (default) or dask")
     s.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -73,7 +74,6 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true",
                    help="discard results in DIR recorded with a different configuration")
     s.add_argument("--no-report", action="store_true", help="skip tables and plots (run 'arbiter report' later)")
-    _add_set(s)
     s.set_defaults(func=cmd_run)
 
     s = sub.add_parser("report", help="rebuild tables, summary.json and plots from DIR/runs.jsonl")
@@ -166,9 +166,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("results") / Path(args.config).stem
     summary = run_experiment(exp, out, executor_kind=args.executor, workers=args.workers,
                              address=args.scheduler, force=args.force, report=not args.no_report)
-    if summary.get("sweep"):
-        return _print_sweep(summary, out)
     if summary:
+        if summary.get("sweep"):
+            return _print_sweep(summary, out)
         print(f"Table 5 ({out})\n")
         print(table5_markdown(summary["table5"]))
         print(f"Table 6: {summary['ttest']}\n")

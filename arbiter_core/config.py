@@ -31,7 +31,7 @@ import json
 import math
 import os
 import re
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -361,7 +361,7 @@ REPORT_KEYS = ("trajectories", "traces", "plots")
 
 
 def load_experiment(path: str | os.PathLike, *, registry: Registry | None = None,
-                    check: bool = True, overrides: Sequence[str] = ()) -> Experiment | Sweep:
+                    check: bool = True, overrides: Iterable[str] = ()) -> Experiment | Sweep:
     """Read, parse and validate an experiment file; see :func:`parse_experiment`."""
     p = Path(path)
     try:
@@ -378,7 +378,7 @@ def load_experiment(path: str | os.PathLike, *, registry: Registry | None = None
 
 def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | None = None,
                      default_name: str = "experiment", registry: Registry | None = None,
-                     check: bool = True, path: Path | None = None, overrides: Sequence[str] = ()) -> Experiment | Sweep:
+                     check: bool = True, path: Path | None = None, overrides: Iterable[str] = ()) -> Experiment | Sweep:
     """Validate the whole configuration ``text``: an :class:`Experiment`, or for a file
     with a ``sweep`` key a :class:`~arbiter_core.sweep.Sweep` of them (one per cell).
 
@@ -386,6 +386,7 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
     file before validation; an error they cause names the ``--set``.
     """
     data, src = parse_yaml(text, filename)
+    overrides = list(overrides)
 
     def build(d: Any) -> Any:
         kw = dict(base_dir=base_dir, default_name=default_name, registry=registry, check=check, path=path)

@@ -125,6 +125,11 @@ def plan(exp: Experiment | Sweep, records: Iterable[Mapping[str, Any]]) -> tuple
     return tasks, complete
 
 
+def _experiments(exp: Experiment | Sweep) -> list[Experiment]:
+    """The experiments the hooks hear of: one, or a sweep's cells (with the sweep's summary)."""
+    return exp.cells if isinstance(exp, Sweep) else [exp]
+
+
 # -- one run (in a worker) -------------------------------------------------------------------
 
 def execute_task(task: Mapping[str, Any], registry: Registry | None = None) -> dict[str, Any]:
@@ -251,11 +256,6 @@ def run_experiment(exp: Experiment | Sweep, out_dir: str | os.PathLike, *, execu
     for one in _experiments(exp):
         reg.notify("arbiter_experiment_end", experiment=one, summary=summary)
     return summary
-
-
-def _experiments(exp: Experiment | Sweep) -> list[Experiment]:
-    """The experiments the hooks hear of: one, or a sweep's cells (with the sweep's summary)."""
-    return exp.cells if isinstance(exp, Sweep) else [exp]
 
 
 def _progress(total: int, initial: int, enabled: bool | None) -> Any:

@@ -82,15 +82,17 @@ class Sweep:
     axes: list[Axis]
     cells: list[Experiment] = field(default_factory=list)
 
+    #: What every cell has from the file alone (axes cannot vary them), read from the first cell.
+    SHARED = ("plugins", "executor", "report", "robot", "antibodies", "antigens", "base_dir")
+
     @property
     def base(self) -> Experiment:
         return self.cells[0]
 
-    plugins = property(lambda self: self.base.plugins)
-    executor = property(lambda self: self.base.executor)
-    report = property(lambda self: self.base.report)
-    antibodies = property(lambda self: self.base.antibodies)
-    antigens = property(lambda self: self.base.antigens)
+    def __getattr__(self, name: str) -> Any:
+        if name in Sweep.SHARED and self.cells:
+            return getattr(self.base, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def uses_concentrations(self) -> dict[str, bool]:
