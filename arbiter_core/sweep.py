@@ -128,10 +128,13 @@ class Sweep:
 
 
 def parse_axes(raw: Any, src: _Source) -> list[Axis]:
-    """The ``sweep`` mapping as axes, checked: names, paths, non-empty distinct values."""
+    """The ``sweep`` mapping as axes, checked: names, paths, non-empty distinct values.
+    An axis set to null (``--set sweep.k1=null``) is left out."""
+    if isinstance(raw, dict):
+        raw = {k: v for k, v in raw.items() if v is not None}
     if not isinstance(raw, dict) or not raw:
         src.fail(("sweep",), "expected a mapping of axis name -> {path: DOTTED.PATH, values: [...]}, "
-                 "e.g. {b: {path: systems.I_D.params.b, values: [10, 80]}}")
+                 "e.g. {b: {path: systems.I_D.params.b, values: [10, 80]}} (no sweep: sweep: null)")
     axes: list[Axis] = []
     seen_paths: dict[tuple[str, ...], str] = {}
     for key, spec in raw.items():

@@ -243,6 +243,7 @@ def test_set_overrides_the_file_and_errors_name_the_set(tmp_path):
     p = write(tmp_path, SWEEP)
     sw = load_experiment(p, overrides=["sweep.b.values=[40]", "stages.0.runs={D1: 1}"])
     assert [c.cell for c in sw.cells] == [{"b": 40, "len": 2}, {"b": 40, "len": 3}]
+    assert [c.cell for c in load_experiment(p, overrides=["sweep.len=null"]).cells] == [{"b": 10}, {"b": 80}]
     assert sw.cells[0].stages[0].runs == {"D1": 1}
     with pytest.raises(ConfigError, match=r"^--set time_limit=soon: time_limit: expected a finite number"):
         load_experiment(p, overrides=["stages.0.runs={D1: 1}", "time_limit=soon"])
@@ -363,10 +364,13 @@ def test_sweep_plots_lines_for_one_axis_and_heatmaps_for_two(tmp_path):
                        progress=False, log=lambda m: None, report=False)
         meta, recs = load_output(out)
         rows, samples = sweep_rows(meta, recs)
-        images = sweep_plots(out, meta["config"]["sweep"], rows, samples,
-                             metrics=("F", "concentration_memory_pct"))
-        assert images == ["plots/sweep_F.png"]  # no record has a concentration memory
-        assert (out / images[0]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        images = sweep_plots(out, meta["config"]["sweep"], rows, samples, metrics=("F", "idiotypic_difference_pct",
+                                                                                 "concentration_memory_pct"))
+        memory = any(r["concentration_memory_pct"] is not None for r in rows)  # where runs record it
+        assert images == ["plots/sweep_F.png", "plots/sweep_idiotypic_difference_pct.png"] + \
+            (["plots/sweep_concentration_memory_pct.png"] if memory else [])
+        for image in images:
+            assert (out / image).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 # -- the command line --------------------------------------------------------------------------
