@@ -92,6 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("validate", help="check an experiment config the way 'run' would, run nothing")
     s.add_argument("config")
+    _add_set(s)
     s.set_defaults(func=cmd_validate)
 
     s = sub.add_parser("analyze", help="analyze DIR's traces: how alternatives to alpha rank, succeed, "
@@ -102,6 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("run", help="run an experiment (resumes an existing output directory)")
     s.add_argument("config")
+    _add_set(s)
     s.add_argument("--out", default=None, help="output directory (default: results/<config name>)")
     s.add_argument("--executor", default=None, help="executor kind: local (default) or dask")
     s.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -147,6 +149,12 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _add_set(s: argparse.ArgumentParser) -> None:
+    s.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", dest="overrides",
+                   help="override one value of the file before validation (repeatable); PATH as a sweep "
+                        "axis's (e.g. stages.0.runs), VALUE as YAML (e.g. --set 'stages.0.runs={D1: 1}')")
+
+
 # -- commands -----------------------------------------------------------------------------
 
 def cmd_plugins(args: argparse.Namespace) -> int:
@@ -190,13 +198,28 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
-def _load(config: str) -> Any:
+def _load(config: str, overrides: list[str] | None = None) -> Any:
     from .config import load_experiment
-    return load_experiment(config)
+    return load_experiment(config, overrides=overrides or ())
+
+
+def _validate_sweep(args: argparse.Namespace, sweep: Any) -> int:
+    axes = ", ".join(f"{a.name} ({a.path}: {len(a.values)} values)" for a in sweep.axes)
+    print(f"{args.config}: ok: sweep {sweep.name!r}, {len(sweep.cells)} cells, {sweep.total_runs} runs; axes {axes}")
+    for st in sweep.base.stages:
+        runs = ", ".join(f"{n} from {p}" for p, n in st.runs.items())
+        print(f"  {st.name} in {st.world}: {len(st.systems)} systems; {runs} each (in the first cell)")
+    from .sweep import cell_id
+    ids = [cell_id(c.cell) for c in sweep.cells]
+    print(f"  cells: {'; '.join(ids[:12])}{f'; ... ({len(ids) - 12} more)' if len(ids) > 12 else ''}")
+    return 0
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    exp = _load(args.config)
+    from .sweep import Sweep
+    exp = _load(args.config, args.overrides)
+    if isinstance(exp, Sweep):
+        return _validate_sweep(args, exp)
     print(f"{args.config}: ok: experiment {exp.name!r}, {exp.total_runs} runs in {len(exp.stages)} stages")
     for st in exp.stages:
         systems = ", ".join(e if isinstance(e, str) else f"best of {{{', '.join(e.among)}}} in {e.stage} by {e.by}"
@@ -222,12 +245,14 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from .experiment import run_experiment
     from .report import table5_markdown, table6_markdown
-    exp = _load(args.config)
+    exp = _load(args.config, args.overrides)
     out = Path(args.out) if args.out else Path("results") / Path(args.config).stem
     summary = run_experiment(exp, out, executor_kind=args.executor, workers=args.workers,
                              address=args.scheduler, force=args.force, report=not args.no_report,
                              timeout=args.connect_timeout, progress_interval=args.progress_interval)
     if summary:
+        if summary.get("sweep"):
+            return _print_sweep(summary, out)
         print(f"Table 5 ({out})\n")
         print(table5_markdown(summary["table5"]))
         print(f"Table 6: {summary['ttest']}\n")
@@ -239,6 +264,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from .report import build_report, table5_markdown, table6_markdown
     summary = build_report(args.dir, plots=False if args.no_plots else None)
+    if summary.get("sweep"):
+        return _print_sweep(summary, Path(args.dir))
     print("Table 5\n")
     print(table5_markdown(summary["table5"]))
     print(f"Table 6: {summary['ttest']}\n")
@@ -260,6 +287,16 @@ def cmd_replay(args: argparse.Namespace) -> int:
     n = write_replay(scene, out, speed=args.speed, fps=args.fps, dpi=args.dpi)
     print(f"{out}: {n} frames at {args.fps:g} fps ({args.speed:g}x) of run {scene.record['run_id']} "
           f"in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _print_sweep(summary: dict[str, Any], out: Path) -> int:
+    from .sweep_report import MAX_TABLE_ROWS, sweep_markdown
+    axes = [a["name"] for a in summary["sweep"]]
+    print(f"Sweep of {len(summary['cells'])} cells ({out / 'sweep.csv'})\n")
+    if len(summary["rows"]) <= MAX_TABLE_ROWS:
+        print(sweep_markdown(axes, summary["rows"]))
+    print(f"results in {out}")
     return 0
 
 
