@@ -385,7 +385,9 @@ SYSTEM_KEYS = ("arbiter", "params", "description")
 BEST_KEYS = ("best", "in", "by")
 GENERATED_KEYS = ("count", "low", "high", "seed")
 EXECUTOR_KEYS = ("kind", "workers", "address", "timeout")
-REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap")
+REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap", "sweep_phi")
+#: How a sweep scores F (Eqs. 16-17): phi from each cell's own stage, or pooled over every cell of the stage.
+SWEEP_PHI = ("cell", "stage")
 
 
 def load_experiment(path: str | os.PathLike, *, registry: Registry | None = None,
@@ -613,6 +615,9 @@ def experiment_from_data(data: Any, src: _Source, *, base_dir: Path | None = Non
               "bootstrap": _int(src, rep.get("bootstrap", N_BOOT), ("report", "bootstrap"), minimum=1)}
     if report["confidence"] >= 1:
         src.fail(("report", "confidence"), f"expected a number in (0, 1), got {report['confidence']:g}")
+    report["sweep_phi"] = rep.get("sweep_phi", "cell")
+    if report["sweep_phi"] not in SWEEP_PHI:
+        src.fail(("report", "sweep_phi"), f"expected one of: {', '.join(SWEEP_PHI)}, got {report['sweep_phi']!r}")
 
     # every paratope used, loaded (built-ins lazily; generated ones in check_components)
     for s in stages:

@@ -100,13 +100,18 @@ def _pair(ci: tuple[float, float] | None, scale: float = 1.0) -> list[float] | N
 
 
 def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | None = None, *,
-                  seed: int = 0, confidence: float = CONFIDENCE, n_boot: int = N_BOOT) -> dict[str, Any]:
+                  seed: int = 0, confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
+                  phi: float | None = None) -> dict[str, Any]:
     """phi, F per run, good/bad runs and the per-system means of one stage's records,
-    each mean and share with its interval (``<key>_ci``: ``[low, high]`` or None)."""
+    each mean and share with its interval (``<key>_ci``: ``[low, high]`` or None).
+
+    ``phi`` (Eq. 17) defaults to the one of these records; a sweep pooling its cells
+    passes the stage's phi over all cells instead, so that F compares across cells."""
     records = list(records)
     T = np.array([float(r["T"]) for r in records])
     S = np.array([float(r["stalls"]) for r in records])
-    phi = phi_of(T, S)
+    if phi is None:
+        phi = phi_of(T, S)
     F = fitness(T, S, phi)
     mean_F = float(F.mean()) if F.size else float("nan")
     good = F < mean_F

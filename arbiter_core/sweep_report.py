@@ -1,9 +1,12 @@
 """A sweep's report: ``sweep.csv``, ``summary.json``, ``report.md`` and the sweep plots.
 
 One row per (cell, stage, system), in the cells' product order (the axes and their
-values as written), then the stages and systems in the order of the file. Each
-cell's stages are scored on their own: phi, and so F, comes from the runs of that
-cell's stage alone (Eqs. 16-17), as if the cell were an experiment of its own.
+values as written), then the stages and systems in the order of the file. By
+default each cell's stages are scored on their own: phi, and so F, comes from the
+runs of that cell's stage alone (Eqs. 16-17), as if the cell were an experiment of
+its own. With ``report: {sweep_phi: stage}`` phi is pooled over every cell's runs of
+the stage, as the paper pools it over all systems, so that F compares across cells
+(with one system per stage and phi per cell, mean F is mean T).
 """
 from __future__ import annotations
 
@@ -17,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .report import _fmt, _json_default, _write
-from .stats import stage_metrics
+from .stats import phi_of, stage_metrics
 from .sweep import CSV_COLUMNS, format_value
 
 #: Digits of each metric in report.md (sweep.csv keeps full precision).
@@ -39,6 +42,9 @@ def sweep_rows(meta: Mapping[str, Any],
     config = meta["config"]
     rows: list[dict[str, Any]] = []
     samples: list[dict[str, Any]] = []
+    pooled = (config.get("report") or {}).get("sweep_phi", "cell") == "stage"
+    stage_phi = {name: phi_of(np.array([float(r["T"]) for r in rs]), np.array([float(r["stalls"]) for r in rs]))
+                 for name, rs in _by_stage(records).items()} if pooled else {}
     for cell in config["cells"]:
         prefix = cell["id"] + "/"
         cell_records = [r for r in records if str(r["run_id"]).startswith(prefix)]
@@ -48,7 +54,7 @@ def sweep_rows(meta: Mapping[str, Any],
             rs = [r for r in cell_records if r["stage"] == st["name"]]
             if not rs:
                 continue
-            m = stage_metrics(rs, list(cfg["systems"]))
+            m = stage_metrics(rs, list(cfg["systems"]), phi=stage_phi.get(st["name"]))
             F_of = {run["run_id"]: run["F"] for run in m["runs"]}
             for label, s in m["systems"].items():
                 srs = [r for r in rs if r["system"] == label]
@@ -76,6 +82,13 @@ def sweep_rows(meta: Mapping[str, Any],
                              "concentration_memory_pct": _mean(sample["concentration_memory_pct"])})
                 samples.append(sample)
     return rows, samples
+
+
+def _by_stage(records: Sequence[Mapping[str, Any]]) -> dict[str, list[Mapping[str, Any]]]:
+    out: dict[str, list[Mapping[str, Any]]] = {}
+    for r in records:
+        out.setdefault(r["stage"], []).append(r)
+    return out
 
 
 def _mean(values: Sequence[float]) -> float | None:
@@ -128,7 +141,7 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
         "cells": [{"id": c["id"], "cell": c["cell"],
                    "n_runs": sum(1 for r in records if str(r["run_id"]).startswith(c["id"] + "/"))}
                   for c in config["cells"]],
-        "rows": rows, "plots": images,
+        "sweep_phi": (config.get("report") or {}).get("sweep_phi", "cell"), "rows": rows, "plots": images,
     }
     if run_wall_time is not None:
         summary["wall_time_s"] = round(run_wall_time, 2)
@@ -154,9 +167,12 @@ def sweep_report_markdown(summary: Mapping[str, Any], axes: Sequence[str], rows:
     if summary.get("wall_time_s") is not None:
         lines.append(f"Last `arbiter run`: {summary.get('runs_this_session')} runs in {summary['wall_time_s']} s "
                      f"wall time.")
-    lines += ["", "Each cell's stages are scored on their own: phi, and so F, from the runs of that cell's "
-              "stage (Eqs. 16-17). Per-cell Tables 5 and 6 are not drawn here; every run is in `runs.jsonl` "
-              "with its `cell`.", "", "## Results", "", "All rows: [sweep.csv](sweep.csv).", ""]
+    scoring = ("phi, and so F, pooled over every cell's runs of the stage (`report.sweep_phi: stage`, "
+               "Eqs. 16-17), so F compares across cells" if summary.get("sweep_phi") == "stage" else
+               "each cell's stages are scored on their own: phi, and so F, from the runs of that cell's "
+               "stage (Eqs. 16-17)")
+    lines += ["", f"Scoring: {scoring}. Per-cell Tables 5 and 6 are not drawn here; every run is in "
+              "`runs.jsonl` with its `cell`.", "", "## Results", "", "All rows: [sweep.csv](sweep.csv).", ""]
     if len(rows) <= MAX_TABLE_ROWS:
         lines.append(sweep_markdown(axes, rows))
     else:

@@ -418,3 +418,33 @@ def test_cli_bad_set_is_exit_2_one_line(capsys):
     assert "--set sweep.b.values=[10, -5]: sweep.b: value -5: systems.I_D.params: b:" in err
     code, _, err = run_cli(capsys, "validate", str(SMALL), "--set", "stages.0.world=M9")
     assert code == 2 and "--set stages.0.world=M9: stages[0].world" in err
+
+
+def test_sweep_phi_stage_pools_phi_over_the_cells(tmp_path):
+    """report.sweep_phi: stage scores F with one phi per stage over every cell's runs."""
+    sw = load_experiment(write(tmp_path, HAND + "report: {sweep_phi: stage}\n"))
+    out = tmp_path / "out"
+    prepare_output(sw, out)
+    c1, c2 = {"p": 0.1}, {"p": 0.9}
+    recs = [
+        _record(c1, "I_D", 0, 10.0, 1, True, 0.2), _record(c1, "I_D", 1, 20.0, 3, True, 0.4),
+        _record(c1, "FR", 0, 30.0, 0, False, 0.1), _record(c1, "FR", 1, 40.0, 4, True, 0.3),
+        _record(c2, "I_D", 0, 60.0, 2, False, 0.0), _record(c2, "I_D", 1, 40.0, 0, True, 0.5),
+        _record(c2, "FR", 0, 50.0, 1, True, 1.0), _record(c2, "FR", 1, 50.0, 1, True, 0.0),
+    ]
+    (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in recs))
+    summary = build_report(out, plots=False)
+    # all 8 runs: mean T 300 / 8 = 37.5, mean sigma 12 / 8 = 1.5, phi 25
+    phi = 25.0
+    F = {(r["cell"]["p"], r["system"]): [] for r in recs}
+    for r in recs:
+        F[r["cell"]["p"], r["system"]].append((r["T"] + phi * r["stalls"]) / 2)
+    got = {(row["p"], row["system"]): row["F"] for row in summary["rows"]}
+    assert got == pytest.approx({k: sum(v) / len(v) for k, v in F.items()})
+    assert summary["sweep_phi"] == "stage"
+    assert "pooled over every cell" in (out / "report.md").read_text()
+
+
+def test_sweep_phi_must_be_cell_or_stage(tmp_path):
+    with pytest.raises(ConfigError, match=r"report.sweep_phi: expected one of: cell, stage"):
+        load_experiment(write(tmp_path, HAND + "report: {sweep_phi: pooled}\n"))
