@@ -385,9 +385,13 @@ SYSTEM_KEYS = ("arbiter", "params", "description")
 BEST_KEYS = ("best", "in", "by")
 GENERATED_KEYS = ("count", "low", "high", "seed")
 EXECUTOR_KEYS = ("kind", "workers", "address", "timeout")
-REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap", "sweep_phi")
+REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap", "sweep_phi", "targets")
 #: How a sweep scores F (Eqs. 16-17): phi from each cell's own stage, or pooled over every cell of the stage.
 SWEEP_PHI = ("cell", "stage")
+#: The metrics of a sweep's rows (sweep.csv), which ``report.targets`` may name.
+SWEEP_METRICS = ("completed_pct", "T", "stalls", "F", "mu_pct", "idiotypic_difference_pct",
+                 "idiotypic_difference_stall_pct", "idiotypic_difference_free_pct", "concentration_memory_pct")
+TARGET_KEYS = ("system", "stage", "values")
 
 
 def load_experiment(path: str | os.PathLike, *, registry: Registry | None = None,
@@ -618,6 +622,8 @@ def experiment_from_data(data: Any, src: _Source, *, base_dir: Path | None = Non
     report["sweep_phi"] = rep.get("sweep_phi", "cell")
     if report["sweep_phi"] not in SWEEP_PHI:
         src.fail(("report", "sweep_phi"), f"expected one of: {', '.join(SWEEP_PHI)}, got {report['sweep_phi']!r}")
+    if rep.get("targets") is not None:
+        report["targets"] = _targets(src, rep["targets"], ("report", "targets"), systems, stages)
 
     # every paratope used, loaded (built-ins lazily; generated ones in check_components)
     for s in stages:
@@ -704,6 +710,34 @@ def _stage_runs(src: _Source, runs_raw: dict, path: Path_, paratope_sources: Map
                 src.fail(kpath, f"paratope {pname} is already named by {named_by[pname]!r} in these runs", key=True)
             runs[pname], named_by[pname] = replicates, str(pkey)
     return runs
+
+
+def _targets(src: _Source, raw: Any, path: Path_, systems: Mapping[str, SystemSpec],
+             stages: Iterable[StageSpec]) -> dict[str, Any]:
+    """``report.targets``: the system (and stage) whose sweep rows are scored against
+    target values of :data:`SWEEP_METRICS` (see :mod:`arbiter_core.sweep_rank`)."""
+    m = _mapping(src, raw, path, TARGET_KEYS, required=("system", "values"))
+    system = _name(src, m["system"], path + ("system",))
+    if system not in systems:
+        _unknown(src, path + ("system",), "system", system, systems)
+    stage = None
+    if m.get("stage") is not None:
+        stage = _name(src, m["stage"], path + ("stage",))
+        names = [s.name for s in stages]
+        if stage not in names:
+            _unknown(src, path + ("stage",), "stage", stage, names)
+    vals = m["values"]
+    if not isinstance(vals, dict) or not vals:
+        src.fail(path + ("values",), f"expected a non-empty mapping of metric -> target value, got {_kind(vals)}")
+    values: dict[str, float] = {}
+    for metric, target in vals.items():
+        if metric not in SWEEP_METRICS:
+            src.fail(path + ("values", metric), f"unknown metric {metric!r}{did_you_mean(str(metric), SWEEP_METRICS)} "
+                     f"expected one of: {', '.join(SWEEP_METRICS)}", key=True)
+        values[metric] = _number(src, target, path + ("values", metric))
+        if values[metric] == 0:
+            src.fail(path + ("values", metric), "expected a target other than 0 (distances are relative to it)")
+    return {"system": system, "stage": stage, "values": values}
 
 
 def _best_of(src: _Source, entry: dict, path: Path_, stages: list[StageSpec],

@@ -27,7 +27,8 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from .addressing import parse_path, set_value
-from .config import ConfigError, Experiment, _kind, _name, _Source, experiment_from_data, strip_where
+from .config import (SWEEP_METRICS, ConfigError, Experiment, _kind, _name, _Source, experiment_from_data,
+                     strip_where)
 from .errors import ArbiterInputError, did_you_mean
 
 AXIS_KEYS = ("path", "values")
@@ -36,9 +37,7 @@ AXIS_KEYS = ("path", "values")
 #: antibodies and antigens every cell's records and plots share).
 FIXED_KEYS = ("sweep", "name", "description", "executor", "report", "plugins", "robot")
 #: The columns of sweep.csv after the axes (an axis may not take one of these names).
-CSV_COLUMNS = ("stage", "world", "system", "n", "completed_pct", "T", "stalls", "F", "mu_pct",
-               "idiotypic_difference_pct", "idiotypic_difference_stall_pct",
-               "idiotypic_difference_free_pct", "concentration_memory_pct")
+CSV_COLUMNS = ("stage", "world", "system", "n", *SWEEP_METRICS)
 
 
 @dataclass(frozen=True)

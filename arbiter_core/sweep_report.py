@@ -22,6 +22,7 @@ import numpy as np
 from .report import _fmt, _json_default, _write
 from .stats import phi_of, stage_metrics
 from .sweep import CSV_COLUMNS, format_value
+from .sweep_rank import RANK_COLUMNS, reference_ranks, table_csv, table_markdown, target_distances
 
 #: Digits of each metric in report.md (sweep.csv keeps full precision).
 _DIGITS = {"completed_pct": 0, "T": 1, "stalls": 2, "F": 1, "mu_pct": 1, "idiotypic_difference_pct": 1,
@@ -146,6 +147,17 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
     if run_wall_time is not None:
         summary["wall_time_s"] = round(run_wall_time, 2)
         summary["runs_this_session"] = runs_this_session
+    references = {tuple(format_value(c["cell"][a]) for a in axes): c["config"].get("reference")
+                  for c in config["cells"]}
+    summary["reference_ranks"] = reference_ranks(axes, rows, references)
+    if summary["reference_ranks"]:
+        _write(out / "sweep_ranks.csv", table_csv(axes, summary["reference_ranks"], RANK_COLUMNS))
+    targets = (config.get("report") or {}).get("targets")
+    if targets:
+        summary["targets"] = targets
+        summary["target_distances"] = target_distances(axes, rows, targets)
+        _write(out / "sweep_targets.csv", table_csv(axes, summary["target_distances"],
+                                                    ("rank", "stage", "system", "distance", *targets["values"])))
     _write(out / "summary.json", json.dumps(summary, indent=2, default=_json_default) + "\n")
     _write(out / "report.md", sweep_report_markdown(summary, axes, rows, images))
     return summary
@@ -177,6 +189,23 @@ def sweep_report_markdown(summary: Mapping[str, Any], axes: Sequence[str], rows:
         lines.append(sweep_markdown(axes, rows))
     else:
         lines.append(f"({len(rows)} rows: too many to show here.)")
+    ranks = summary.get("reference_ranks") or []
+    if ranks:
+        first = sum(1 for r in ranks if r["rank"] == 1)
+        lines += ["", "## Rank of the reference system", "",
+                  f"By mean F among the systems of its stage, in each cell (1 = best): first in {first} of "
+                  f"{len(ranks)} (cell, stage) pairs. All rows: [sweep_ranks.csv](sweep_ranks.csv).", ""]
+        if len(ranks) <= MAX_TABLE_ROWS:
+            lines.append(table_markdown(axes, ranks, RANK_COLUMNS))
+    if summary.get("target_distances"):
+        t = summary["targets"]
+        goal = ", ".join(f"{k} = {v:g}" for k, v in t["values"].items())
+        lines += ["", "## Closest to the targets", "",
+                  f"System {t['system']}{' in stage ' + t['stage'] if t.get('stage') else ''}, targets {goal}; "
+                  "distance = sum of |value - target| / |target|. The 10 closest cells "
+                  "(all: [sweep_targets.csv](sweep_targets.csv)):", ""]
+        lines.append(table_markdown(axes, summary["target_distances"][:10],
+                                    ("rank", "distance", *t["values"])))
     if images:
         lines += ["## Plots", ""]
         lines += [f"![{Path(i).stem}]({i})" for i in images]

@@ -8,6 +8,7 @@ import csv
 import io
 import json
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -448,3 +449,58 @@ def test_sweep_phi_stage_pools_phi_over_the_cells(tmp_path):
 def test_sweep_phi_must_be_cell_or_stage(tmp_path):
     with pytest.raises(ConfigError, match=r"report.sweep_phi: expected one of: cell, stage"):
         load_experiment(write(tmp_path, HAND + "report: {sweep_phi: pooled}\n"))
+
+
+def _hand_records():
+    c1, c2 = {"p": 0.1}, {"p": 0.9}
+    return [
+        _record(c1, "I_D", 0, 10.0, 1, True, 0.2, stall=0.5, free=0.1), _record(c1, "I_D", 1, 20.0, 3, True, 0.4, free=0.3),
+        _record(c1, "FR", 0, 30.0, 0, False, 0.1), _record(c1, "FR", 1, 40.0, 4, True, 0.3),
+        _record(c2, "I_D", 0, 60.0, 2, False, 0.0, stall=0.0, free=0.0), _record(c2, "I_D", 1, 40.0, 0, True, 0.5, free=0.5),
+        _record(c2, "FR", 0, 50.0, 1, True, 1.0), _record(c2, "FR", 1, 50.0, 1, True, 0.0),
+    ]
+
+
+def test_reference_rank_per_cell(tmp_path):
+    """sweep_ranks.csv: the reference's rank by mean F in each cell (F as in the hand computation above)."""
+    sw = load_experiment(write(tmp_path, HAND + "reference: I_D\n"))
+    out = tmp_path / "out"
+    prepare_output(sw, out)
+    (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in _hand_records()))
+    summary = build_report(out, plots=False)
+    ranks = summary["reference_ranks"]
+    # cell 0.1: I_D F 20, FR F 28.75 -> first; cell 0.9: I_D F 50, FR F 50 -> tie, shares rank 1
+    assert [(r["p"], r["rank"], r["systems"], r["best"]) for r in ranks] == [(0.1, 1, 2, "I_D"), (0.9, 1, 2, "I_D")]
+    assert ranks[0]["reference_F"] == pytest.approx(20.0) and ranks[0]["best_F"] == pytest.approx(20.0)
+    rows = list(csv.reader(io.StringIO((out / "sweep_ranks.csv").read_text())))
+    assert rows[0][:5] == ["p", "stage", "world", "reference", "rank"]
+    assert "first in 2 of 2" in (out / "report.md").read_text()
+
+
+def test_targets_rank_the_cells_by_relative_distance(tmp_path):
+    text = HAND + ("report:\n  targets: {system: I_D, stage: s1, values: {T: 20, idiotypic_difference_pct: 25}}\n")
+    sw = load_experiment(write(tmp_path, text))
+    out = tmp_path / "out"
+    prepare_output(sw, out)
+    (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in _hand_records()))
+    summary = build_report(out, plots=False)
+    # cell 0.1: T 15, diff 30 -> 5/20 + 5/25 = 0.45; cell 0.9: T 50, diff 25 -> 30/20 + 0 = 1.5
+    got = [(d["p"], d["rank"], d["distance"]) for d in summary["target_distances"]]
+    assert got == [(0.1, 1, pytest.approx(0.45)), (0.9, 2, pytest.approx(1.5))]
+    rows = list(csv.reader(io.StringIO((out / "sweep_targets.csv").read_text())))
+    assert rows[0] == ["p", "rank", "stage", "system", "distance", "T", "idiotypic_difference_pct"]
+    assert rows[1][:2] == ["0.1", "1"]
+    assert "Closest to the targets" in (out / "report.md").read_text()
+
+
+@pytest.mark.parametrize("targets,words", [
+    ("{system: XX, values: {T: 1}}", "report.targets.system: unknown system 'XX'"),
+    ("{system: I_D, stage: nope, values: {T: 1}}", "report.targets.stage: unknown stage 'nope'"),
+    ("{system: I_D, values: {speed: 1}}", "report.targets.values.speed: unknown metric 'speed'"),
+    ("{system: I_D, values: {T: 0}}", "report.targets.values.T: expected a target other than 0"),
+    ("{system: I_D, values: {}}", "report.targets.values: expected a non-empty mapping"),
+    ("{values: {T: 1}}", "report.targets: missing required key 'system'"),
+])
+def test_bad_targets_are_one_line_errors(tmp_path, targets, words):
+    with pytest.raises(ConfigError, match=re.escape(words)):
+        load_experiment(write(tmp_path, HAND + f"report: {{targets: {targets}}}\n"))
