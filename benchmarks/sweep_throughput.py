@@ -13,6 +13,9 @@ per executor with the runs per second. The paper protocol today does about
                                           [--workers 2] [--executors local,dask]
 
 Quick check that it works (not a figure): ``--cells 2 --runs 2 --time-limit 20``.
+``--peer`` also runs ``examples/paper.yaml`` (no sweep) in the same sitting. Runs
+differ in length (a run that finishes early is cheap), so each line also gives the
+iterations per second, the like-for-like figure.
 """
 from __future__ import annotations
 
@@ -28,6 +31,7 @@ import numpy as np
 
 from arbiter_core.config import parse_experiment
 from arbiter_core.experiment import run_experiment
+from arbiter_core.runs import RUNS_FILE, read_runs
 
 STUDY = """\
 name: sweep-throughput
@@ -49,8 +53,8 @@ def study(cells: int, runs: int, time_limit: float) -> str:
     return STUDY.format(time_limit=time_limit, d1=(runs + 1) // 2, d2=runs // 2, values=values)
 
 
-def measure(text: str, executor: str, workers: int, cells: int) -> dict:
-    sweep = parse_experiment(text, filename="sweep-throughput.yaml")
+def measure(text: str, executor: str, workers: int, cells: int, name: str = "sweep-throughput.yaml") -> dict:
+    sweep = parse_experiment(text, filename=name)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         if executor == "dask":
@@ -66,10 +70,11 @@ def measure(text: str, executor: str, workers: int, cells: int) -> dict:
             run_experiment(sweep, out, executor_kind="local", workers=workers, progress=False, report=False,
                            log=lambda m: None)
             wall = time.perf_counter() - start
+        iterations = sum(r["iterations"] for r in read_runs(out / RUNS_FILE))
     n = sweep.total_runs
-    return {"benchmark": "sweep_throughput", "executor": executor, "workers": workers, "cells": cells,
-            "runs": n, "wall_s": round(wall, 2), "runs_per_s": round(n / wall, 2),
-            "cpus": os.cpu_count(), "python": platform.python_version()}
+    return {"benchmark": "sweep_throughput", "study": Path(name).stem, "executor": executor, "workers": workers,
+            "cells": cells, "runs": n, "wall_s": round(wall, 2), "runs_per_s": round(n / wall, 2),
+            "iterations_per_s": round(iterations / wall), "cpus": os.cpu_count(), "python": platform.python_version()}
 
 
 def main() -> None:
@@ -79,10 +84,15 @@ def main() -> None:
     p.add_argument("--time-limit", type=float, default=1500.0)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--executors", default="local,dask")
+    p.add_argument("--peer", action="store_true",
+                   help="also run examples/paper.yaml (no sweep) on the local executor, the same sitting's peer")
     args = p.parse_args()
     text = study(args.cells, args.runs, args.time_limit)
     for executor in args.executors.split(","):
         print(json.dumps(measure(text, executor.strip(), args.workers, args.cells)), flush=True)
+    if args.peer:
+        paper = Path(__file__).resolve().parents[1] / "examples" / "paper.yaml"
+        print(json.dumps(measure(paper.read_text(), "local", args.workers, 1, name=str(paper))), flush=True)
 
 
 if __name__ == "__main__":
