@@ -385,7 +385,8 @@ SYSTEM_KEYS = ("arbiter", "params", "description")
 BEST_KEYS = ("best", "in", "by")
 GENERATED_KEYS = ("count", "low", "high", "seed")
 EXECUTOR_KEYS = ("kind", "workers", "address", "timeout")
-REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap", "sweep_phi", "targets")
+REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap", "sweep_phi", "targets",
+               "sweep_plot_axes")
 #: How a sweep scores F (Eqs. 16-17): phi from each cell's own stage, or pooled over every cell of the stage.
 SWEEP_PHI = ("cell", "stage")
 #: The metrics of a sweep's rows (sweep.csv), which ``report.targets`` may name.
@@ -624,6 +625,8 @@ def experiment_from_data(data: Any, src: _Source, *, base_dir: Path | None = Non
         src.fail(("report", "sweep_phi"), f"expected one of: {', '.join(SWEEP_PHI)}, got {report['sweep_phi']!r}")
     if rep.get("targets") is not None:
         report["targets"] = _targets(src, rep["targets"], ("report", "targets"), systems, stages)
+    if rep.get("sweep_plot_axes") is not None:
+        report["sweep_plot_axes"] = _plot_axes(src, rep["sweep_plot_axes"], ("report", "sweep_plot_axes"))
 
     # every paratope used, loaded (built-ins lazily; generated ones in check_components)
     for s in stages:
@@ -710,6 +713,17 @@ def _stage_runs(src: _Source, runs_raw: dict, path: Path_, paratope_sources: Map
                 src.fail(kpath, f"paratope {pname} is already named by {named_by[pname]!r} in these runs", key=True)
             runs[pname], named_by[pname] = replicates, str(pkey)
     return runs
+
+
+def _plot_axes(src: _Source, raw: Any, path: Path_) -> list[str]:
+    """``report.sweep_plot_axes``: one or two axis names, drawn first (checked against
+    the axes by :func:`arbiter_core.sweep.sweep_from_data`)."""
+    if not isinstance(raw, list) or not 1 <= len(raw) <= 2:
+        src.fail(path, f"expected a list of one or two sweep axis names, got {_kind(raw)} {raw!r}")
+    names = [_name(src, v, path + (i,)) for i, v in enumerate(raw)]
+    if len(set(names)) != len(names):
+        src.fail(path, f"expected two different axes, got {names[0]!r} twice")
+    return names
 
 
 def _targets(src: _Source, raw: Any, path: Path_, systems: Mapping[str, SystemSpec],

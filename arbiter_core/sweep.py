@@ -182,6 +182,11 @@ def sweep_from_data(data: dict[str, Any], src: _Source, **kwargs: Any) -> Sweep:
     base = {k: v for k, v in data.items() if k != "sweep"}  # the file without its sweep
     first = experiment_from_data(base, src, **kwargs)  # the file's own problems, located in it
     sweep = Sweep(first.name, kwargs.get("path"), axes)
+    names = [a.name for a in axes]
+    for i, name in enumerate(first.report.get("sweep_plot_axes") or ()):
+        if name not in names:
+            src.fail(("report", "sweep_plot_axes", i), f"unknown axis {name!r}{did_you_mean(name, names)} "
+                     f"expected one of: {', '.join(names)}")
 
     def cell_data(cell: Mapping[str, Any]) -> dict[str, Any]:
         d = copy.deepcopy(base)

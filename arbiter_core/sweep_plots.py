@@ -7,6 +7,10 @@
 * two axes or more: heat maps with the first axis down and the second across,
   a panel per stage and system (and per value of each further axis), one colour
   scale for the whole figure, every cell annotated with its value.
+
+``report: {sweep_plot_axes: [b, k1]}`` chooses the axes drawn first (the heat maps'
+rows and columns); with one name, lines against that axis, a line per system and
+value of the other axes.
 """
 from __future__ import annotations
 
@@ -41,18 +45,22 @@ def band(metric: str, sample: Mapping[str, Any]) -> tuple[float, float] | None:
 
 
 def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
-                samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS)) -> list[str]:
+                samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS),
+                plot_axes: Sequence[str] | None = None) -> list[str]:
     """Draw each of ``metrics`` (default: all) that applies to some row; return the
-    paths relative to ``out``."""
+    paths relative to ``out``. ``plot_axes`` names the axes drawn first (one: lines)."""
     (out / "plots").mkdir(exist_ok=True)
+    chosen = list(plot_axes or ())
+    lines_only = len(chosen) == 1
+    axes = sorted(axes, key=lambda a: chosen.index(a["name"]) if a["name"] in chosen else len(chosen))
     systems = list(dict.fromkeys(r["system"] for r in rows))
     images = []
     for metric in metrics:
         label = METRIC_LABELS[metric]
         if all(r[metric] is None for r in rows):
             continue
-        if len(axes) == 1:
-            fig = _lines(axes[0], rows, samples, metric, label, _colors(systems))
+        if len(axes) == 1 or lines_only:
+            fig = _lines(axes, rows, samples, metric, label, _colors(systems))
         else:
             fig = _heatmaps(axes, rows, metric, label)
         name = f"plots/sweep_{_safe(metric)}.png"
@@ -67,8 +75,10 @@ def _positions(values: Sequence[Any]) -> tuple[list[float], bool]:
     return ([float(v) for v in values] if numeric else [float(i) for i in range(len(values))]), numeric
 
 
-def _lines(axis: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], samples: Sequence[Mapping[str, Any]],
+def _lines(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], samples: Sequence[Mapping[str, Any]],
            metric: str, label: str, colors: Mapping[str, Any]) -> Any:
+    """The metric against ``axes[0]``: a line per system and value of the further axes."""
+    axis, further = axes[0], list(axes[1:])
     values = list(axis["values"])
     xs, _ = _positions(values)
     index = {format_value(v): i for i, v in enumerate(values)}
@@ -76,11 +86,16 @@ def _lines(axis: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], samples: 
     fig = _figure(max(4.5, 4.2 * len(stages)), 4.0)
     for k, (stage, world) in enumerate(stages, 1):
         ax = fig.add_subplot(1, len(stages), k)
-        for system in dict.fromkeys(r["system"] for r in rows if r["stage"] == stage):
+        series = dict.fromkeys((r["system"], *(format_value(r[a["name"]]) for a in further))
+                               for r in rows if r["stage"] == stage)
+        style_of = {k: ["-", "--", ":", "-."][n % 4] for n, k in enumerate(dict.fromkeys(k[1:] for k in series))}
+        for key in series:
+            system = key[0]
             y = np.full(len(values), np.nan)
             lo, hi = np.full(len(values), np.nan), np.full(len(values), np.nan)
             for r, s in zip(rows, samples):
-                if r["stage"] != stage or r["system"] != system or r[metric] is None:
+                if (r["stage"] != stage or (r["system"], *(format_value(r[a["name"]]) for a in further)) != key
+                        or r[metric] is None):
                     continue
                 i = index[format_value(r[axis["name"]])]
                 y[i] = r[metric]
@@ -89,8 +104,11 @@ def _lines(axis: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], samples: 
                     lo[i], hi[i] = ci
             if np.all(np.isnan(y)):
                 continue
-            ax.plot(xs, y, marker="o", ms=3, lw=1.2, color=colors[system], label=system)
-            ax.fill_between(xs, lo, hi, color=colors[system], alpha=0.18, lw=0)
+            name = ", ".join([system, *(f"{a['name']}={v}" for a, v in zip(further, key[1:]))])
+            one_system = len({k[0] for k in series}) == 1
+            line, = ax.plot(xs, y, marker="o", ms=3, lw=1.2, ls=style_of[key[1:]],
+                            color=None if one_system else colors[system], label=name)
+            ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15, lw=0)
         ax.set_xticks(xs, [format_value(v) for v in values], fontsize=8)
         ax.set_xlabel(f"{axis['name']} ({axis['path']})", fontsize=8)
         ax.set_ylabel(label, fontsize=8)

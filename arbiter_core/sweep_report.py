@@ -134,7 +134,8 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
     images: list[str] = []
     if want_plots and rows:
         from .sweep_plots import sweep_plots
-        images = sweep_plots(out, config["sweep"], rows, samples)
+        images = sweep_plots(out, config["sweep"], rows, samples,
+                             plot_axes=(config.get("report") or {}).get("sweep_plot_axes"))
     planned = sum(_planned_runs(c["config"]) for c in config["cells"])
     summary: dict[str, Any] = {
         "experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),

@@ -31,4 +31,4 @@ sweep:
   b: {path: systems.I_D.params.b, values: [10, 20, 40, 80, 160, 320, 640]}
   k1: {path: systems.I_D.params.k1, values: [0.5, 0.55, 0.575, 0.6, 0.65, 0.7, 0.8, 1.0]}
 
-report: {trajectories: 0, traces: false, plots: true, sweep_phi: stage}
+report: {trajectories: 0, traces: false, plots: true, sweep_phi: stage, sweep_plot_axes: [b, k1]}

@@ -37,4 +37,4 @@ sweep:
   free_mu: {path: systems.S.params.cases.free.mu, values: [0.13, 0.02]}
   stall_mu: {path: systems.S.params.cases.stalled.mu, values: [0, 0.1, 0.2, 0.33, 0.5, 0.75, 0.9, 1.0]}
 
-report: {trajectories: 0, traces: false, plots: true, sweep_phi: stage}
+report: {trajectories: 0, traces: false, plots: true, sweep_phi: stage, sweep_plot_axes: [stall_mu]}

@@ -504,3 +504,52 @@ def test_targets_rank_the_cells_by_relative_distance(tmp_path):
 def test_bad_targets_are_one_line_errors(tmp_path, targets, words):
     with pytest.raises(ConfigError, match=re.escape(words)):
         load_experiment(write(tmp_path, HAND + f"report: {{targets: {targets}}}\n"))
+
+
+def test_sweep_plot_axes_choose_the_heat_map_axes_and_lines(tmp_path):
+    """report.sweep_plot_axes: [k1, p] draws k1 down and p across; [p] draws lines against p,
+    one per system and value of the other axis."""
+    text = HAND.replace("sweep:\n", "sweep:\n  k1: {path: systems.I_D.params.k1, values: [0.5, 0.65]}\n")
+    sw = load_experiment(write(tmp_path, text))
+    assert [a.name for a in sw.axes] == ["k1", "p"]
+    out = tmp_path / "out"
+    prepare_output(sw, out)
+    recs = []
+    for k1 in (0.5, 0.65):
+        for p in (0.1, 0.9):
+            cell = {"k1": k1, "p": p}
+            rid = lambda s, r: f"{cell_id(cell)}/s1/fake-line/{s}/D1/{r}/0"  # noqa: E731
+            for s in ("I_D", "FR"):
+                for r in (0, 1):
+                    rec = _record(cell, s, r, 10.0 + 10 * r + 100 * k1, r, True, p)
+                    rec["run_id"] = rid(s, r)
+                    recs.append(rec)
+    (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in recs))
+    from arbiter_core.sweep_plots import sweep_plots
+    from arbiter_core.sweep_report import sweep_rows
+    meta = json.loads((out / "experiment.json").read_text())
+    rows, samples = sweep_rows(meta, recs)
+    axes = meta["config"]["sweep"]
+    import matplotlib.figure
+    drawn = []
+    orig = matplotlib.figure.Figure.savefig
+    try:
+        matplotlib.figure.Figure.savefig = lambda self, *a, **k: drawn.append(self)
+        sweep_plots(out, axes, rows, samples, metrics=("T",), plot_axes=["p", "k1"])
+        sweep_plots(out, axes, rows, samples, metrics=("T",), plot_axes=["p"])
+    finally:
+        matplotlib.figure.Figure.savefig = orig
+    heat, lines = drawn
+    panels = [ax for ax in heat.axes if ax.images]
+    assert len(panels) == 2 and panels[0].get_ylabel() == "p" and panels[0].get_xlabel() == "k1"
+    assert [t.get_text() for t in panels[0].get_xticklabels()] == ["0.5", "0.65"]
+    ax = lines.axes[0]
+    assert ax.get_xlabel().startswith("p ") and not ax.images
+    assert sorted(line.get_label() for line in ax.lines) == ["FR, k1=0.5", "FR, k1=0.65", "I_D, k1=0.5", "I_D, k1=0.65"]
+    T_of = {line.get_label(): list(line.get_ydata()) for line in ax.lines}
+    assert T_of["I_D, k1=0.65"] == pytest.approx([80.0, 80.0])   # mean of 10 + 65 + {0, 10}
+
+
+def test_sweep_plot_axes_must_name_axes(tmp_path):
+    with pytest.raises(ConfigError, match=r"report.sweep_plot_axes\[0\]: unknown axis 'q'"):
+        load_experiment(write(tmp_path, HAND + "report: {sweep_plot_axes: [q]}\n"))
