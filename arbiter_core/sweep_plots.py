@@ -135,7 +135,8 @@ def _heatmaps(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any
                                                               for a in further)))}
     first_seen = {k: n for n, k in enumerate(panels)}
     keys = sorted(panels, key=lambda k: (order[tuple(k[3:])], first_seen[k]))
-    cols = min(len(keys), 4)
+    last = len(further[-1]["values"]) if further else 0
+    cols = last if 1 < last <= 4 and len(keys) % last == 0 else min(len(keys), 4)  # a row per value of the others
     nrows = -(-len(keys) // cols)
     cell_w = 0.55 * len(i1) + 1.6
     cell_h = 0.4 * len(i0) + 1.4
@@ -149,7 +150,7 @@ def _heatmaps(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any
         im = ax.imshow(grid, cmap="viridis", vmin=vmin, vmax=vmax if vmax > vmin else vmin + 1, aspect="auto")
         for (y, x), v in np.ndenumerate(grid):
             if np.isfinite(v):
-                ax.text(x, y, f"{v:.3g}", ha="center", va="center", fontsize=6,
+                ax.text(x, y, f"{v:.0f}" if abs(v) >= 100 else f"{v:.3g}", ha="center", va="center", fontsize=6,
                         color="white" if v < (vmin + vmax) / 2 else "black")
         ax.set_xticks(range(len(i1)), list(i1), fontsize=7)
         ax.set_yticks(range(len(i0)), list(i0), fontsize=7)
