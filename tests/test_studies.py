@@ -115,10 +115,7 @@ def test_calibration_reduced_ranks_cells(tmp_path, capsys):
 
 @pytest.mark.parametrize("name", ["paper-robust", "paper-calibrated", "paper-calibrated-robust"])
 def test_protocol_files_reduced_run_both_stages(tmp_path, capsys, name):
-    path = EXAMPLES / f"{name}.yaml"
-    if not path.exists():
-        pytest.skip(f"{path.name} not written yet")
-    full = load_experiment(path)
+    full = load_experiment(EXAMPLES / f"{name}.yaml")
     generated = any(p.startswith("G") for p in full.stages[0].runs)
     overrides = (["paratopes.G.random.count=1", "stages.0.runs={G*: 1}", "stages.1.runs={G*: 1}"] if generated
                  else ["stages.0.runs={D1: 1}", "stages.1.runs={D1: 1}"])
@@ -130,3 +127,16 @@ def test_protocol_files_reduced_run_both_stages(tmp_path, capsys, name):
     assert all(r["F_ci"] is not None or r["n"] < 2 for r in summary["table5"])
     assert {r["system"] for r in summary["table6"]} <= set(m1)
     capsys.readouterr()
+
+
+def test_calibrated_files_differ_from_the_paper_only_in_the_calibrated_readings():
+    """paper-calibrated(-robust).yaml: the paper's protocol with step 0.1 and the open rule
+    distance_no_object (docs/assumptions.md, "Calibration"), and nothing else changed."""
+    for calibrated, base in (("paper-calibrated", "paper"), ("paper-calibrated-robust", "paper-robust")):
+        cal, ref = load_experiment(EXAMPLES / f"{calibrated}.yaml"), load_experiment(EXAMPLES / f"{base}.yaml")
+        assert cal.systems["I_D"].params == {**ref.systems["I_D"].params, "step": 0.1}
+        assert cal.components == {"pioneer-rl": {"object_rule": "grew", "open_rule": "distance_no_object",
+                                                 "collision_fails": True}}
+        assert {k: v for k, v in cal.systems.items() if k != "I_D"} == \
+            {k: v for k, v in ref.systems.items() if k != "I_D"}
+        assert [(s.world, s.runs, s.systems) for s in cal.stages] == [(s.world, s.runs, s.systems) for s in ref.stages]
