@@ -25,49 +25,32 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from .errors import ArbiterInputError, RunError
+from .errors import ArbiterInputError, RunError, one_line
 
 PROG = "arbiter"
+#: Seconds a benchmark script may run before ``arbiter bench`` stops it (``--timeout``).
+BENCH_TIMEOUT = 1800.0
 
 
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not value >= 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a number of seconds >= 0, got {text}")
-    return value
+def _number_type(kind: type, what: str, *, minimum: float, strict: bool) -> Any:
+    """An argparse ``type``: ``kind(text)``, finite and above ``minimum`` (``strict``)
+    or at least it; otherwise a one-line error saying ``what`` was expected."""
+    def parse(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not (value > minimum if strict else value >= minimum) or value == float("inf"):
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text}")
+        return value
+    return parse
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (value > 0 and value < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
-    return value
+_seconds = _number_type(float, "a number of seconds >= 0", minimum=0, strict=False)
+_positive_seconds = _number_type(float, "a number of seconds > 0", minimum=0, strict=True)
+_positive_int = _number_type(int, "a positive integer", minimum=1, strict=False)
+_non_negative_int = _number_type(int, "an integer >= 0", minimum=0, strict=False)
+_positive_float = _number_type(float, "a positive number", minimum=0, strict=True)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -108,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--executor", default=None, help="executor kind: local (default) or dask")
     s.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="dask scheduler address, e.g. tcp://HOST:8786 (implies --executor dask)")
-    s.add_argument("--connect-timeout", type=_seconds, default=None, metavar="SECONDS",
+    s.add_argument("--connect-timeout", type=_positive_seconds, default=None, metavar="SECONDS",
                    help="how long to wait for the dask scheduler (default: executor.timeout, else 10)")
     s.add_argument("--workers", type=_positive_int, default=None,
                    help="local worker processes (default: all cores; 1 runs in-process)")
@@ -145,6 +128,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also run the peer benchmark (../shared/bench; needs 'pip install ir-sim')")
     s.add_argument("--dir", default=None, metavar="DIR",
                    help="run the *.py benchmarks in DIR (default: ./benchmarks, else the project's)")
+    s.add_argument("--timeout", type=_positive_seconds, default=BENCH_TIMEOUT, metavar="SECONDS",
+                   help=f"stop a benchmark script that runs longer than SECONDS and report it as failed "
+                        f"(default {BENCH_TIMEOUT:g})")
     s.set_defaults(func=cmd_bench)
     return p
 
@@ -355,7 +341,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
         raise ArbiterInputError(f"no benchmarks found (expected {bdir or 'benchmarks'}/*.py)")
     failed = 0
     for script in scripts:
-        proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True)
+        try:
+            proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                                  timeout=args.timeout)
+        except subprocess.TimeoutExpired:
+            failed += 1
+            print(json.dumps({"benchmark": script.name, "error": f"stopped after --timeout {args.timeout:g} s"}),
+                  flush=True)
+            continue
         if proc.returncode != 0:
             failed += 1
             last = (proc.stderr.strip().splitlines() or ["failed"])[-1]
@@ -373,14 +366,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 # -- entry point ----------------------------------------------------------------------------
 
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return text or type(exc).__name__
-
-
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """Warnings (e.g. notes from a Stage import) as one line each, without source lines."""
-    print(f"{PROG}: warning: {_one_line(message)}", file=sys.stderr if file is None else file)
+    print(f"{PROG}: warning: {one_line(message)}", file=sys.stderr if file is None else file)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -399,19 +387,19 @@ def main(argv: list[str] | None = None) -> int:
     except (ArbiterInputError, yaml.YAMLError) as exc:
         if debug:
             raise
-        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 1
     except RunError as exc:
         if debug:
             raise
-        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(exc)}", file=sys.stderr)
         return 1
     except Exception as exc:  # noqa: BLE001 - one line unless ARBITER_DEBUG
         if debug:
             raise
-        print(f"{PROG}: error: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        print(f"{PROG}: error: {type(exc).__name__}: {one_line(exc)}", file=sys.stderr)
         return 1
 
 

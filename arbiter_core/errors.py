@@ -41,6 +41,12 @@ class PluginError(ArbiterError):
     """A plugin failed while being loaded or while one of its hooks ran."""
 
 
+def one_line(exc: BaseException | str) -> str:
+    """An error (or warning) message on one line: its whitespace runs joined by single
+    spaces, or the exception's class name when it has no message."""
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def did_you_mean(word: str, choices: Iterable[str]) -> str:
     """Return ``"; did you mean 'x'?"`` for the closest choice, or an empty string."""
     close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)

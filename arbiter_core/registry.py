@@ -23,7 +23,8 @@ from typing import Any
 import pluggy
 
 from . import hookspecs
-from .errors import ArbiterInputError, DuplicateComponentError, PluginError, UnknownComponentError, did_you_mean
+from .errors import (ArbiterInputError, DuplicateComponentError, PluginError, UnknownComponentError, did_you_mean,
+                     one_line)
 from .interfaces import AntigenDetector, Antibody, Arbiter, Reinforcer, RobotSpec, Sensor
 
 DISTRIBUTION = "idiotypic-arbiter"
@@ -307,21 +308,17 @@ def load_entry_point_plugins(pm: pluggy.PluginManager, *, autoload: bool | None 
             if failures is None:
                 raise PluginError(f"plugin {ep.name!r} (from {dist}) failed to load: "
                                   f"{type(exc).__name__}: {exc}") from exc
-            failures.append(PluginFailure(ep.name, dist, f"{type(exc).__name__}: {_one_line(exc)}"))
+            failures.append(PluginFailure(ep.name, dist, f"{type(exc).__name__}: {one_line(exc)}"))
             continue
         try:
             pm.register(plugin, name=ep.name)
         except pluggy.PluginValidationError as exc:
             if failures is None:
                 raise PluginError(f"plugin {ep.name!r} (from {dist}): {exc}") from exc
-            failures.append(PluginFailure(ep.name, dist, _one_line(exc)))
+            failures.append(PluginFailure(ep.name, dist, one_line(exc)))
             continue
         loaded.append(ep.name)
     return loaded
-
-
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def build_registry(pm: pluggy.PluginManager, *, tolerate: Iterable[str] = (),
@@ -344,7 +341,7 @@ def build_registry(pm: pluggy.PluginManager, *, tolerate: Iterable[str] = (),
             if name not in tolerate:
                 raise PluginError(f"plugin {name!r}: {exc}") from exc
             pm.unregister(exc.plugin)
-            failed.append(PluginFailure(name, dists.get(name, "?"), _one_line(exc)))
+            failed.append(PluginFailure(name, dists.get(name, "?"), one_line(exc)))
     registry = Registry(pm)
     for impl in reversed(pm.hook.arbiter_register.get_hookimpls()):
         registry._current_plugin = impl.plugin_name
@@ -359,7 +356,7 @@ def build_registry(pm: pluggy.PluginManager, *, tolerate: Iterable[str] = (),
             registry._forget(impl.plugin_name)
             pm.unregister(name=impl.plugin_name)
             failed.append(PluginFailure(impl.plugin_name, dists.get(impl.plugin_name, "?"),
-                                        f"arbiter_register raised {type(exc).__name__}: {_one_line(exc)}"))
+                                        f"arbiter_register raised {type(exc).__name__}: {one_line(exc)}"))
     registry._current_plugin = "<direct>"
     registry.failures = failed
     for failure in failed:

@@ -74,3 +74,24 @@ def test_project_benchmarks_print_one_json_line(script, argv):
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert len(lines) == 1 and isinstance(json.loads(lines[0]), dict)
+
+
+def test_bench_stops_a_script_at_its_timeout_and_runs_the_next(tmp_path):
+    d = tmp_path / "benches"
+    d.mkdir()
+    (d / "a_hangs.py").write_text("import time\ntime.sleep(60)\n")
+    (d / "b_quick.py").write_text("print('{\"ok\": 1}')\n")
+    proc = bench("--dir", str(d), "--timeout", "0.5", cwd=tmp_path)
+    assert [json.loads(line) for line in proc.stdout.splitlines()] == [
+        {"benchmark": "a_hangs.py", "error": "stopped after --timeout 0.5 s"},
+        {"benchmark": "b_quick.py", "ok": 1},
+    ]
+    assert proc.returncode == 1
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "inf", "soon"])
+def test_bench_timeout_must_be_positive_seconds(tmp_path, value):
+    proc = bench("--dir", str(tmp_path), "--timeout", value, cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert "argument --timeout: expected a number of seconds > 0, got" in proc.stderr
+    assert len(proc.stderr.splitlines()) == 1

@@ -287,6 +287,35 @@ def test_item4_a_real_scheduler_passes_the_probe_and_the_timeout_is_configurable
             assert ex.timeout == DEFAULT_TIMEOUT
 
 
+@pytest.mark.parametrize("value", ["0", "-0.5", "nan"])
+def test_connect_timeout_must_be_positive_and_the_error_names_the_option(tmp_path, capsys, value):
+    cfg = write(tmp_path / "small.yaml", SMALL)
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["run", str(cfg), "--out", str(out), "--scheduler", "tcp://127.0.0.1:8786",
+                  "--connect-timeout", value])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err == (f"arbiter run: error: argument --connect-timeout: expected a number of seconds > 0, "
+                   f"got {value} (see arbiter run --help)\n")
+    assert not out.exists()
+
+
+def test_a_client_that_cannot_start_is_a_connection_error_without_a_traceback_at_exit(tmp_path):
+    """The public Client, started after the probe: a failure names the address and leaves nothing
+    for the interpreter to report at exit."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # closed again: nothing listens there
+    script = (f"from arbiter_executors.dask_executor import _connect\n"
+              f"try:\n    _connect('tcp://127.0.0.1:{port}', 0.5)\n"
+              f"except ConnectionError as exc:\n    print(exc)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60, env=env())
+    assert done.returncode == 0
+    assert done.stdout.startswith(f"cannot reach the dask scheduler at tcp://127.0.0.1:{port}: "), done.stdout
+    assert "Traceback" not in done.stderr and "Exception ignored" not in done.stderr, done.stderr
+
+
 @pytest.mark.parametrize("address", ["tcp://h:8786", "h:8786", "tls://10.0.0.1:1", "tcp://[::1]:8786",
                                       "inproc://10.0.0.1/1/2"])
 def test_item4_scheduler_address_forms_accepted(address):

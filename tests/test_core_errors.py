@@ -180,3 +180,10 @@ def test_nan_put_into_the_network_later_is_an_error():
     net.paratope[2, 0] = np.nan
     with pytest.raises(ArbiterInputError):
         _select_quietly(net)
+
+
+def test_one_line_joins_whitespace_and_names_a_silent_error():
+    from arbiter_core.errors import one_line
+    assert one_line(RuntimeError("disk on\n  fire\tsecond line ")) == "disk on fire second line"
+    assert one_line(KeyboardInterrupt()) == "KeyboardInterrupt"
+    assert one_line("a warning\nin two lines") == "a warning in two lines"

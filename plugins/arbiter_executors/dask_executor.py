@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import hashlib
 import math
 import re
@@ -153,15 +152,10 @@ class DaskExecutor(Executor):
 
 
 def _connect(address: str, timeout: float) -> Any:
-    """A ``Client`` on ``address``; one that fails to start is closed here, so that its
-    ``__del__`` has nothing left to do (it would print a traceback at exit)."""
+    """A ``Client`` on ``address`` (after :func:`probe_scheduler` has had an answer);
+    a failure to start is a ``ConnectionError`` naming the address."""
     from distributed import Client
-    client = Client.__new__(Client)
     try:
-        client.__init__(address, timeout=timeout, set_as_default=False)
+        return Client(address, timeout=timeout, set_as_default=False)
     except Exception as exc:  # noqa: BLE001 - any failure to start is "cannot reach"
-        with contextlib.suppress(Exception):
-            client.close(timeout=1)
-        client._Client__loop = None  # what __del__ checks: nothing to close
         raise ConnectionError(f"cannot reach the dask scheduler at {address}: {type(exc).__name__}: {exc}") from None
-    return client
