@@ -20,7 +20,7 @@ from typing import Any
 
 import yaml
 
-from .config import _kind
+from .config import _kind, _Loader
 from .errors import ArbiterInputError
 
 _PART = re.compile(r"^[^.\s]+$")
@@ -91,7 +91,8 @@ def set_value(data: Any, path: tuple[str, ...], value: Any) -> None:
 
 def parse_override(text: str) -> tuple[str, tuple[str, ...], Any]:
     """``"time_limit=200"`` -> ``("time_limit", ("time_limit",), 200)``: the path, its
-    parts and the value parsed as YAML (``[10, 80]``, ``{D1: 1}``, ``.inf``, ``null``)."""
+    parts and the value parsed as YAML (``[10, 80]``, ``{D1: 1}``, ``.inf``, ``null``) by the
+    loader of the experiment files, so ``1e9`` is the number it is in a file."""
     if "=" not in text:
         raise ArbiterInputError(f"--set {text}: expected PATH=VALUE, e.g. --set time_limit=200")
     path_text, value_text = text.split("=", 1)
@@ -101,7 +102,7 @@ def parse_override(text: str) -> tuple[str, tuple[str, ...], Any]:
     except ArbiterInputError as exc:
         raise ArbiterInputError(f"--set {text}: {exc}") from None
     try:
-        value = yaml.safe_load(value_text) if value_text.strip() else None
+        value = yaml.load(value_text, Loader=_Loader) if value_text.strip() else None
     except yaml.YAMLError as exc:
         problem = getattr(exc, "problem", None) or "invalid YAML"
         raise ArbiterInputError(f"--set {text}: the value is not valid YAML: {problem}") from None

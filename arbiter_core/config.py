@@ -386,6 +386,8 @@ BEST_KEYS = ("best", "in", "by")
 GENERATED_KEYS = ("count", "low", "high", "seed")
 EXECUTOR_KEYS = ("kind", "workers", "address", "timeout")
 REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap", "sweep_phi", "targets")
+#: The keys of ``report`` that only a file with a ``sweep`` may have.
+SWEEP_REPORT_KEYS = ("sweep_phi", "targets")
 #: How a sweep scores F (Eqs. 16-17): phi from each cell's own stage, or pooled over every cell of the stage.
 SWEEP_PHI = ("cell", "stage")
 #: The metrics of a sweep's rows (sweep.csv), which ``report.targets`` may name.
@@ -427,6 +429,7 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
         if isinstance(d, dict) and d.get("sweep") is not None:
             from .sweep import sweep_from_data  # the sweep layer builds on this module
             return sweep_from_data(d, src, **kw)
+        _no_sweep_report_keys(src, d)
         return experiment_from_data(d, src, **kw)
 
     if not overrides:
@@ -447,6 +450,16 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
                 culprit = f"--set {candidates[0]}"
                 break
     raise ConfigError(f"{culprit}: {strip_where(message, filename)}") from None
+
+
+def _no_sweep_report_keys(src: _Source, data: Any) -> None:
+    """``report.sweep_phi`` and ``report.targets`` score a sweep's cells: in a file
+    without ``sweep`` they would do nothing, so they are an error there."""
+    rep = data.get("report") if isinstance(data, dict) else None
+    for key in SWEEP_REPORT_KEYS:
+        if isinstance(rep, dict) and key in rep:
+            src.fail(("report", key), "only for a file with a sweep (it scores the sweep's cells); "
+                     "remove it or add a sweep", key=True)
 
 
 def strip_where(message: str, filename: str) -> str:

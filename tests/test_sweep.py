@@ -146,6 +146,16 @@ def test_overrides_parse_values_as_yaml_and_leave_the_input_alone():
         apply_overrides(data, ["time_limit"])
 
 
+@pytest.mark.parametrize("text, number", [("1e9", 1e9), ("1E+9", 1e9), ("2.5e-3", 2.5e-3), ("2.0", 2.0)])
+def test_set_reads_numbers_as_the_file_does(tmp_path, text, number):
+    assert parse_override(f"time_limit={text}")[2] == number
+    assert parse_override(f"x=-{text}")[2] == -number
+    from_set = load_experiment(write(tmp_path, fakes.CONFIG), overrides=[f"time_limit={text}"])
+    from_file = load_experiment(write(tmp_path, fakes.CONFIG.replace("time_limit: 30", f"time_limit: {text}"),
+                                      "file.yaml"))
+    assert from_set.stages[0].time_limit == from_file.stages[0].time_limit == number
+
+
 # -- loading a sweep ----------------------------------------------------------------------------
 
 def test_every_cell_is_an_experiment_with_its_values(tmp_path):
@@ -504,3 +514,24 @@ def test_targets_rank_the_cells_by_relative_distance(tmp_path):
 def test_bad_targets_are_one_line_errors(tmp_path, targets, words):
     with pytest.raises(ConfigError, match=re.escape(words)):
         load_experiment(write(tmp_path, HAND + f"report: {{targets: {targets}}}\n"))
+
+
+@pytest.mark.parametrize("report", ["report: {plots: false, sweep_phi: stage}\n",
+                                    "report:\n  plots: false\n  targets: {system: I_D, values: {T: 20}}\n"])
+def test_sweep_report_keys_in_a_file_without_a_sweep_are_an_error_at_the_key(tmp_path, capsys, report):
+    key = "sweep_phi" if "sweep_phi" in report else "targets"
+    base = fakes.CONFIG.replace("report: {plots: false}\n", "")
+    lines = (base + report).splitlines()
+    line = next(i for i, text in enumerate(lines, 1) if key in text)
+    col = 1 + lines[line - 1].index(key)
+    p = write(tmp_path, base + report, "plain.yaml")
+    with pytest.raises(ConfigError, match=f"^{re.escape(str(p))}:{line}:{col}: report.{key}: only for a file "
+                                          f"with a sweep"):
+        load_experiment(p)
+    code, _, err = run_cli(capsys, "validate", str(p))
+    assert code == 2 and err.count("\n") == 1 and f"report.{key}: only for a file with a sweep" in err
+    # the same keys are fine with a sweep; and --set sweep=null on such a file is named as the cause
+    swept = write(tmp_path, base + report + "sweep:\n  b: {path: systems.I_D.params.b, values: [10]}\n")
+    assert isinstance(load_experiment(swept), Sweep)
+    with pytest.raises(ConfigError, match=f"^--set sweep=null: report.{key}: only for a file with a sweep"):
+        load_experiment(swept, overrides=["sweep=null"])
