@@ -101,9 +101,10 @@ def _pair(ci: tuple[float, float] | None, scale: float = 1.0) -> list[float] | N
 
 def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | None = None, *,
                   seed: int = 0, confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
-                  phi: float | None = None) -> dict[str, Any]:
+                  phi: float | None = None, intervals: bool = True) -> dict[str, Any]:
     """phi, F per run, good/bad runs and the per-system means of one stage's records,
-    each mean and share with its interval (``<key>_ci``: ``[low, high]`` or None).
+    each mean and share with its interval (``<key>_ci``: ``[low, high]`` or None);
+    without ``intervals`` no ``_ci`` key (and no bootstrap) for callers that need the means only.
 
     ``phi`` (Eq. 17) defaults to the one of these records; a sweep pooling its cells
     passes the stage's phi over all cells instead, so that F compares across cells."""
@@ -140,6 +141,8 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
             "antibody_usage": np.sum([r.get("antibody_usage") or [] for r in rs], axis=0).tolist()
             if all(r.get("antibody_usage") for r in rs) else None,
         }
+        if not intervals:
+            continue
         stage = str(rs[0].get("stage"))
         means = {"T": T[idx], "stalls": S[idx], "F": F[idx], "mu_pct": [r["mu_rate"] for r in rs]}
         for key, values in means.items():

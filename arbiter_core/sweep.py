@@ -62,6 +62,12 @@ def cell_id(cell: Mapping[str, Any]) -> str:
     return ",".join(f"{k}={format_value(v)}" for k, v in cell.items())
 
 
+def cell_key(cell: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
+    """A cell's coordinates as ``((axis, value as in cell ids), ...)``: equal for the
+    same cell however it was read back (experiment.json or a record's ``cell``)."""
+    return tuple((str(k), format_value(v)) for k, v in cell.items())
+
+
 def cells_of(axes: list[Axis]) -> list[dict[str, Any]]:
     """The cartesian product of the axes' values, the last axis varying fastest."""
     return [dict(zip([a.name for a in axes], combo)) for combo in itertools.product(*(a.values for a in axes))]

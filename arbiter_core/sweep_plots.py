@@ -1,9 +1,10 @@
 """The sweep plots, ``plots/sweep_<metric>.png``, one per metric of sweep.csv.
 
 * one axis: the metric against the axis values, a line per system and a panel per
-  stage, with a 95 % band: a Wilson interval for the completed share, a seeded
-  bootstrap interval of the mean for every other metric
-  (:mod:`arbiter_core.intervals`);
+  stage, with a band at the file's ``report.confidence`` (default 95 %): a Wilson
+  interval for the completed share, a bootstrap interval of the mean with
+  ``report.bootstrap`` resamples for every other metric, seeded from the cell's seed
+  and the row (:mod:`arbiter_core.intervals`, :func:`arbiter_core.stats.ci_seed`);
 * two axes or more: heat maps with the first axis down and the second across,
   a panel per stage and system (and per value of each further axis), one colour
   scale for the whole figure, every cell annotated with its value.
@@ -20,6 +21,7 @@ import numpy as np
 
 from .intervals import bootstrap_mean_ci, wilson_ci
 from .report import _colors, _figure, _safe
+from .stats import CONFIDENCE, N_BOOT, ci_seed
 from .sweep import format_value
 
 METRIC_LABELS = {
@@ -31,34 +33,48 @@ METRIC_LABELS = {
 }
 
 
-def band(metric: str, sample: Mapping[str, Any]) -> tuple[float, float] | None:
-    """The 95 % interval of one row's ``metric`` from its per-run ``sample``."""
+def band(metric: str, sample: Mapping[str, Any], *, confidence: float = CONFIDENCE,
+         n_boot: int = N_BOOT) -> tuple[float, float] | None:
+    """The ``confidence`` interval of one row's ``metric`` from its per-run ``sample``
+    (:func:`~arbiter_core.sweep_report.sweep_rows`); the bootstrap's seed is
+    ``ci_seed(*sample["seed_key"], metric)``, so each row and metric has its own."""
     if metric == "completed_pct":
         k, n = sample["completed"]
-        ci = wilson_ci(k, n)
+        ci = wilson_ci(k, n, confidence=confidence)
         return None if ci is None else (100.0 * ci[0], 100.0 * ci[1])
-    return bootstrap_mean_ci(sample[metric])
+    return bootstrap_mean_ci(sample[metric], confidence=confidence, n_boot=n_boot,
+                             seed=ci_seed(*sample["seed_key"], metric))
 
 
-def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
-                samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS)) -> list[str]:
-    """Draw each of ``metrics`` (default: all) that applies to some row; return the
-    paths relative to ``out``."""
-    (out / "plots").mkdir(exist_ok=True)
+def sweep_figures(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
+                  samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS), *,
+                  confidence: float = CONFIDENCE, n_boot: int = N_BOOT) -> dict[str, Any]:
+    """A figure per metric of ``metrics`` (default: all) that applies to some row, by
+    its file name (``plots/sweep_<metric>.png``); ``confidence`` and ``n_boot`` set
+    the bands of a one-axis sweep."""
     systems = list(dict.fromkeys(r["system"] for r in rows))
-    images = []
+    figures = {}
     for metric in metrics:
         label = METRIC_LABELS[metric]
         if all(r[metric] is None for r in rows):
             continue
         if len(axes) == 1:
-            fig = _lines(axes[0], rows, samples, metric, label, _colors(systems))
+            fig = _lines(axes[0], rows, samples, metric, label, _colors(systems), confidence, n_boot)
         else:
             fig = _heatmaps(axes, rows, metric, label)
-        name = f"plots/sweep_{_safe(metric)}.png"
+        figures[f"plots/sweep_{_safe(metric)}.png"] = fig
+    return figures
+
+
+def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
+                samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS), *,
+                confidence: float = CONFIDENCE, n_boot: int = N_BOOT) -> list[str]:
+    """Write :func:`sweep_figures` under ``out``; return their paths relative to ``out``."""
+    (out / "plots").mkdir(exist_ok=True)
+    figures = sweep_figures(axes, rows, samples, metrics, confidence=confidence, n_boot=n_boot)
+    for name, fig in figures.items():
         fig.savefig(out / name)
-        images.append(name)
-    return images
+    return list(figures)
 
 
 def _positions(values: Sequence[Any]) -> tuple[list[float], bool]:
@@ -68,7 +84,7 @@ def _positions(values: Sequence[Any]) -> tuple[list[float], bool]:
 
 
 def _lines(axis: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], samples: Sequence[Mapping[str, Any]],
-           metric: str, label: str, colors: Mapping[str, Any]) -> Any:
+           metric: str, label: str, colors: Mapping[str, Any], confidence: float, n_boot: int) -> Any:
     values = list(axis["values"])
     xs, _ = _positions(values)
     index = {format_value(v): i for i, v in enumerate(values)}
@@ -84,7 +100,7 @@ def _lines(axis: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], samples: 
                     continue
                 i = index[format_value(r[axis["name"]])]
                 y[i] = r[metric]
-                ci = band(metric, s)
+                ci = band(metric, s, confidence=confidence, n_boot=n_boot)
                 if ci is not None:
                     lo[i], hi[i] = ci
             if np.all(np.isnan(y)):
@@ -97,7 +113,7 @@ def _lines(axis: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], samples: 
         ax.set_title(f"{stage} in {world}", fontsize=9)
         if ax.lines:
             ax.legend(fontsize=7)
-    fig.suptitle(f"{label}: mean per cell, 95 % band", fontsize=10)
+    fig.suptitle(f"{label}: mean per cell, {100 * confidence:g} % band", fontsize=10)
     fig.tight_layout()
     return fig
 

@@ -24,7 +24,8 @@ from .sweep import format_value
 
 RANK_COLUMNS = ("stage", "world", "reference", "rank", "systems", "reference_F", "reference_completed_pct",
                 "best", "best_F")
-TARGET_COLUMNS = ("rank", "distance")
+#: The columns of sweep_targets.csv before the target metrics.
+TARGET_COLUMNS = ("rank", "stage", "system", "distance")
 
 
 def reference_ranks(axes: Sequence[str], rows: Sequence[Mapping[str, Any]],
@@ -81,20 +82,28 @@ def table_csv(axes: Sequence[str], rows: Sequence[Mapping[str, Any]], columns: S
     return buf.getvalue()
 
 
-def table_markdown(axes: Sequence[str], rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
-    """Rows as a Markdown table, numbers rounded to 3 significant digits."""
-    lines = ["| " + " | ".join([*axes, *columns]) + " |", "|" + "|".join(["---"] * (len(axes) + len(columns))) + "|"]
+def table_markdown(axes: Sequence[str], rows: Sequence[Mapping[str, Any]], columns: Sequence[str], *,
+                   headings: Mapping[str, str] | None = None, digits: Mapping[str, int] | None = None) -> str:
+    """Rows as a Markdown table: the axes (as in cell ids), then ``columns``, each
+    titled by ``headings`` (else its name). A column in ``digits`` is right-aligned
+    with that many decimals; other numbers are rounded to 3 significant digits;
+    empty for None."""
+    headings, digits = headings or {}, digits or {}
+    align = ["---"] * len(axes) + ["---:" if k in digits else "---" for k in columns]
+    lines = ["| " + " | ".join([*axes, *(headings.get(k, k) for k in columns)]) + " |", "|" + "|".join(align) + "|"]
     for r in rows:
-        cells = [format_value(r[a]) for a in axes] + [_cell(r.get(k)) for k in columns]
+        cells = [format_value(r[a]) for a in axes] + [_cell(r.get(k), digits.get(k)) for k in columns]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
-def _cell(v: Any) -> str:
+def _cell(v: Any, digits: int | None = None) -> str:
     if v is None:
         return ""
     if isinstance(v, float):
-        return f"{v:.3g}" if math.isfinite(v) else str(v)
+        if not math.isfinite(v):
+            return str(v)
+        return f"{v:.3g}" if digits is None else f"{v:.{digits}f}"
     return str(v)
 
 

@@ -10,8 +10,6 @@ the stage, as the paper pools it over all systems, so that F compares across cel
 """
 from __future__ import annotations
 
-import csv
-import io
 import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -19,16 +17,16 @@ from typing import Any
 
 import numpy as np
 
-from .report import _fmt, _json_default, _write
-from .stats import phi_of, stage_metrics
-from .sweep import CSV_COLUMNS, format_value
-from .sweep_rank import RANK_COLUMNS, reference_ranks, table_csv, table_markdown, target_distances
+from .report import _json_default, _write
+from .stats import CONFIDENCE, N_BOOT, phi_of, stage_metrics
+from .sweep import CSV_COLUMNS, cell_key, format_value
+from .sweep_rank import RANK_COLUMNS, TARGET_COLUMNS, reference_ranks, table_csv, table_markdown, target_distances
 
-#: Digits of each metric in report.md (sweep.csv keeps full precision).
-_DIGITS = {"completed_pct": 0, "T": 1, "stalls": 2, "F": 1, "mu_pct": 1, "idiotypic_difference_pct": 1,
+#: Digits of n and each metric in report.md (sweep.csv keeps full precision).
+_DIGITS = {"n": 0, "completed_pct": 0, "T": 1, "stalls": 2, "F": 1, "mu_pct": 1, "idiotypic_difference_pct": 1,
            "idiotypic_difference_stall_pct": 1, "idiotypic_difference_free_pct": 1,
            "concentration_memory_pct": 1}
-_HEADINGS = {"n": "n", "completed_pct": "Completed (%)", "T": "T", "stalls": "σ", "F": "F", "mu_pct": "μ (%)",
+_HEADINGS = {"stage": "Stage", "world": "World", "system": "System", "n": "n", "completed_pct": "Completed (%)", "T": "T", "stalls": "σ", "F": "F", "mu_pct": "μ (%)",
              "idiotypic_difference_pct": "Idiotypic diff. (%)", "idiotypic_difference_stall_pct": "in stalls (%)",
              "idiotypic_difference_free_pct": "free (%)", "concentration_memory_pct": "Conc. memory (%)"}
 #: Largest number of rows report.md shows as a table (the CSV always has all).
@@ -39,23 +37,28 @@ def sweep_rows(meta: Mapping[str, Any],
                records: Sequence[Mapping[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """The rows of sweep.csv and, for each row, its per-run samples (for intervals):
     ``completed`` as ``(k, n)``, every other metric as the list of per-run values in
-    the metric's unit (percent for the ``_pct`` metrics), empty where it does not apply."""
+    the metric's unit (percent for the ``_pct`` metrics), empty where it does not apply;
+    ``seed_key`` is ``[seed, "CELL/STAGE", system]``, the cell's seed and the row, from
+    which each interval's bootstrap seed is derived (:func:`~arbiter_core.stats.ci_seed`).
+
+    A run belongs to the cell its record names (``record["cell"]``), compared value by
+    value as in cell ids, so no cell id being a prefix of another can mix cells."""
     config = meta["config"]
+    by_cell = records_by_cell(config, records)
     rows: list[dict[str, Any]] = []
     samples: list[dict[str, Any]] = []
     pooled = (config.get("report") or {}).get("sweep_phi", "cell") == "stage"
     stage_phi = {name: phi_of(np.array([float(r["T"]) for r in rs]), np.array([float(r["stalls"]) for r in rs]))
                  for name, rs in _by_stage(records).items()} if pooled else {}
     for cell in config["cells"]:
-        prefix = cell["id"] + "/"
-        cell_records = [r for r in records if str(r["run_id"]).startswith(prefix)]
+        cell_records = by_cell[cell["id"]]
         cfg = cell["config"]
         uses = cell.get("uses_concentrations") or {}
         for st in cfg["stages"]:
             rs = [r for r in cell_records if r["stage"] == st["name"]]
             if not rs:
                 continue
-            m = stage_metrics(rs, list(cfg["systems"]), phi=stage_phi.get(st["name"]))
+            m = stage_metrics(rs, list(cfg["systems"]), phi=stage_phi.get(st["name"]), intervals=False)
             F_of = {run["run_id"]: run["F"] for run in m["runs"]}
             for label, s in m["systems"].items():
                 srs = [r for r in rs if r["system"] == label]
@@ -73,6 +76,7 @@ def sweep_rows(meta: Mapping[str, Any],
                                                       if r.get("idiotypic_difference_free") is not None],
                     "concentration_memory_pct": [100.0 * float(r["concentration_memory"]) for r in srs
                                                  if r.get("concentration_memory") is not None],
+                    "seed_key": [cfg.get("seed", 0), f"{cell['id']}/{st['name']}", label],
                 }
                 rows.append({**cell["cell"], "stage": st["name"], "world": st["world"], "system": label,
                              "n": s["n"], "completed_pct": s["completed_pct"], "T": s["T"],
@@ -83,6 +87,19 @@ def sweep_rows(meta: Mapping[str, Any],
                              "concentration_memory_pct": _mean(sample["concentration_memory_pct"])})
                 samples.append(sample)
     return rows, samples
+
+
+def records_by_cell(config: Mapping[str, Any],
+                    records: Sequence[Mapping[str, Any]]) -> dict[str, list[Mapping[str, Any]]]:
+    """Per cell id of the sweep ``config``, its records (those whose ``cell`` it is);
+    records of no cell of the configuration are left out."""
+    ids = {cell_key(c["cell"]): c["id"] for c in config["cells"]}
+    out: dict[str, list[Mapping[str, Any]]] = {c["id"]: [] for c in config["cells"]}
+    for r in records:
+        cid = ids.get(cell_key(r.get("cell") or {}))
+        if cid is not None:
+            out[cid].append(r)
+    return out
 
 
 def _by_stage(records: Sequence[Mapping[str, Any]]) -> dict[str, list[Mapping[str, Any]]]:
@@ -96,28 +113,9 @@ def _mean(values: Sequence[float]) -> float | None:
     return float(np.mean(values)) if len(values) else None
 
 
-def sweep_csv(axes: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> str:
-    """sweep.csv: the axes, then :data:`~arbiter_core.sweep.CSV_COLUMNS`; empty where
-    a metric does not apply; axis values as in cell ids, numbers at full precision."""
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow([*axes, *CSV_COLUMNS])
-    for r in rows:
-        w.writerow([format_value(r[a]) for a in axes] + ["" if r[k] is None else r[k] for k in CSV_COLUMNS])
-    return buf.getvalue()
-
-
 def sweep_markdown(axes: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> str:
-    """The rows as a Markdown table (rounded)."""
-    metrics = [k for k in CSV_COLUMNS if k not in ("stage", "world", "system")]
-    head = [*axes, "Stage", "World", "System", *(_HEADINGS[k] for k in metrics)]
-    lines = ["| " + " | ".join(head) + " |",
-             "|" + "|".join(["---"] * (len(axes) + 3) + ["---:"] * len(metrics)) + "|"]
-    for r in rows:
-        cells = [format_value(r[a]) for a in axes] + [r["stage"], r["world"], r["system"]]
-        cells += [str(r["n"])] + ["" if r[k] is None else _fmt(r[k], _DIGITS[k]) for k in metrics[1:]]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    """The rows of sweep.csv as a Markdown table (rounded)."""
+    return table_markdown(axes, rows, CSV_COLUMNS, headings=_HEADINGS, digits=_DIGITS)
 
 
 def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Mapping[str, Any]], *,
@@ -126,21 +124,23 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
     """Write sweep.csv, summary.json, report.md and (unless disabled) the sweep plots."""
     config = meta["config"]
     axes = [a["name"] for a in config["sweep"]]
-    prefixes = tuple(c["id"] + "/" for c in config["cells"])
-    records = [r for r in records if str(r["run_id"]).startswith(prefixes)]
+    by_cell = records_by_cell(config, records)
+    records = [r for rs in by_cell.values() for r in rs]
     rows, samples = sweep_rows(meta, records)
-    _write(out / "sweep.csv", sweep_csv(axes, rows))
+    _write(out / "sweep.csv", table_csv(axes, rows, CSV_COLUMNS))
     want_plots = plots if plots is not None else (config.get("report") or {}).get("plots", True)
     images: list[str] = []
     if want_plots and rows:
         from .sweep_plots import sweep_plots
-        images = sweep_plots(out, config["sweep"], rows, samples)
+        rep = config.get("report") or {}
+        images = sweep_plots(out, config["sweep"], rows, samples, confidence=rep.get("confidence", CONFIDENCE),
+                             n_boot=rep.get("bootstrap", N_BOOT))
     planned = sum(_planned_runs(c["config"]) for c in config["cells"])
     summary: dict[str, Any] = {
         "experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),
         "n_runs": len(records), "planned_runs": planned, "sweep": config["sweep"],
         "cells": [{"id": c["id"], "cell": c["cell"],
-                   "n_runs": sum(1 for r in records if str(r["run_id"]).startswith(c["id"] + "/"))}
+                   "n_runs": len(by_cell[c["id"]])}
                   for c in config["cells"]],
         "sweep_phi": (config.get("report") or {}).get("sweep_phi", "cell"), "rows": rows, "plots": images,
     }
@@ -157,7 +157,7 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
         summary["targets"] = targets
         summary["target_distances"] = target_distances(axes, rows, targets)
         _write(out / "sweep_targets.csv", table_csv(axes, summary["target_distances"],
-                                                    ("rank", "stage", "system", "distance", *targets["values"])))
+                                                    (*TARGET_COLUMNS, *targets["values"])))
     _write(out / "summary.json", json.dumps(summary, indent=2, default=_json_default) + "\n")
     _write(out / "report.md", sweep_report_markdown(summary, axes, rows, images))
     return summary
@@ -205,7 +205,7 @@ def sweep_report_markdown(summary: Mapping[str, Any], axes: Sequence[str], rows:
                   "distance = sum of |value - target| / |target|. The 10 closest cells "
                   "(all: [sweep_targets.csv](sweep_targets.csv)):", ""]
         lines.append(table_markdown(axes, summary["target_distances"][:10],
-                                    ("rank", "distance", *t["values"])))
+                                    (*TARGET_COLUMNS, *t["values"])))
     if images:
         lines += ["## Plots", ""]
         lines += [f"![{Path(i).stem}]({i})" for i in images]

@@ -64,6 +64,45 @@ def test_stage_metrics():
     assert a["antibody_usage"] == [2, 4, 6]
 
 
+def test_stage_metrics_without_intervals_has_the_same_means_and_draws_no_bootstrap(monkeypatch):
+    rs = [rec(0, "A", 100, 10), rec(1, "A", 200, 20), rec(2, "B", 300, 30), rec(3, "B", 400, 40, completed=False)]
+    full = stage_metrics(rs)
+    import arbiter_core.stats as stats_module
+
+    def no_bootstrap(*args, **kwargs):
+        raise AssertionError("a bootstrap was drawn")
+    monkeypatch.setattr(stats_module, "bootstrap_mean_ci", no_bootstrap)
+    monkeypatch.setattr(stats_module, "wilson_ci", no_bootstrap)
+    lean = stage_metrics(rs, intervals=False)
+    for label in ("A", "B"):
+        assert not any(k.endswith("_ci") for k in lean["systems"][label])
+        assert lean["systems"][label] == {k: v for k, v in full["systems"][label].items() if not k.endswith("_ci")}
+    assert {k: v for k, v in lean.items() if k != "systems"} == {k: v for k, v in full.items() if k != "systems"}
+
+
+def test_choosing_the_best_system_and_a_sweeps_rows_draw_no_bootstrap(tmp_path, monkeypatch):
+    """experiment.resolve_stage (every planning pass) and sweep_rows need the means only."""
+    import experiment_fakes as fakes
+    import arbiter_core.stats as stats_module
+    from arbiter_core.config import parse_experiment
+    from arbiter_core.experiment import resolve_stage, run_experiment
+    from arbiter_core.report import load_output
+    from arbiter_core.sweep_report import sweep_rows
+    text = fakes.CONFIG + "sweep:\n  b: {path: systems.I_D.params.b, values: [10, 80]}\n"
+    sw = parse_experiment(text, overrides=["stages.0.runs={D1: 1}", "stages.1.runs={D1: 1}"])
+    out = tmp_path / "out"
+    run_experiment(sw, out, workers=1, progress=False, log=lambda m: None, report=False)
+    meta, recs = load_output(out)
+
+    def no_bootstrap(*args, **kwargs):
+        raise AssertionError("a bootstrap was drawn")
+    monkeypatch.setattr(stats_module, "bootstrap_mean_ci", no_bootstrap)
+    rows, _ = sweep_rows(meta, recs)
+    chosen = [resolve_stage(c, c.stages[1], recs) for c in sw.cells]  # I_D and the best of s1
+    assert all(labels[0] == "I_D" and len(labels) <= 2 for labels in chosen)
+    assert [r["system"] for r in rows if r["stage"] == "s2"] == [label for labels in chosen for label in labels]
+
+
 def welch_one_tailed(x, y):
     """An independent Welch test: t, Welch-Satterthwaite df, upper tail."""
     x, y = np.asarray(x, float), np.asarray(y, float)

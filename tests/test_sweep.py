@@ -364,8 +364,9 @@ def test_a_sweep_runs_every_cell_and_chooses_best_per_cell(tmp_path):
 
 
 def test_sweep_plots_lines_for_one_axis_and_heatmaps_for_two(tmp_path):
+    from matplotlib.image import AxesImage
     from arbiter_core.report import load_output
-    from arbiter_core.sweep_plots import sweep_plots
+    from arbiter_core.sweep_plots import sweep_figures, sweep_plots
     from arbiter_core.sweep_report import sweep_rows
     reduce = ["stages.0.runs={D1: 2}", "stages.1.runs={D1: 1}", "stages.0.systems=[I_D, FR1]"]
     one_axis = "sweep={b: {path: systems.I_D.params.b, values: [10, 40, 80]}}"
@@ -374,14 +375,82 @@ def test_sweep_plots_lines_for_one_axis_and_heatmaps_for_two(tmp_path):
         run_experiment(load_experiment(write(tmp_path, SWEEP), overrides=overrides), out, workers=1,
                        progress=False, log=lambda m: None, report=False)
         meta, recs = load_output(out)
+        axes = meta["config"]["sweep"]
         rows, samples = sweep_rows(meta, recs)
-        images = sweep_plots(out, meta["config"]["sweep"], rows, samples, metrics=("F", "idiotypic_difference_pct",
-                                                                                 "concentration_memory_pct"))
+        metrics = ("F", "idiotypic_difference_pct", "concentration_memory_pct")
+        figures = sweep_figures(axes, rows, samples, metrics)
         memory = any(r["concentration_memory_pct"] is not None for r in rows)  # where runs record it
-        assert images == ["plots/sweep_F.png", "plots/sweep_idiotypic_difference_pct.png"] + \
+        assert list(figures) == ["plots/sweep_F.png", "plots/sweep_idiotypic_difference_pct.png"] + \
             (["plots/sweep_concentration_memory_pct.png"] if memory else [])
+        fig = figures["plots/sweep_F.png"]
+        if len(axes) == 1:
+            # a panel per stage, a line per system of that stage through its rows' F in axis order
+            panels = fig.axes
+            assert [ax.get_title() for ax in panels] == ["s1 in fake-line", "s2 in fake-line"]
+            for ax, stage in zip(panels, ("s1", "s2")):
+                assert not ax.images
+                systems = list(dict.fromkeys(r["system"] for r in rows if r["stage"] == stage))
+                assert [line.get_label() for line in ax.lines] == systems
+                for line in ax.lines:
+                    want = [next(r["F"] for r in rows if r["stage"] == stage and r["system"] == line.get_label()
+                                 and r["b"] == b) for b in (10, 40, 80)]
+                    assert list(line.get_xdata()) == [10.0, 40.0, 80.0]
+                    assert list(line.get_ydata()) == pytest.approx(want)
+                assert len(ax.collections) == len(systems)  # one band per line
+        else:
+            # a heat map per (stage, system), b down and len across, plus the colour bar
+            keys = list(dict.fromkeys((r["stage"], r["system"]) for r in rows))
+            heat = [ax for ax in fig.axes if ax.images]
+            assert len(heat) == len(keys) and len(fig.axes) == len(keys) + 1
+            assert all(not ax.lines for ax in heat)
+            for ax, (stage, system) in zip(heat, keys):
+                assert ax.get_title() == f"{system} in fake-line ({stage})"
+                grid = ax.images[0].get_array()
+                assert isinstance(ax.images[0], AxesImage) and grid.shape == (2, 2)
+                for i, b in enumerate((10, 80)):
+                    for j, length in enumerate((2, 3)):
+                        row = next(r for r in rows if (r["stage"], r["system"], r["b"], r["len"])
+                                   == (stage, system, b, length))
+                        assert grid[i, j] == pytest.approx(row["F"])
+        images = sweep_plots(out, axes, rows, samples, metrics=metrics)
+        assert images == list(figures)
         for image in images:
             assert (out / image).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_sweep_bands_use_the_files_confidence_and_bootstrap_and_a_seed_per_row(tmp_path, monkeypatch):
+    from arbiter_core.intervals import bootstrap_mean_ci, wilson_ci
+    from arbiter_core.stats import ci_seed
+    from arbiter_core.sweep_plots import band
+    from arbiter_core.sweep_report import sweep_rows
+    sw = load_experiment(write(tmp_path, HAND + "report: {confidence: 0.8, bootstrap: 300}\n"))
+    out = tmp_path / "out"
+    prepare_output(sw, out)
+    recs = [_record({"p": p}, system, rep, 10.0 + 7 * rep + 30 * p, rep, bool(rep), 0.1 * rep)
+            for p in (0.1, 0.9) for system in ("I_D", "FR") for rep in (0, 1)]
+    (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in recs))
+    meta = json.loads((out / "experiment.json").read_text())
+    rows, samples = sweep_rows(meta, recs)
+    keys = [s["seed_key"] for s in samples]
+    assert keys == [[1, "p=0.1/s1", "I_D"], [1, "p=0.1/s1", "FR"], [1, "p=0.9/s1", "I_D"], [1, "p=0.9/s1", "FR"]]
+    for s in samples:
+        assert band("T", s, confidence=0.8, n_boot=300) == bootstrap_mean_ci(
+            s["T"], confidence=0.8, n_boot=300, seed=ci_seed(*s["seed_key"], "T"))
+        k, n = s["completed"]
+        assert band("completed_pct", s, confidence=0.8) == tuple(100 * x for x in wilson_ci(k, n, confidence=0.8))
+        assert band("completed_pct", s, confidence=0.8) != band("completed_pct", s, confidence=0.99)
+    seeds = {ci_seed(*s["seed_key"], m) for s in samples for m in ("T", "F")}
+    assert len(seeds) == 2 * len(samples) and 0 not in seeds
+    # the report draws the plots with the file's settings, and says so in the title
+    import arbiter_core.sweep_plots as sweep_plots_module
+    drawn = []
+    real = sweep_plots_module.sweep_figures
+    monkeypatch.setattr(sweep_plots_module, "sweep_figures",
+                        lambda *a, **kw: drawn.append((kw, real(*a, **kw))) or drawn[-1][1])
+    build_report(out)
+    (kw, figures), = drawn
+    assert kw == {"confidence": 0.8, "n_boot": 300}
+    assert figures["plots/sweep_T.png"].texts[-1].get_text().endswith("mean per cell, 80 % band")
 
 
 # -- the command line --------------------------------------------------------------------------
@@ -535,3 +604,22 @@ def test_sweep_report_keys_in_a_file_without_a_sweep_are_an_error_at_the_key(tmp
     assert isinstance(load_experiment(swept), Sweep)
     with pytest.raises(ConfigError, match=f"^--set sweep=null: report.{key}: only for a file with a sweep"):
         load_experiment(swept, overrides=["sweep=null"])
+
+
+def test_runs_go_to_the_cell_their_record_names_even_when_one_cell_id_prefixes_another(tmp_path):
+    """Axis values with '/' (a world file path, a label): cell d=x/s1's run ids start with 'd=x/'."""
+    text = HAND.replace("  p: {path: systems.FR.params.p, values: [0.1, 0.9]}",
+                        "  d: {path: systems.FR.description, values: [x, x/s1]}")
+    sw = load_experiment(write(tmp_path, text))
+    assert [cell_id(c.cell) for c in sw.cells] == ["d=x", "d=x/s1"]
+    out = tmp_path / "out"
+    prepare_output(sw, out)
+    T = {"x": 10.0, "x/s1": 50.0}
+    recs = [_record({"d": d}, system, rep, T[d] + rep, 0, True, 0.0) for d in T for system in ("I_D", "FR")
+            for rep in (0, 1)]
+    assert all(r["run_id"].startswith("d=x/") for r in recs)
+    (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in recs))
+    summary = build_report(out, plots=False)
+    assert [c["n_runs"] for c in summary["cells"]] == [4, 4]
+    assert [(r["d"], r["system"], r["n"], r["T"]) for r in summary["rows"]] == [
+        ("x", "I_D", 2, 10.5), ("x", "FR", 2, 10.5), ("x/s1", "I_D", 2, 50.5), ("x/s1", "FR", 2, 50.5)]
