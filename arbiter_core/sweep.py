@@ -27,9 +27,9 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from .addressing import parse_path, set_value
-from .config import (SWEEP_METRICS, ConfigError, Experiment, _kind, _name, _Source, experiment_from_data,
+from .config import (SWEEP_METRICS, ConfigError, Experiment, _kind, _mapping, _name, _Source, experiment_from_data,
                      strip_where)
-from .errors import ArbiterInputError, did_you_mean
+from .errors import ArbiterInputError
 
 AXIS_KEYS = ("path", "values")
 #: First path parts a sweep axis may not address: they are the same for every cell
@@ -149,13 +149,7 @@ def parse_axes(raw: Any, src: _Source) -> list[Axis]:
             src.fail(where, f"axis name {name!r} is a column of sweep.csv; choose another name", key=True)
         if not isinstance(spec, dict):
             src.fail(where, f"expected {{path: DOTTED.PATH, values: [...]}}, got {_kind(spec)}")
-        for k in spec:
-            if k not in AXIS_KEYS:
-                src.fail(where + (k,), f"unknown key {k!r}{did_you_mean(str(k), AXIS_KEYS)} "
-                         f"expected one of: {', '.join(AXIS_KEYS)}", key=True)
-        for k in AXIS_KEYS:
-            if k not in spec:
-                src.fail(where, f"missing required key {k!r}")
+        _mapping(src, spec, where, AXIS_KEYS, required=AXIS_KEYS)
         try:
             parts = parse_path(spec["path"])
         except ArbiterInputError as exc:

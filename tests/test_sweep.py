@@ -229,6 +229,9 @@ def test_a_bad_axis_is_one_line_at_the_axis(tmp_path, old, new, axis, expected):
     ("sweep: {b: {path: time_limit, values: [10]}, c: {path: time_limit, values: [20]}}",
      "sweep.c.path: axis 'b' already sweeps time_limit"),
     ("sweep: []", "sweep: expected a mapping of axis name"),
+    ("sweep: {b: {path: time_limit, values: [10], 3: x}}", "sweep.b[3]: expected a string key, got an integer 3"),
+    ("sweep: {b: {path: time_limit}}", "sweep.b: missing required key 'values'"),
+    ("sweep: {b: 10}", "sweep.b: expected {path: DOTTED.PATH, values: [...]}, got an integer"),
 ])
 def test_a_malformed_sweep_is_reported_at_its_key(tmp_path, sweep, expected):
     with pytest.raises(ConfigError, match=expected.replace("[", r"\[").replace("]", r"\]")):
