@@ -13,7 +13,12 @@ Pioneer, so the shipped 16 x 8 paratopes fit.
 from __future__ import annotations
 
 import math
+import os
+import signal
+import subprocess
 import time
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -215,3 +220,77 @@ def die_once(task):
         os._exit(17)
     time.sleep(task.get("sleep", 0.0))
     return task["i"]
+
+
+# -- the kill-and-resume tests' setup ----------------------------------------------------------------
+
+TESTS = str(Path(__file__).resolve().parent)
+
+
+def slowed(text: str, sleep: float) -> str:
+    """A config on the fakes (such as :data:`CONFIG`) with stage s1's physics steps
+    slowed down by ``sleep`` seconds each, so a run can be interrupted; the results
+    are unchanged."""
+    s1 = "    world: fake-line\n    systems: [I_D, FR1, FR2]"
+    assert s1 in text, "expected CONFIG's stage s1"
+    return text.replace(s1, f"    world: fake-line\n    world_options: {{sleep: {sleep}}}\n    systems: [I_D, FR1, FR2]")
+
+
+def cli_env() -> dict[str, str]:
+    """The environment for an ``arbiter`` subprocess: this folder on PYTHONPATH, no ARBITER_DEBUG."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = TESTS + os.pathsep + env.get("PYTHONPATH", "")
+    env.pop("ARBITER_DEBUG", None)
+    return env
+
+
+def _count(runs_file: Path) -> int:
+    from arbiter_core.runs import read_runs
+    return len(read_runs(runs_file)) if runs_file.exists() else 0
+
+
+def kill_run_after(cmd: list[str], out: str | os.PathLike, records: int, *, within: float = 60.0) -> None:
+    """Start ``cmd`` (an ``arbiter run ... --out out``) in a session of its own and
+    SIGKILL it with its worker processes once ``out`` holds ``records`` finished
+    runs; fails the test if it finishes first or does not get there ``within`` s."""
+    import pytest
+    from arbiter_core.runs import RUNS_FILE
+    runs_file = Path(out) / RUNS_FILE
+    proc = subprocess.Popen(cmd, env=cli_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        deadline = time.time() + within
+        while _count(runs_file) < records:
+            if proc.poll() is not None:
+                pytest.fail(f"finished before it could be killed: {proc.stderr.read()}")
+            if time.time() > deadline:
+                pytest.fail(f"fewer than {records} runs written within {within:g} s")
+            time.sleep(0.005)
+        os.killpg(proc.pid, signal.SIGKILL)  # the driver and its worker processes
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.stderr.close()
+
+
+def kill_worker_after(pid: int, out: str | os.PathLike, records: int, *, within: float = 60.0) -> tuple[Any, list]:
+    """A started daemon thread that SIGKILLs the (Dask worker) process ``pid`` once
+    ``out`` holds ``records`` finished runs, and the list it appends ``pid`` to then."""
+    import threading
+    from arbiter_core.runs import RUNS_FILE
+    runs_file = Path(out) / RUNS_FILE
+    killed: list[int] = []
+
+    def killer() -> None:
+        deadline = time.time() + within
+        while time.time() < deadline:
+            if _count(runs_file) >= records:
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+                return
+            time.sleep(0.005)
+
+    thread = threading.Thread(target=killer, daemon=True)
+    thread.start()
+    return thread, killed

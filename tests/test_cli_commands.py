@@ -3,20 +3,14 @@ and a run killed with SIGKILL that resumes without losing anything."""
 from __future__ import annotations
 
 import json
-import os
-import signal
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import pytest
 
 import experiment_fakes as fakes
 from arbiter_core import cli
 from arbiter_core.experiment import RUNS_FILE, read_runs
-
-TESTS = Path(__file__).resolve().parent
 
 
 def run_cli(capsys, *argv):
@@ -212,48 +206,26 @@ def test_bench_prints_each_benchmarks_json(capsys, tmp_path, monkeypatch):
 
 # -- SIGKILL mid-experiment ---------------------------------------------------------------------------
 
-def _env():
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(TESTS) + os.pathsep + env.get("PYTHONPATH", "")
-    env.pop("ARBITER_DEBUG", None)
-    return env
-
-
 def test_console_script_exit_codes(tmp_path):
     cfg = write(tmp_path, fakes.CONFIG.replace("seed: 7", "seed: [7]"))
     proc = subprocess.run([sys.executable, "-m", "arbiter_core.cli", "validate", str(cfg)],
-                          capture_output=True, text=True, env=_env(), timeout=60)
+                          capture_output=True, text=True, env=fakes.cli_env(), timeout=60)
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "seed: expected an integer, got a list" in proc.stderr
 
 
 @pytest.mark.slow
 def test_sigkill_mid_experiment_loses_nothing_written(tmp_path):
-    slow = fakes.CONFIG.replace("    world: fake-line\n    systems: [I_D, FR1, FR2]",
-                                "    world: fake-line\n    world_options: {sleep: 0.003}\n    systems: [I_D, FR1, FR2]")
-    cfg = write(tmp_path, slow)
+    cfg = write(tmp_path, fakes.slowed(fakes.CONFIG, 0.003))
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "arbiter_core.cli", "run", str(cfg), "--out", str(out), "--workers", "2", "--no-report"]
-    proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
-    try:
-        deadline = time.time() + 60
-        while time.time() < deadline:
-            if (out / RUNS_FILE).exists() and len(read_runs(out / RUNS_FILE)) >= 4:
-                break
-            if proc.poll() is not None:
-                pytest.fail(f"finished before it could be killed: {proc.stderr.read()}")
-            time.sleep(0.01)
-        os.killpg(proc.pid, signal.SIGKILL)  # the driver and its worker processes
-        proc.wait(10)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
+    fakes.kill_run_after(cmd, out, 4)
     written = read_runs(out / RUNS_FILE)
     assert 4 <= len(written) < 20
     survivors = {r["run_id"]: r for r in written}
     for r in written:
         assert (out / r["trace"]).is_file()
-    done = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=120)
+    done = subprocess.run(cmd, env=fakes.cli_env(), capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     final = read_runs(out / RUNS_FILE)
     lines = (out / RUNS_FILE).read_text().splitlines()
@@ -264,6 +236,6 @@ def test_sigkill_mid_experiment_loses_nothing_written(tmp_path):
     # and the outcomes are those of an uninterrupted run
     ref = tmp_path / "ref"
     subprocess.run([sys.executable, "-m", "arbiter_core.cli", "run", str(write(tmp_path, fakes.CONFIG, "fast.yaml")),
-                    "--out", str(ref), "--workers", "1", "--no-report"], env=_env(), check=True, capture_output=True)
+                    "--out", str(ref), "--workers", "1", "--no-report"], env=fakes.cli_env(), check=True, capture_output=True)
     expect = {r["run_id"]: (r["T"], r["stalls"]) for r in read_runs(ref / RUNS_FILE)}
     assert {k: (v["T"], v["stalls"]) for k, v in by_id.items()} == expect

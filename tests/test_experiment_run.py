@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +12,8 @@ import pytest
 import experiment_fakes as fakes
 from arbiter_core import hookimpl
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.experiment import (RUNS_FILE, RunWriter, experiment_registry, load_experiment,
-                                     plan, read_runs, run_experiment)
+from arbiter_core.experiment import (RUNS_FILE, RunWriter, experiment_registry, load_experiment, read_runs,
+                                     run_experiment)
 from arbiter_core.registry import registry_from_plugins
 from arbiter_core.report import build_report
 
@@ -254,30 +251,14 @@ def test_dask_worker_killed_mid_run_loses_and_duplicates_nothing(reference_run, 
     pytest.importorskip("distributed")
     from distributed import Client, LocalCluster
     _, ref, _ = reference_run
-    tests_dir = str(Path(__file__).parent)
-    monkeypatch.setenv("PYTHONPATH", tests_dir + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    slow = fakes.CONFIG.replace("report: {plots: false}", "report: {plots: false}").replace(
-        "    world: fake-line\n    systems: [I_D, FR1, FR2]",
-        "    world: fake-line\n    world_options: {sleep: 0.004}\n    systems: [I_D, FR1, FR2]")
-    exp = exp_of(tmp_path, slow)
+    monkeypatch.setenv("PYTHONPATH", fakes.cli_env()["PYTHONPATH"])
+    exp = exp_of(tmp_path, fakes.slowed(fakes.CONFIG, 0.004))
     out = tmp_path / "out"
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                       host="127.0.0.1", silence_logs=50) as cluster, \
             Client(cluster.scheduler_address) as client:
         pids = list(client.run(os.getpid).values())
-        killed = []
-
-        def killer():
-            deadline = time.time() + 60
-            while time.time() < deadline:
-                if (out / RUNS_FILE).exists() and len(read_runs(out / RUNS_FILE)) >= 3:
-                    os.kill(pids[0], signal.SIGKILL)
-                    killed.append(pids[0])
-                    return
-                time.sleep(0.02)
-
-        t = threading.Thread(target=killer, daemon=True)
-        t.start()
+        t, killed = fakes.kill_worker_after(pids[0], out, 3)
         run_experiment(exp, out, executor_kind="dask", address=cluster.scheduler_address,
                        progress=False, log=lambda m: None, report=False)
         t.join(5)

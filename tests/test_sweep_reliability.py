@@ -5,11 +5,8 @@ records of an uninterrupted in-process run."""
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -19,15 +16,13 @@ from arbiter_core.config import load_experiment
 from arbiter_core.experiment import run_experiment
 from arbiter_core.runs import RUNS_FILE, read_runs
 
-TESTS = Path(__file__).resolve().parent
 # 2 cells x (s1: 3 systems x 2 runs, s2: I_D and s1's best x 2 runs) = 20 runs
 SWEEP = fakes.CONFIG.replace("runs: {D1: 2, D2: 2}", "runs: {D1: 2}").replace("runs: {D1: 2, D3: 2}", "runs: {D3: 2}") + """\
 sweep:
   b: {path: systems.I_D.params.b, values: [10, 80]}
 """
 # the same sweep, each physics step slowed down so it can be interrupted (results unchanged)
-SLOW = SWEEP.replace("    world: fake-line\n    systems: [I_D, FR1, FR2]",
-                     "    world: fake-line\n    world_options: {sleep: 0.001}\n    systems: [I_D, FR1, FR2]")
+SLOW = fakes.slowed(SWEEP, 0.001)
 TOTAL = 20
 
 
@@ -56,37 +51,16 @@ def reference(tmp_path_factory):
     return ref
 
 
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(TESTS) + os.pathsep + env.get("PYTHONPATH", "")
-    env.pop("ARBITER_DEBUG", None)
-    return env
-
-
 @pytest.mark.slow
 def test_sweep_killed_with_sigkill_and_rerun_has_every_run_once(tmp_path, reference):
     cfg = write(tmp_path, SLOW, "slow.yaml")
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "arbiter_core.cli", "run", str(cfg), "--out", str(out), "--workers", "2",
            "--no-report"]
-    proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            start_new_session=True)
-    try:
-        deadline = time.time() + 60
-        while time.time() < deadline:
-            if (out / RUNS_FILE).exists() and len(read_runs(out / RUNS_FILE)) >= 4:
-                break
-            if proc.poll() is not None:
-                pytest.fail(f"finished before it could be killed: {proc.stderr.read()}")
-            time.sleep(0.005)
-        os.killpg(proc.pid, signal.SIGKILL)  # the driver and its worker processes
-        proc.wait(10)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
+    fakes.kill_run_after(cmd, out, 4)
     before = {r["run_id"]: r for r in read_runs(out / RUNS_FILE)}
     assert 4 <= len(before) < TOTAL
-    done = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=120)
+    done = subprocess.run(cmd, env=fakes.cli_env(), capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     after = content(out)
     assert set(after) == set(reference)          # every planned run, each exactly once
@@ -100,7 +74,7 @@ def test_sweep_killed_with_sigkill_and_rerun_has_every_run_once(tmp_path, refere
 def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, reference, monkeypatch):
     pytest.importorskip("distributed")
     from distributed import Client, LocalCluster
-    monkeypatch.setenv("PYTHONPATH", str(TESTS) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    monkeypatch.setenv("PYTHONPATH", fakes.cli_env()["PYTHONPATH"])
     sweep = load_experiment(write(tmp_path, SLOW, "slow.yaml"))
     out = tmp_path / "out"
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
@@ -108,19 +82,7 @@ def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, ref
             Client(cluster.scheduler_address) as client:
         pids = list(client.run(os.getpid).values())
         assert len(pids) == 2
-        killed: list[int] = []
-
-        def killer() -> None:
-            deadline = time.time() + 60
-            while time.time() < deadline:
-                if (out / RUNS_FILE).exists() and len(read_runs(out / RUNS_FILE)) >= 3:
-                    os.kill(pids[0], signal.SIGKILL)
-                    killed.append(pids[0])
-                    return
-                time.sleep(0.005)
-
-        t = threading.Thread(target=killer, daemon=True)
-        t.start()
+        t, killed = fakes.kill_worker_after(pids[0], out, 3)
         run_experiment(sweep, out, executor_kind="dask", address=cluster.scheduler_address,
                        progress=False, log=lambda m: None, report=False)
         t.join(5)
