@@ -213,7 +213,6 @@ report: {plots: false}
 def die_once(task):
     """For executor tests: the first call for a task with a ``marker`` path kills its
     worker process outright (as SIGKILL or an OOM kill would); later calls return."""
-    import os
     marker = task.get("marker")
     if marker and not os.path.exists(marker):
         open(marker, "w").close()
