@@ -1,5 +1,5 @@
 # A small sweep: the idiotypic system I_D in maze world M1 for every combination of
-# b (Eq. 11) and k1 (Eq. 12), 2 x 2 = 4 cells, 6 runs each (3 from D1, 3 from D2).
+# b (Eqs. 10-11) and k1 (Eq. 9), 2 x 2 = 4 cells, 6 runs each (3 from D1, 3 from D2).
 # Each cell is validated, planned and scored as an experiment of its own (phi and F
 # from that cell's runs, Eqs. 16-17); all cells' runs share one executor and one
 # output directory. Run it (about ten seconds on 2 cores) with:

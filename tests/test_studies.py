@@ -13,6 +13,8 @@ import pytest
 
 from arbiter_core import cli
 from arbiter_core.config import load_experiment
+from arbiter_core.runs import RUNS_FILE, read_runs
+from arbiter_core.sweep import format_value
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 QUICK = ["--workers", "1", "--set", "time_limit=20", "--set", "report.plots=false"]
@@ -48,11 +50,21 @@ def test_ref3_bk1_plans_the_issues_map():
 
 
 def test_ref3_bk1_reduced_runs(tmp_path, capsys):
-    out = run_reduced(tmp_path, "ref3-bk1", "stages.0.runs={D1: 1}", "sweep.b.values=[10, 80]",
+    out = run_reduced(tmp_path, "ref3-bk1", "stages.0.runs={D1: 1, D2: 1}", "sweep.b.values=[10, 80]",
                       "sweep.k1.values=[0.65]", "sweep.step.values=[1.0, 0.01]", "sweep.total.values=[null]")
     rows = rows_of(out / "sweep.csv")
     assert [(r["step"], r["b"]) for r in rows] == [("1.0", "10"), ("1.0", "80"), ("0.01", "10"), ("0.01", "80")]
     assert all(r["idiotypic_difference_pct"] != "" and r["concentration_memory_pct"] != "" for r in rows)
+    # each row's numbers are those of its own cell's runs in runs.jsonl
+    records = read_runs(out / RUNS_FILE)
+    for row in rows:
+        mine = [r for r in records if r["stage"] == row["stage"] and r["system"] == row["system"]
+                and format_value(r["cell"]["step"]) == row["step"] and format_value(r["cell"]["b"]) == row["b"]]
+        assert int(row["n"]) == len(mine) == 2                # one run from D1, one from D2
+        assert float(row["T"]) == pytest.approx(sum(r["T"] for r in mine) / len(mine))
+        assert float(row["stalls"]) == pytest.approx(sum(r["stalls"] for r in mine) / len(mine))
+        mu = 100 * sum(r["mu_rate"] for r in mine) / len(mine)
+        assert float(row["idiotypic_difference_pct"]) == pytest.approx(mu)
     capsys.readouterr()
 
 
