@@ -26,7 +26,8 @@ from .sweep_rank import RANK_COLUMNS, TARGET_COLUMNS, reference_ranks, table_csv
 _DIGITS = {"n": 0, "completed_pct": 0, "T": 1, "stalls": 2, "F": 1, "mu_pct": 1, "idiotypic_difference_pct": 1,
            "idiotypic_difference_stall_pct": 1, "idiotypic_difference_free_pct": 1,
            "concentration_memory_pct": 1}
-_HEADINGS = {"stage": "Stage", "world": "World", "system": "System", "n": "n", "completed_pct": "Completed (%)", "T": "T", "stalls": "σ", "F": "F", "mu_pct": "μ (%)",
+_HEADINGS = {"stage": "Stage", "world": "World", "system": "System", "n": "n", "completed_pct": "Completed (%)",
+             "T": "T", "stalls": "σ", "F": "F", "mu_pct": "μ (%)",
              "idiotypic_difference_pct": "Idiotypic diff. (%)", "idiotypic_difference_stall_pct": "in stalls (%)",
              "idiotypic_difference_free_pct": "free (%)", "concentration_memory_pct": "Conc. memory (%)"}
 #: Largest number of rows report.md shows as a table (the CSV always has all).
@@ -45,6 +46,7 @@ def sweep_rows(meta: Mapping[str, Any],
     value as in cell ids, so no cell id being a prefix of another can mix cells."""
     config = meta["config"]
     by_cell = records_by_cell(config, records)
+    records = [r for rs in by_cell.values() for r in rs]
     rows: list[dict[str, Any]] = []
     samples: list[dict[str, Any]] = []
     pooled = (config.get("report") or {}).get("sweep_phi", "cell") == "stage"

@@ -347,6 +347,13 @@ def test_sweep_csv_matches_a_hand_computation(tmp_path):
     assert summary["n_runs"] == 8 and [c["n_runs"] for c in summary["cells"]] == [4, 4]
     report = (out / "report.md").read_text()
     assert "[sweep.csv](sweep.csv)" in report and "`systems.FR.params.p` in 0.1, 0.9" in report
+    table = report[report.index("| p | Stage"):].splitlines()
+    assert table[:3] == [
+        "| p | Stage | World | System | n | Completed (%) | T | σ | F | μ (%) | Idiotypic diff. (%) | in stalls (%) "
+        "| free (%) | Conc. memory (%) |",
+        "|---|---|---|---|" + "---:|" * 10,
+        "| 0.1 | s1 | fake-line | I_D | 2 | 100 | 15.0 | 2.00 | 20.0 | 30.0 | 30.0 | 50.0 | 20.0 | 2.0 |"]
+    assert table[3] == "| 0.1 | s1 | fake-line | FR | 2 | 50 | 35.0 | 2.00 | 30.0 | 20.0 |  |  |  |  |"
 
 
 def test_a_sweep_runs_every_cell_and_chooses_best_per_cell(tmp_path):
