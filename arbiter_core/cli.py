@@ -8,7 +8,7 @@
                        [--connect-timeout S] [--workers N] [--force] [--progress-interval S]
     arbiter report DIR [--html]             rebuild tables, summary and plots from DIR/runs.jsonl
     arbiter replay DIR RUN_ID -o run.gif    animate one run from its trace (.gif, or .mp4 with ffmpeg)
-    arbiter bench [--peer] [--dir DIR]      run the benchmarks in benchmarks/ (JSON lines)
+    arbiter bench [--peer] [--dir DIR] [--timeout S]   run the benchmarks in benchmarks/ (JSON lines)
 
 Exit codes: 0 success, 2 bad input (a bad config, name, value or file), 1 anything
 else; errors are one line on stderr (``ARBITER_DEBUG=1`` shows the traceback).
