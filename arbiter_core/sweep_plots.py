@@ -1,9 +1,10 @@
 """The sweep plots, ``plots/sweep_<metric>.png``, one per metric of sweep.csv.
 
 * one axis: the metric against the axis values, a line per system and a panel per
-  stage, with a 95 % band: a Wilson interval for the completed share, a seeded
-  bootstrap interval of the mean for every other metric
-  (:mod:`arbiter_core.intervals`);
+  stage, with a band at the file's ``report.confidence`` (default 95 %): a Wilson
+  interval for the completed share, a bootstrap interval of the mean with
+  ``report.bootstrap`` resamples for every other metric, seeded from the cell's seed
+  and the row (:mod:`arbiter_core.intervals`, :func:`arbiter_core.stats.ci_seed`);
 * two axes or more: heat maps with the first axis down and the second across,
   a panel per stage and system (and per value of each further axis), one colour
   scale for the whole figure, every cell annotated with its value.
@@ -24,6 +25,7 @@ import numpy as np
 
 from .intervals import bootstrap_mean_ci, wilson_ci
 from .report import _colors, _figure, _safe
+from .stats import CONFIDENCE, N_BOOT, ci_seed
 from .sweep import format_value
 
 METRIC_LABELS = {
@@ -35,38 +37,54 @@ METRIC_LABELS = {
 }
 
 
-def band(metric: str, sample: Mapping[str, Any]) -> tuple[float, float] | None:
-    """The 95 % interval of one row's ``metric`` from its per-run ``sample``."""
+def band(metric: str, sample: Mapping[str, Any], *, confidence: float = CONFIDENCE,
+         n_boot: int = N_BOOT) -> tuple[float, float] | None:
+    """The ``confidence`` interval of one row's ``metric`` from its per-run ``sample``
+    (:func:`~arbiter_core.sweep_report.sweep_rows`); the bootstrap's seed is
+    ``ci_seed(*sample["seed_key"], metric)``, so each row and metric has its own."""
     if metric == "completed_pct":
         k, n = sample["completed"]
-        ci = wilson_ci(k, n)
+        ci = wilson_ci(k, n, confidence=confidence)
         return None if ci is None else (100.0 * ci[0], 100.0 * ci[1])
-    return bootstrap_mean_ci(sample[metric])
+    return bootstrap_mean_ci(sample[metric], confidence=confidence, n_boot=n_boot,
+                             seed=ci_seed(*sample["seed_key"], metric))
 
 
-def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
-                samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS),
-                plot_axes: Sequence[str] | None = None) -> list[str]:
-    """Draw each of ``metrics`` (default: all) that applies to some row; return the
-    paths relative to ``out``. ``plot_axes`` names the axes drawn first (one: lines)."""
-    (out / "plots").mkdir(exist_ok=True)
+def sweep_figures(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
+                  samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS), *,
+                  confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
+                  plot_axes: Sequence[str] | None = None) -> dict[str, Any]:
+    """A figure per metric of ``metrics`` (default: all) that applies to some row, by
+    its file name (``plots/sweep_<metric>.png``); ``confidence`` and ``n_boot`` set
+    the bands of the lines; ``plot_axes`` names the axes drawn first (one: lines)."""
     chosen = list(plot_axes or ())
     lines_only = len(chosen) == 1
     axes = sorted(axes, key=lambda a: chosen.index(a["name"]) if a["name"] in chosen else len(chosen))
     systems = list(dict.fromkeys(r["system"] for r in rows))
-    images = []
+    figures = {}
     for metric in metrics:
         label = METRIC_LABELS[metric]
         if all(r[metric] is None for r in rows):
             continue
         if len(axes) == 1 or lines_only:
-            fig = _lines(axes, rows, samples, metric, label, _colors(systems))
+            fig = _lines(axes, rows, samples, metric, label, _colors(systems), confidence, n_boot)
         else:
             fig = _heatmaps(axes, rows, metric, label)
-        name = f"plots/sweep_{_safe(metric)}.png"
+        figures[f"plots/sweep_{_safe(metric)}.png"] = fig
+    return figures
+
+
+def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
+                samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS), *,
+                confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
+                plot_axes: Sequence[str] | None = None) -> list[str]:
+    """Write :func:`sweep_figures` under ``out``; return their paths relative to ``out``."""
+    (out / "plots").mkdir(exist_ok=True)
+    figures = sweep_figures(axes, rows, samples, metrics, confidence=confidence, n_boot=n_boot,
+                            plot_axes=plot_axes)
+    for name, fig in figures.items():
         fig.savefig(out / name)
-        images.append(name)
-    return images
+    return list(figures)
 
 
 def _positions(values: Sequence[Any]) -> tuple[list[float], bool]:
@@ -76,7 +94,7 @@ def _positions(values: Sequence[Any]) -> tuple[list[float], bool]:
 
 
 def _lines(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], samples: Sequence[Mapping[str, Any]],
-           metric: str, label: str, colors: Mapping[str, Any]) -> Any:
+           metric: str, label: str, colors: Mapping[str, Any], confidence: float, n_boot: int) -> Any:
     """The metric against ``axes[0]``: a line per system and value of the further axes."""
     axis, further = axes[0], list(axes[1:])
     values = list(axis["values"])
@@ -89,6 +107,7 @@ def _lines(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
         series = dict.fromkeys((r["system"], *(format_value(r[a["name"]]) for a in further))
                                for r in rows if r["stage"] == stage)
         style_of = {k: ["-", "--", ":", "-."][n % 4] for n, k in enumerate(dict.fromkeys(k[1:] for k in series))}
+        one_system = len({k[0] for k in series}) == 1
         for key in series:
             system = key[0]
             y = np.full(len(values), np.nan)
@@ -99,23 +118,22 @@ def _lines(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
                     continue
                 i = index[format_value(r[axis["name"]])]
                 y[i] = r[metric]
-                ci = band(metric, s)
+                ci = band(metric, s, confidence=confidence, n_boot=n_boot)
                 if ci is not None:
                     lo[i], hi[i] = ci
             if np.all(np.isnan(y)):
                 continue
             name = ", ".join([system, *(f"{a['name']}={v}" for a, v in zip(further, key[1:]))])
-            one_system = len({k[0] for k in series}) == 1
             line, = ax.plot(xs, y, marker="o", ms=3, lw=1.2, ls=style_of[key[1:]],
-                            color=None if one_system else colors[system], label=name)
-            ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15, lw=0)
+                            color=None if one_system and further else colors[system], label=name)
+            ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.18, lw=0)
         ax.set_xticks(xs, [format_value(v) for v in values], fontsize=8)
         ax.set_xlabel(f"{axis['name']} ({axis['path']})", fontsize=8)
         ax.set_ylabel(label, fontsize=8)
         ax.set_title(f"{stage} in {world}", fontsize=9)
         if ax.lines:
             ax.legend(fontsize=7)
-    fig.suptitle(f"{label}: mean per cell, 95 % band", fontsize=10)
+    fig.suptitle(f"{label}: mean per cell, {100 * confidence:g} % band", fontsize=10)
     fig.tight_layout()
     return fig
 
