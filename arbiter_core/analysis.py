@@ -33,8 +33,11 @@ from typing import Any
 import numpy as np
 
 from .errors import ArbiterInputError
+from .intervals import wilson_ci
 from .network import TABLE3_IDIOTOPE
-from .runs import META_FILE, RUNS_FILE, read_runs
+from .report import _write, load_output
+from .runs import RUNS_FILE, run_cell, run_config
+from .stats import standardize
 
 #: Output files, relative to the results directory.
 JSON_FILE = "analysis.json"
@@ -90,11 +93,6 @@ def iterations_since_run(chosen: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def _z(x: np.ndarray) -> np.ndarray:
-    sd = x.std()
-    return (x - x.mean()) / sd if sd > 1e-12 else np.zeros_like(x)
-
-
 def choice_fit(zS: np.ndarray, zM: np.ndarray, D: np.ndarray, y: np.ndarray) -> dict[str, Any] | None:
     """Grid maximum likelihood of the choice rule on K alternatives: zS, zM, D are K x (N-1)
     (standardised S1, standardised use-memory, idiotope distance over its mean) and y the
@@ -127,8 +125,8 @@ def _distances(rows: np.ndarray, alpha: int, chosen: int) -> tuple[float, float]
 class _Group:
     """Accumulates the items over the runs of one world and system."""
 
-    def __init__(self, world: str, system: str, arbiter: str, n: int):
-        self.world, self.system, self.arbiter, self.n = world, system, arbiter, n
+    def __init__(self, world: str, system: str, arbiter: str, n: int, cell: str | None = None):
+        self.world, self.system, self.arbiter, self.n, self.cell = world, system, arbiter, n, cell
         self.runs = self.iterations = 0
         self.counts = {s: [0, 0] for s in SPLITS}                         # [iterations, differing]
         self.ranks = {s: np.zeros(n + 2, dtype=np.int64) for s in SPLITS}
@@ -171,7 +169,7 @@ class _Group:
             others = np.delete(np.arange(self.n), alpha[t])
             d = np.linalg.norm(idiotope[others] - idiotope[alpha[t]], axis=1)
             scale = d.mean()
-            for store, value in zip(self.fit, (_z(S1[t, others]), _z(use[others]),
+            for store, value in zip(self.fit, (standardize(S1[t, others]), standardize(use[others]),
                                                d / scale if scale > 0 else d,
                                                np.array([int(np.flatnonzero(others == chosen[t])[0])]))):
                 store.append(value)
@@ -202,7 +200,7 @@ class _Group:
         rates["all"] = {"iterations": total, "differing": diff, "rate": diff / total if total else None}
         ranks = {s: {str(r): int(v) for r, v in enumerate(h) if v} for s, h in self.ranks.items()}
         success = {s: {k: {"iterations": v[0], "successes": v[1], "rate": v[1] / v[0] if v[0] else None,
-                           "interval": _wilson(v[1], v[0])}
+                           "interval": _interval(v[1], v[0])}
                        for k, v in kinds.items()} for s, kinds in self.success.items()}
         similarity: dict[str, Any] = {}
         for m in MEASURES:
@@ -224,7 +222,8 @@ class _Group:
                     for lo, hi, n, s in zip(lows, MEMORY_EDGES + (None,), self.mem_n, self.mem_sum) if n]
             memory = {"bins": bins, "spearman": _spearman(np.concatenate(self.mem_gap),
                                                           np.concatenate(self.mem_conc))}
-        return {"world": self.world, "system": self.system, "arbiter": self.arbiter, "runs": self.runs,
+        cell = {} if self.cell is None else {"cell": self.cell}
+        return {**cell, "world": self.world, "system": self.system, "arbiter": self.arbiter, "runs": self.runs,
                 "iterations": self.iterations, "difference_rates": rates, "rank_histogram": ranks,
                 "success_rate": success, "similarity": similarity,
                 "most_telling_similarity": max(told, key=told.get) if told else None,
@@ -238,14 +237,10 @@ class _Group:
         return choice_fit(zS, zM, D, np.concatenate(self.fit[3]))
 
 
-def _wilson(k: int, n: int, z: float = 1.959963984540054) -> list[float] | None:
-    """Wilson 95% interval of a proportion k / n."""
-    if not n:
-        return None
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return [max(0.0, centre - half), min(1.0, centre + half)]
+def _interval(k: int, n: int) -> list[float] | None:
+    """The Wilson 95 % interval of a proportion k / n, as a list (JSON)."""
+    ci = wilson_ci(k, n)
+    return None if ci is None else list(ci)
 
 
 def _spearman(x: np.ndarray, y: np.ndarray) -> float | None:
@@ -257,10 +252,9 @@ def _spearman(x: np.ndarray, y: np.ndarray) -> float | None:
 
 # -- the results directory -------------------------------------------------------------------
 
-def _action_rows(meta: Mapping[str, Any], registry: Any) -> np.ndarray | None:
+def _action_rows(meta: Mapping[str, Any], config: Mapping[str, Any], registry: Any) -> np.ndarray | None:
     """Antibodies' Table 2 speeds (angular, linear), each axis scaled by its range
     over the antibodies; a variable angular speed counts as 0 (its turn law is symmetric)."""
-    config = meta.get("config", {})
     comps = config.get("components") or {}
     rows = []
     for name in meta.get("antibodies", []):
@@ -277,9 +271,9 @@ def _action_rows(meta: Mapping[str, Any], registry: Any) -> np.ndarray | None:
     return arr / span
 
 
-def _idiotope(meta: Mapping[str, Any], shape: tuple[int, int]) -> np.ndarray:
+def _idiotope(meta: Mapping[str, Any], config: Mapping[str, Any], shape: tuple[int, int]) -> np.ndarray:
     from .config import read_matrix
-    spec = meta.get("config", {}).get("idiotope")
+    spec = config.get("idiotope")
     if spec:
         path = Path(spec["source"])
         if not path.is_absolute() and meta.get("config_file"):
@@ -289,26 +283,32 @@ def _idiotope(meta: Mapping[str, Any], shape: tuple[int, int]) -> np.ndarray:
 
 
 def analyze(out_dir: str | os.PathLike, *, plots: bool = True, registry: Any = None) -> dict[str, Any]:
-    """Analyze the traces in ``out_dir``; write analysis.json, analysis.md and plots; return the JSON."""
+    """Analyze the traces in ``out_dir``; write analysis.json, analysis.md and plots; return the JSON.
+
+    One group per world and system, and per cell in a sweep's directory: each run is read
+    with its own configuration (:func:`~arbiter_core.runs.run_config`)."""
     from .config import experiment_registry
     out = Path(out_dir)
-    meta_path = out / META_FILE
-    try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ArbiterInputError(f"{meta_path}: not found; expected a results directory of 'arbiter run'") from None
-    except ValueError:
-        raise ArbiterInputError(f"{meta_path}: not valid JSON") from None
-    records = [r for r in read_runs(out / RUNS_FILE) if r.get("trace")]
+    meta, records = load_output(out)
+    records = [r for r in records if r.get("trace")]
     if not records:
         raise ArbiterInputError(f"{out / RUNS_FILE}: no runs with traces; run with report: {{traces: true}}")
-    config = meta.get("config", {})
-    reg = registry or experiment_registry(config.get("plugins") or ())
-    actions = _action_rows(meta, reg)
-    p_max = float(config.get("p_max", 1.0))
-    groups: dict[tuple[str, str], _Group] = {}
-    idiotope = None
+    swept = "cells" in (meta.get("config") or {})
+    order = {str(c["id"]): k for k, c in enumerate(meta["config"]["cells"])} if swept else {}
+    registries: dict[tuple[str, ...], Any] = {}
+    settings: dict[str, tuple[np.ndarray | None, float, Any]] = {}    # per cell id: actions, p_max, config
+    groups: dict[tuple[str, str, str], _Group] = {}
+    idiotopes: dict[str, np.ndarray] = {}
     for rec in records:
+        config = run_config(meta, rec)
+        cell = str(run_cell(meta["config"], rec)["id"]) if swept else ""
+        if cell not in settings:
+            plugins = tuple(config.get("plugins") or ())
+            if registry is None and plugins not in registries:
+                registries[plugins] = experiment_registry(plugins)
+            reg = registry or registries[plugins]
+            settings[cell] = (_action_rows(meta, config, reg), float(config.get("p_max", 1.0)), config)
+        actions, p_max, config = settings[cell]
         path = out / rec["trace"]
         try:
             with np.load(path) as npz:
@@ -321,25 +321,19 @@ def analyze(out_dir: str | os.PathLike, *, plots: bool = True, registry: Any = N
             raise ArbiterInputError(f"{path}: trace has no S1 column; rerun the experiment with this "
                                     f"version of arbiter (--force) to record it")
         n = tr["S1"].shape[1]
-        if idiotope is None:
-            idiotope = _idiotope(meta, (n, tr["final_paratope"].shape[1]))
-        key = (rec["world"], rec["system"])
+        if cell not in idiotopes:
+            idiotopes[cell] = _idiotope(meta, config, (n, tr["final_paratope"].shape[1]))
+        key = (cell, rec["world"], rec["system"])
         if key not in groups:
-            groups[key] = _Group(rec["world"], rec["system"], rec.get("arbiter", rec["system"]), n)
-        groups[key].add(tr, actions, idiotope, p_max)
+            groups[key] = _Group(rec["world"], rec["system"], rec.get("arbiter", rec["system"]), n, cell or None)
+        groups[key].add(tr, actions, idiotopes[cell], p_max)
     result = {"source": str(out), "experiment": meta.get("name"),
               "antibodies": meta.get("antibodies", []),
-              "groups": [g.result() for _, g in sorted(groups.items())]}
+              "groups": [g.result() for _, g in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
     images = _plot(out, result["groups"]) if plots else []
     _write(out / JSON_FILE, json.dumps(result, indent=2) + "\n")
     _write(out / MD_FILE, markdown(result, images))
     return result
-
-
-def _write(path: Path, text: str) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
 
 
 # -- the summary -------------------------------------------------------------------------------
@@ -352,7 +346,11 @@ def markdown(result: Mapping[str, Any], images: list[str] = ()) -> str:
     """analysis.md: per world and system, one paragraph per item saying what the data show."""
     lines = [f"# Analysis of {result.get('experiment') or result['source']}", ""]
     for g in result["groups"]:
-        lines += [f"## {g['system']} in {g['world']} ({g['runs']} runs, {g['iterations']} iterations)", ""]
+        lines += [f"## {_title(g)} ({g['runs']} runs, {g['iterations']} iterations)", ""]
+        if g["paratope_replay_max_error"] > REPLAY_TOLERANCE:
+            lines += [f"**Warning.** The paratope replayed through Eq. 14 ends up to "
+                      f"{g['paratope_replay_max_error']:.3g} from the traced final paratope (tolerance "
+                      f"{REPLAY_TOLERANCE:g}): the paratope distances below do not follow these runs.", ""]
         r = g["difference_rates"]
         lines += [f"**Difference rates.** The chosen antibody differs from alpha in {_pct(r['stall']['rate'])} "
                   f"of stall iterations ({r['stall']['differing']} of {r['stall']['iterations']}) and "
@@ -426,7 +424,13 @@ def _success_verdict(sr: Mapping[str, Any]) -> str:
 # -- plots -------------------------------------------------------------------------------------
 
 def _slug(g: Mapping[str, Any]) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "-", f"{g['world']}_{g['system']}")
+    name = f"{g['world']}_{g['system']}" + (f"_{g['cell']}" if g.get("cell") else "")
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
+
+
+def _title(g: Mapping[str, Any]) -> str:
+    """``I_D in M1`` (``, cell b=80`` in a sweep)."""
+    return f"{g['system']} in {g['world']}" + (f", cell {g['cell']}" if g.get("cell") else "")
 
 
 def _plot(out: Path, groups: list[dict[str, Any]]) -> list[str]:
@@ -461,7 +465,7 @@ def _plot(out: Path, groups: list[dict[str, Any]]) -> list[str]:
             ax[3].plot([x["from"] for x in b], [x["mean_concentration"] for x in b], marker="o")
             ax[3].set_xscale("log", base=2)
         ax[3].set(title="concentration vs past use", xlabel="iterations since last run")
-        fig.suptitle(f"{g['system']} in {g['world']}")
+        fig.suptitle(_title(g))
         fig.tight_layout()
         name = f"{PLOT_PREFIX}{_slug(g)}.png"
         fig.savefig(out / name)

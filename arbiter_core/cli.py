@@ -7,7 +7,7 @@
     arbiter run CONFIG [--out DIR] [--executor local|dask] [--scheduler ADDRESS]
                        [--connect-timeout S] [--workers N] [--force] [--progress-interval S]
     arbiter report DIR [--html]             rebuild tables, summary and plots from DIR/runs.jsonl
-    arbiter replay DIR RUN_ID -o run.gif    animate one run from its trace (.gif, or .mp4 with ffmpeg)
+    arbiter replay DIR RUN_ID [-o run.gif]  animate one run from its trace (.gif, or .mp4 with ffmpeg)
     arbiter bench [--peer] [--dir DIR]      run the benchmarks in benchmarks/ (JSON lines)
 
 Exit codes: 0 success, 2 bad input (a bad config, name, value or file), 1 anything
@@ -133,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("replay", help="animate one run from its trace: maze, doors, robot, rays, caption, strip")
     s.add_argument("dir", help="an output directory of 'arbiter run'")
     s.add_argument("run_id", help="the run's id, or a unique prefix or substring of it")
-    s.add_argument("-o", "--output", default=None, help="animation file, .gif or .mp4 (default: replay.gif)")
+    s.add_argument("-o", "--output", default=None, help="animation file, .gif or .mp4 (default: run.gif)")
     s.add_argument("--speed", type=_positive_float, default=20.0,
                    help="simulated seconds per second of animation (default 20)")
     s.add_argument("--fps", type=_positive_float, default=10.0, help="frames per second (default 10)")
@@ -265,12 +265,13 @@ def cmd_report(args: argparse.Namespace) -> int:
     from .report import build_report, table5_markdown, table6_markdown
     summary = build_report(args.dir, plots=False if args.no_plots else None)
     if summary.get("sweep"):
-        return _print_sweep(summary, Path(args.dir))
-    print("Table 5\n")
-    print(table5_markdown(summary["table5"]))
-    print(f"Table 6: {summary['ttest']}\n")
-    print(table6_markdown(summary["table6"]))
-    print(f"report in {Path(args.dir) / 'report.md'}")
+        _print_sweep(summary, Path(args.dir))
+    else:
+        print("Table 5\n")
+        print(table5_markdown(summary["table5"]))
+        print(f"Table 6: {summary['ttest']}\n")
+        print(table6_markdown(summary["table6"]))
+        print(f"report in {Path(args.dir) / 'report.md'}")
     if args.html:
         from .html_report import write_html_report
         print(f"html report in {write_html_report(args.dir, summary, runs_per_system=args.html_runs)}")
@@ -282,7 +283,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from .replay import write_replay
     from .scene import load_run
     scene = load_run(args.dir, args.run_id)
-    out = args.output or "replay.gif"
+    out = args.output or "run.gif"
     t0 = time.perf_counter()
     n = write_replay(scene, out, speed=args.speed, fps=args.fps, dpi=args.dpi)
     print(f"{out}: {n} frames at {args.fps:g} fps ({args.speed:g}x) of run {scene.record['run_id']} "

@@ -2,8 +2,8 @@
 
 The page needs no network and no other file: its plots are data URIs, its style and
 scripts inline, and a Content-Security-Policy forbids loading anything else. It
-holds Tables 5 and 6 (with the 95 % intervals and Holm-adjusted levels where
-summary.json has them), sortable by clicking a header; every PNG under ``DIR/plots``
+holds Tables 5 and 6 (with the intervals, at summary.json's ``intervals.confidence``,
+and Holm-adjusted levels where it has them), sortable by clicking a header; every PNG under ``DIR/plots``
 (sweep heat maps included); and a canvas player over a few chosen runs (the best and
 the worst by F of each system of the first stage): the maze with its doors opening
 and closing (:func:`arbiter_core.scene.door_close_iterations`), the path, the robot
@@ -23,13 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from .report import TABLE5_COLUMNS, TABLE6_COLUMNS, _DIGITS, _fmt, _write, load_output
-from .scene import RunScene, load_run
+from .report import TABLE5_COLUMNS, TABLE6_COLUMNS, TABLE6_DIGITS, _DIGITS, _fmt, _write, fmt_interval, load_output
+from .scene import RunScene, load_run, stall_starts
 
 REPORT_FILE = "report.html"
-#: Interval keys of Table 5 rows ([low, high]) and Holm-adjusted keys of Table 6 rows.
+#: Suffix of the interval keys of Table 5 rows ([low, high]).
 CI_SUFFIX = "_ci"
-HOLM_COLUMNS = [("T_holm", "T (Holm)"), ("stalls_holm", "σ (Holm)"), ("F_holm", "F (Holm)")]
 
 CSP = ("default-src 'none'; img-src data:; style-src 'unsafe-inline'; script-src 'unsafe-inline'; "
        "base-uri 'none'; form-action 'none'")
@@ -166,7 +165,7 @@ def run_json(scene: RunScene, label: str) -> dict[str, Any]:
     """One run's trace for the player."""
     tr = scene.trace
     stalled = tr["stalled"].astype(bool)
-    start = stalled & ~np.concatenate([[False], stalled[:-1]])
+    start = stall_starts(stalled)
     return {"id": scene.record["run_id"], "label": label, "system": scene.record.get("system"),
             "world": scene.record["world"], "t": _round(tr["time"], 2), "x": _round(tr["x"], 3),
             "y": _round(tr["y"], 3), "th": _round(tr["theta"], 3), "chosen": tr["chosen"].astype(int).tolist(),
@@ -176,23 +175,31 @@ def run_json(scene: RunScene, label: str) -> dict[str, Any]:
             "doorClosedAt": scene.door_closed_at.astype(int).tolist()}
 
 
+def interval_label(summary: Mapping[str, Any]) -> str:
+    """``95 % interval``: the level of the summary's intervals (``intervals.confidence``)."""
+    level = (summary.get("intervals") or {}).get("confidence")
+    return f"{100 * float(level):g} % interval" if isinstance(level, (int, float)) else "interval"
+
+
 def _cell(value: Any, digits: int, ci: Any = None, text: bool = False) -> str:
     raw = "" if value is None or (isinstance(value, float) and not np.isfinite(value)) else value
     shown = html.escape(_fmt(value, digits))
-    if isinstance(ci, (list, tuple)) and len(ci) == 2:
-        shown += f' <span class="ci">[{html.escape(_fmt(ci[0], digits))}, {html.escape(_fmt(ci[1], digits))}]</span>'
+    interval = fmt_interval(ci, digits)
+    if interval is not None:
+        shown += f' <span class="ci">{html.escape(interval)}</span>'
     cls = ' class="txt"' if text else ""
     return f'<td{cls} data-value="{html.escape(str(raw))}">{shown}</td>'
 
 
 def table_html(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, str]],
-               digits: Mapping[str, int], table_id: str) -> str:
+               digits: Mapping[str, int], table_id: str,
+               text_keys: Sequence[str] = ("stage", "world", "system")) -> str:
     """A sortable table; each cell's raw value in ``data-value``, a ``KEY_ci`` pair shown after it."""
-    head = "".join(f'<th{" class=txt" if k in ("stage", "world", "system") else ""} data-key="{k}">'
+    head = "".join(f'<th{" class=txt" if k in text_keys else ""} data-key="{html.escape(k)}">'
                    f'{html.escape(h)}</th>' for k, h in columns)
     body = []
     for r in rows:
-        cells = "".join(_cell(r.get(k), digits.get(k, 1), r.get(k + CI_SUFFIX), k in ("stage", "world", "system"))
+        cells = "".join(_cell(r.get(k), digits.get(k, 1), r.get(k + CI_SUFFIX), k in text_keys)
                         for k, _ in columns)
         body.append(f"<tr>{cells}</tr>")
     return (f'<table id="{table_id}" class="sortable"><thead><tr>{head}</tr></thead>'
@@ -210,56 +217,113 @@ def _data_uri(path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 
-def build_html(out_dir: str | os.PathLike, summary: Mapping[str, Any], *, runs_per_system: int = 1,
-               registry: Any | None = None) -> str:
-    """The page's text (see the module docstring)."""
-    out = Path(out_dir)
-    meta, records = load_output(out)
-    traced = {r["run_id"] for r in records if r.get("trace")}
-    name = html.escape(str(summary.get("experiment") or out.name))
-    parts = [f"<h1>{name}</h1>",
-             f"<p>{summary.get('n_runs', 0)} runs. Reference system for Table 6: "
+def sweep_runs(records: Sequence[Mapping[str, Any]], per_system: int) -> list[tuple[str, str]]:
+    """(run_id, label) of the ``per_system`` fastest and slowest traced runs by T of each
+    system over every cell of a sweep (F is scored per cell, T compares across cells)."""
+    out: list[tuple[str, str]] = []
+    seen: set[str] = set()
+    if per_system <= 0:
+        return out
+    systems = list(dict.fromkeys(r["system"] for r in records))
+    for system in systems:
+        rs = sorted((r for r in records if r["system"] == system and r.get("trace")),
+                    key=lambda r: (float(r["T"]), r["run_id"]))
+        for r, which in [(r, "best") for r in rs[:per_system]] + [(r, "worst") for r in rs[::-1][:per_system]]:
+            if r["run_id"] not in seen:
+                seen.add(r["run_id"])
+                out.append((r["run_id"], f"{system} {which} T = {float(r['T']):.0f}: {r['run_id']}"))
+    return out
+
+
+def _experiment_parts(summary: Mapping[str, Any]) -> list[str]:
+    """The header, stage list and Tables 5 and 6 of one experiment's page."""
+    parts = [f"<p>{summary.get('n_runs', 0)} runs. Reference system for Table 6: "
              f"{html.escape(str(summary.get('reference')))}.</p><ul>"]
     for st in summary.get("stages", []):
         parts.append(f"<li>stage {html.escape(str(st['stage']))} in {html.escape(str(st['world']))}: "
                      f"{st['n_runs']} runs, φ = {_fmt(st.get('phi'), 3)}, mean F = {_fmt(st.get('mean_F'), 1)}, "
                      f"bad runs: F ≥ {_fmt(st.get('bad_threshold_F'), 1)}</li>")
     parts.append("</ul>")
-    t6 = list(summary.get("table6") or [])
-    t6_cols = list(TABLE6_COLUMNS) + [c for c in HOLM_COLUMNS if any(c[0] in r for r in t6)]
     parts += ["<h2>Table 5: means of T, σ, F and μ, with % of good and bad runs</h2>",
-              "<p>Click a header to sort. Brackets: 95 % interval, where the summary has one.</p>",
+              f"<p>Click a header to sort. Brackets: {interval_label(summary)}, where the summary has one.</p>",
               table_html(summary.get("table5") or [], TABLE5_COLUMNS, _DIGITS, "table5"),
               "<h2>Table 6: significance levels against the reference</h2>",
               f"<p>Test: {html.escape(str(summary.get('ttest', '')))}.</p>",
-              table_html(t6, t6_cols, {"T": 1, "stalls": 1, "F": 1, "T_holm": 1, "stalls_holm": 1, "F_holm": 1},
-                         "table6")]
-    picks = [(rid, label) for rid, label in chosen_runs(summary, runs_per_system) if rid in traced]
+              table_html(summary.get("table6") or [], TABLE6_COLUMNS, TABLE6_DIGITS, "table6")]
+    return parts
+
+
+def sweep_columns(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """The sweep table's columns: the axes, then sweep.csv's columns."""
+    from .sweep import CSV_COLUMNS
+    from .sweep_report import _HEADINGS
+    named = {"stage": "Stage", "world": "World", "system": "System", **_HEADINGS}
+    return [(a["name"], a["name"]) for a in summary["sweep"]] + [(k, named.get(k, k)) for k in CSV_COLUMNS]
+
+
+def _sweep_parts(summary: Mapping[str, Any]) -> list[str]:
+    """The cells and the table of sweep.csv's rows of a sweep's page."""
+    from .sweep import format_value
+    from .sweep_report import _DIGITS as SWEEP_DIGITS
+    axes = [a["name"] for a in summary["sweep"]]
+    rows = [{**r, **{a: format_value(r[a]) for a in axes}} for r in summary.get("rows") or []]
+    return [f"<p>A sweep of {len(summary.get('cells') or [])} cells over "
+            + ", ".join(f"{html.escape(a['name'])} ({html.escape(str(a['path']))}: "
+                        f"{html.escape(', '.join(format_value(v) for v in a['values']))})" for a in summary["sweep"])
+            + f"; {summary.get('n_runs', 0)} of {summary.get('planned_runs', 0)} planned runs recorded; "
+            f"φ per {html.escape(str(summary.get('sweep_phi', 'cell')))}.</p>",
+            "<h2>Cells: the rows of sweep.csv</h2>", "<p>Click a header to sort.</p>",
+            table_html(rows, sweep_columns(summary), SWEEP_DIGITS, "sweep", text_keys=("stage", "world", "system", *axes))]
+
+
+def _player_parts(out: Path, meta: Mapping[str, Any], picks: Sequence[tuple[str, str]], what: str,
+                  registry: Any | None) -> list[str]:
+    """The canvas player over the runs ``picks`` (its data as inline JSON)."""
+    worlds: dict[str, Any] = {}
+    runs = []
+    delta = 0.5
+    for rid, label in picks:
+        scene = load_run(out, rid, registry=registry)
+        worlds.setdefault(scene.record["world"], world_json(scene))
+        runs.append(run_json(scene, label))
+        delta = scene.delta
+    data = {"antibodies": list(meta.get("antibodies") or []), "antigens": list(meta.get("antigens") or []),
+            "delta": delta, "worlds": worlds, "runs": runs}
+    payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    first = next(iter(worlds.values()))["bounds"]
+    height = int(900 * max(0.2, min(2.0, (first[3] - first[1]) / max(first[2] - first[0], 1e-9)))) + 20
+    return ["<h2>Runs</h2>",
+            f"<p>{what} ({len(runs)}). Black squares: "
+            "stall starts; red crosses: collisions; doors turn dark red once crossed.</p>",
+            '<div id="player"><div class="controls"><select id="run-pick"></select>'
+            '<button id="play" type="button">play</button>'
+            '<label>speed <select id="speed"><option value="10">10x</option>'
+            '<option value="20" selected>20x</option><option value="50">50x</option>'
+            '<option value="100">100x</option></select></label>'
+            '<input id="time-slider" type="range" min="0" max="0" value="0" step="1"></div>'
+            f'<canvas id="maze" width="900" height="{height}"></canvas><div id="caption"></div></div>',
+            f'<script type="application/json" id="arbiter-runs">{payload}</script>']
+
+
+def build_html(out_dir: str | os.PathLike, summary: Mapping[str, Any], *, runs_per_system: int = 1,
+               registry: Any | None = None) -> str:
+    """The page's text (see the module docstring): an experiment's tables, or a sweep's
+    table of cells; the plots; the players."""
+    out = Path(out_dir)
+    meta, records = load_output(out)
+    traced = {r["run_id"] for r in records if r.get("trace")}
+    name = html.escape(str(summary.get("experiment") or out.name))
+    parts = [f"<h1>{name}</h1>"]
+    if summary.get("sweep"):
+        parts += _sweep_parts(summary)
+        picks = sweep_runs(records, runs_per_system)
+        what = "The fastest and slowest runs by T of each system over all cells"
+    else:
+        parts += _experiment_parts(summary)
+        picks = [(rid, label) for rid, label in chosen_runs(summary, runs_per_system) if rid in traced]
+        what = "The best and worst runs by F of each system of the first stage"
     if picks:
-        worlds: dict[str, Any] = {}
-        runs = []
-        delta = 0.5
-        for rid, label in picks:
-            scene = load_run(out, rid, registry=registry)
-            worlds.setdefault(scene.record["world"], world_json(scene))
-            runs.append(run_json(scene, label))
-            delta = scene.delta
-        data = {"antibodies": list(meta.get("antibodies") or []), "antigens": list(meta.get("antigens") or []),
-                "delta": delta, "worlds": worlds, "runs": runs}
-        payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
-        first = next(iter(worlds.values()))["bounds"]
-        height = int(900 * max(0.2, min(2.0, (first[3] - first[1]) / max(first[2] - first[0], 1e-9)))) + 20
-        parts += ["<h2>Runs</h2>",
-                  f"<p>The best and worst runs by F of each system of the first stage ({len(runs)}). Black squares: "
-                  "stall starts; red crosses: collisions; doors turn dark red once crossed.</p>",
-                  '<div id="player"><div class="controls"><select id="run-pick"></select>'
-                  '<button id="play" type="button">play</button>'
-                  '<label>speed <select id="speed"><option value="10">10x</option>'
-                  '<option value="20" selected>20x</option><option value="50">50x</option>'
-                  '<option value="100">100x</option></select></label>'
-                  '<input id="time-slider" type="range" min="0" max="0" value="0" step="1"></div>'
-                  f'<canvas id="maze" width="900" height="{height}"></canvas><div id="caption"></div></div>',
-                  f'<script type="application/json" id="arbiter-runs">{payload}</script>']
+        parts += _player_parts(out, meta, picks, what, registry)
     images = plot_files(out, summary)
     if images:
         parts.append("<h2>Plots</h2>")

@@ -27,9 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ArbiterInputError
+from .errors import ArbiterError, ArbiterInputError
 from .plotting import draw_world
-from .scene import RunScene, cast_rays, markers_in_view, sensor_origin
+from .scene import (RunScene, cast_rays, markers_in_view, normalized_concentrations, sensor_origin,
+                    stall_starts)
 
 FORMATS = (".gif", ".mp4")
 #: A GIF's frames are held in memory until written (about 0.35 MB each at 80 dpi).
@@ -37,6 +38,10 @@ MAX_GIF_FRAMES = 6000
 #: Rays drawn of the laser (spread over its field of view) and of the camera's field.
 LASER_RAYS = 37
 CAMERA_RAYS = 13
+
+
+class ReplayError(ArbiterError):
+    """Writing an animation failed for a reason other than the input (ffmpeg exited non-zero)."""
 
 
 def frame_iterations(times: np.ndarray, end_time: float, speed: float, fps: float) -> np.ndarray:
@@ -54,8 +59,7 @@ def _strip(scene: RunScene) -> tuple[np.ndarray, str]:
     """The strip's image (rows x iterations) and its label."""
     tr = scene.trace
     if "concentrations" in tr and tr["concentrations"].size:
-        C = tr["concentrations"].astype(float)
-        return (C / np.maximum(C.sum(axis=1, keepdims=True), 1e-12)).T, "concentration (normalized)"
+        return normalized_concentrations(tr["concentrations"]).T, "concentration (normalized)"
     if "S1" in tr and tr["S1"].size:
         return tr["S1"].astype(float).reshape(scene.n, -1).T, "S1"
     n_ab = max(len(scene.antibodies), int(tr["chosen"].max()) + 1 if scene.n else 1)
@@ -98,7 +102,7 @@ class Renderer:
         sx.imshow(strip, aspect="auto", origin="lower", cmap="viridis", interpolation="nearest",
                   extent=(0.0, t_end, -0.5, strip.shape[0] - 0.5))
         stalled, collided = scene.trace["stalled"], scene.trace["collided"]
-        start = stalled & ~np.concatenate([[False], stalled[:-1]])
+        start = stall_starts(stalled)
         sx.plot(times[start], np.full(int(start.sum()), strip.shape[0] - 0.5), "s", color="k", ms=3, clip_on=False)
         sx.plot(times[collided], np.full(int(collided.sum()), -0.5), "x", color="r", ms=3, clip_on=False)
         sx.set_ylabel(strip_label, fontsize=6)
@@ -227,7 +231,7 @@ def _write_mp4(frames: Iterator[np.ndarray], path: str, fps: float, size: tuple[
         err = proc.stderr.read().decode(errors="replace").strip()  # type: ignore[union-attr]
         code = proc.wait()
     if code != 0:
-        raise ArbiterInputError(f"{path}: ffmpeg failed: {(err.splitlines() or ['exit ' + str(code)])[-1]}")
+        raise ReplayError(f"{path}: ffmpeg failed: {(err.splitlines() or ['exit ' + str(code)])[-1]}")
     return n
 
 

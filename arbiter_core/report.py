@@ -29,6 +29,7 @@ import numpy as np
 from .errors import ArbiterInputError
 from .plotting import draw_world
 from .runs import META_FILE, RUNS_FILE, read_runs
+from .scene import normalized_concentrations
 from .stats import CONFIDENCE, N_BOOT, analyse
 
 TABLE5_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), ("T", "T"),
@@ -41,6 +42,8 @@ TABLE6_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), 
 INTERVAL_KEYS = ("T", "stalls", "F", "mu_pct", "good_pct", "bad_pct", "completed_pct")
 _TRAJ_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown")
 _DIGITS = {"T": 0, "stalls": 1, "F": 0, "mu_pct": 0, "good_pct": 0, "bad_pct": 0, "completed_pct": 0}
+#: Table 6's digits: significance levels to one decimal.
+TABLE6_DIGITS = {k: 1 for k, _ in TABLE6_COLUMNS}
 
 
 def load_output(out_dir: str | os.PathLike) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -127,12 +130,18 @@ def _fmt(value: Any, digits: int = 1) -> str:
     return str(value)
 
 
+def fmt_interval(ci: Any, digits: int) -> str | None:
+    """``[low, high]`` of a (low, high) pair; ``None`` when ``ci`` is not one."""
+    if not isinstance(ci, (list, tuple)) or len(ci) != 2:
+        return None
+    return f"[{_fmt(float(ci[0]), digits)}, {_fmt(float(ci[1]), digits)}]"
+
+
 def _fmt_ci(value: Any, ci: Sequence[float] | None, digits: int) -> str:
     """``mean [low, high]``, or the mean alone when there is no interval."""
     text = _fmt(value, digits)
-    if ci is None or value is None:
-        return text
-    return f"{text} [{_fmt(float(ci[0]), digits)}, {_fmt(float(ci[1]), digits)}]"
+    interval = fmt_interval(ci, digits)
+    return text if interval is None or value is None else f"{text} {interval}"
 
 
 def _md_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, str]],
@@ -165,7 +174,7 @@ def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
 def table6_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Table 6: significance levels 100 (1 - p) of each system against the reference,
     raw and Holm-corrected across the systems of the stage."""
-    return _md_table(rows, TABLE6_COLUMNS, {k: 1 for k, _ in TABLE6_COLUMNS})
+    return _md_table(rows, TABLE6_COLUMNS, TABLE6_DIGITS)
 
 
 def table5_csv_keys() -> list[str]:
@@ -435,8 +444,7 @@ def concentration_figure(trace: Mapping[str, np.ndarray], antibodies: Sequence[s
     Bottom, on the same axes: alpha, the antibody chosen where it is not alpha, and the
     stalled iterations. Antibody axes have one integer tick per antibody."""
     from matplotlib.ticker import MaxNLocator
-    C = np.asarray(trace["concentrations"], dtype=float)
-    C = C / np.maximum(C.sum(axis=1, keepdims=True), 1e-12)
+    C = normalized_concentrations(trace["concentrations"])
     t = np.asarray(trace["time"], dtype=float)
     n_ab = C.shape[1]
     step = float(np.median(np.diff(t))) if len(t) > 1 else 1.0

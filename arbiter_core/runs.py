@@ -135,6 +135,33 @@ class RunWriter:
         self.close()
 
 
+def run_cell(config: Mapping[str, Any], record: Mapping[str, Any]) -> Mapping[str, Any] | None:
+    """The entry of a sweep's ``config["cells"]`` a run belongs to: the one whose ``cell``
+    equals the record's ``cell`` (records written before it was recorded: the one whose
+    id prefixes the run id, the longest such); ``None`` for a run of no sweep cell."""
+    cells = config.get("cells") or []
+    cell = record.get("cell")
+    if cell is not None:
+        return next((c for c in cells if c.get("cell") == cell), None)
+    rid = str(record.get("run_id", ""))
+    hits = [c for c in cells if rid.startswith(str(c.get("id")) + "/")]
+    return max(hits, key=lambda c: len(str(c["id"])), default=None)
+
+
+def run_config(meta: Mapping[str, Any], record: Mapping[str, Any]) -> dict[str, Any]:
+    """The normalized configuration a run ran with: the recorded ``config`` of
+    ``experiment.json``, or for a sweep its shared sections with the run's cell's own
+    configuration (stages, robot, components, delta, plugins, ...) over them."""
+    config = dict(meta.get("config") or {})
+    if "cells" not in config:
+        return config
+    cell = run_cell(config, record)
+    if cell is None:
+        raise ArbiterInputError(f"run {record.get('run_id')!r}: belongs to no cell of the sweep in {META_FILE}")
+    shared = {k: v for k, v in config.items() if k not in ("sweep", "cells")}
+    return {**shared, **dict(cell.get("config") or {})}
+
+
 def _first_difference(a: Any, b: Any, path: str = "") -> str:
     if isinstance(a, dict) and isinstance(b, dict):
         for k in list(a) + [k for k in b if k not in a]:

@@ -109,6 +109,7 @@ def find_run(records: Sequence[Mapping[str, Any]], query: str, where: str = "") 
 def load_run(out_dir: str | os.PathLike, query: str, *, registry: Any | None = None) -> RunScene:
     """The :class:`RunScene` of the run ``query`` (see :func:`find_run`) of ``out_dir``."""
     from .report import load_output
+    from .runs import run_config
     out = Path(out_dir)
     meta, records = load_output(out)
     rec = dict(find_run(records, query, f"{out / 'runs.jsonl'}: "))
@@ -120,7 +121,7 @@ def load_run(out_dir: str | os.PathLike, query: str, *, registry: Any | None = N
             trace = {k: z[k] for k in z.files}
     except (OSError, ValueError) as exc:
         raise ArbiterInputError(f"{out / name}: cannot read the trace of run {rec['run_id']}: {exc}") from None
-    config = meta.get("config") or {}
+    config = run_config(meta, rec)
     reg = registry or _registry(config)
     stage = next((s for s in config.get("stages", []) if s.get("name") == rec.get("stage")), {})
     robot = config.get("robot", "pioneer3dx")
@@ -160,6 +161,21 @@ def sensor_fields(registry: Any, spec: Any, components: Mapping[str, Mapping[str
                 found[proto] = SensorField(float(fov), float(rng), off)  # type: ignore[arg-type]
     return (found.get(RangeScanner) or SensorField(**DEFAULT_LASER),
             found.get(MarkerCamera) or SensorField(**DEFAULT_CAMERA))
+
+
+# -- per-iteration series -------------------------------------------------------------------
+
+def stall_starts(stalled: np.ndarray) -> np.ndarray:
+    """Where each stall begins: stalled at an iteration and not at the one before."""
+    s = np.asarray(stalled, dtype=bool)
+    return s & ~np.concatenate([[False], s[:-1]])
+
+
+def normalized_concentrations(concentrations: np.ndarray) -> np.ndarray:
+    """Each iteration's concentrations (Eq. 13) over their sum (iterations x antibodies);
+    a row summing to 0 stays 0."""
+    C = np.asarray(concentrations, dtype=float)
+    return C / np.maximum(C.sum(axis=1, keepdims=True), 1e-12)
 
 
 # -- geometry -------------------------------------------------------------------------------

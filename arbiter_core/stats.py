@@ -74,6 +74,13 @@ def bad_mask(F: np.ndarray, share: float = BAD_SHARE) -> np.ndarray:
     return F >= threshold
 
 
+def standardize(x: np.ndarray) -> np.ndarray:
+    """``x`` standardised, (x - mean) / sd (population sd); zeros where ``x`` is constant."""
+    x = np.asarray(x, dtype=float)
+    sd = x.std()
+    return (x - x.mean()) / sd if sd > 1e-12 else np.zeros_like(x)
+
+
 def _mean(values: Iterable[Any]) -> float | None:
     vals = [float(v) for v in values if v is not None]
     return float(np.mean(vals)) if vals else None

@@ -6,7 +6,7 @@ what was expected, so a bad value in a YAML experiment surfaces as a one-line er
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -35,6 +35,20 @@ def check_count(name: str, value: Any, low: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
         raise ArbiterInputError(f"{name}: expected an integer >= {low}, got {value!r}")
     return int(value)
+
+
+def check_flag(name: str, value: Any) -> bool:
+    """``value`` as a bool; only true or false (not 0, 1 or a string) is a flag."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ArbiterInputError(f"{name}: expected true or false, got {value!r}")
+    return bool(value)
+
+
+def check_choice(name: str, value: Any, choices: Sequence[str]) -> str:
+    """``value`` if it is one of the strings ``choices``, else a one-line error listing them."""
+    if not isinstance(value, str) or value not in choices:
+        raise ArbiterInputError(f"{name}: expected one of {', '.join(choices)}, got {value!r}")
+    return value
 
 
 def require_reading(readings: Mapping[str, Any], name: str, component: str) -> Any:

@@ -179,7 +179,10 @@ def run_cli(capsys, *argv):
 
 def test_bad_directories_are_one_line_errors(tmp_path, capsys):
     code, _, err = run_cli(capsys, "analyze", str(tmp_path / "none"))
-    assert code == 2 and "experiment.json: not found" in err and err.count("\n") == 1
+    assert code == 2 and "none: no such directory" in err and err.count("\n") == 1
+    (tmp_path / "empty").mkdir()
+    code, _, err = run_cli(capsys, "analyze", str(tmp_path / "empty"))
+    assert code == 2 and "no runs.jsonl" in err and err.count("\n") == 1
     tr = trace([0], [1], [False], [0.1])
     del tr["S1"]
     out = write_results(tmp_path / "old", {"a": tr})

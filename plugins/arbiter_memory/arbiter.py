@@ -28,7 +28,8 @@ import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
 from arbiter_core.immune import check_presentation, strength_of_match
-from arbiter_core.validation import check_number
+from arbiter_core.stats import standardize
+from arbiter_core.validation import check_choice, check_flag, check_number
 
 #: I_D's difference rate in stall iterations in M1 (50 of 144), `arbiter analyze` on examples/paper.yaml.
 MU_STALL = 0.347
@@ -45,24 +46,6 @@ SIMILAR = 0.5
 RECENCY = ("prefer", "avoid")
 SIMILARITY = ("idiotope", "paratope")
 DEFAULT_STALL_ANTIGENS = (5, 6)
-
-
-def _flag(name: str, value: object) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ArbiterInputError(f"{name}: expected true or false, got {value!r}")
-    return bool(value)
-
-
-def _choice(name: str, value: object, options: Sequence[str]) -> str:
-    if value not in options:
-        raise ArbiterInputError(f"{name}: expected one of {', '.join(options)}, got {value!r}")
-    return str(value)
-
-
-def _z(x: np.ndarray) -> np.ndarray:
-    """Standardised x (mean 0, sd 1); zeros where x is constant."""
-    sd = x.std()
-    return (x - x.mean()) / sd if sd > 1e-12 else np.zeros_like(x)
 
 
 class MemoryArbiter(Arbiter):
@@ -82,18 +65,18 @@ class MemoryArbiter(Arbiter):
                  recency: str = "prefer", mu_stall: float = MU_STALL, mu_free: float = MU_FREE,
                  mu: float = 0.0, similarity: str = "idiotope",
                  stall_antigens: Sequence[int] = DEFAULT_STALL_ANTIGENS):
-        self.memory = _flag("memory", memory)
-        self.weighted = _flag("weighted", weighted)
-        self.rates = _flag("rates", rates)
+        self.memory = check_flag("memory", memory)
+        self.weighted = check_flag("weighted", weighted)
+        self.rates = check_flag("rates", rates)
         self.similar = check_number("similar", similar, low=0.0)
         self.decay = check_number("decay", decay, low=0.0, high=1.0)
         self.w = check_number("w", w, low=0.0, high=1.0)
         self.temperature = check_number("temperature", temperature, low=0.0, strict_low=True)
-        self.recency = _choice("recency", recency, RECENCY)
+        self.recency = check_choice("recency", recency, RECENCY)
         self.mu_stall = check_number("mu_stall", mu_stall, low=0.0, high=1.0)
         self.mu_free = check_number("mu_free", mu_free, low=0.0, high=1.0)
         self.mu = check_number("mu", mu, low=0.0, high=1.0)
-        self.similarity = _choice("similarity", similarity, SIMILARITY)
+        self.similarity = check_choice("similarity", similarity, SIMILARITY)
         if isinstance(stall_antigens, (str, bytes)) or not isinstance(stall_antigens, Sequence):
             raise ArbiterInputError(f"stall_antigens: expected a list of antigen indices, got {stall_antigens!r}")
         for k, j in enumerate(stall_antigens):
@@ -123,10 +106,10 @@ class MemoryArbiter(Arbiter):
     def _weights(self, network: ImmuneNetwork, S1: np.ndarray, alpha: int, others: np.ndarray) -> np.ndarray:
         logit = np.zeros(len(others))
         if self.weighted:
-            score = _z(S1[others])
+            score = standardize(S1[others])
             if self.memory:
                 sign = 1.0 if self.recency == "prefer" else -1.0
-                score = self.w * score + (1.0 - self.w) * sign * _z(self.m[others])
+                score = self.w * score + (1.0 - self.w) * sign * standardize(self.m[others])
             logit += score / self.temperature
         if self.similar > 0:
             rows = network.idiotope if self.similarity == "idiotope" else network.paratope

@@ -5,7 +5,7 @@ from collections.abc import Iterable
 from typing import Any
 
 from arbiter_core import ArbiterInputError, IterationOutcome, Presentation, Readings, Reinforcer
-from arbiter_core.validation import check_number, require_reading
+from arbiter_core.validation import check_choice, check_number, require_reading
 
 from .antibodies import REVERSE_ANTIBODIES
 from .detector import (BLOCKED_BEHIND, CLOSE, MARKER, OBJECT_CENTRE, OBJECT_LEFT, OBJECT_RIGHT, OPEN,
@@ -76,8 +76,8 @@ class PioneerReinforcer(Reinforcer):
         self.min_growth = check_number("min_growth", min_growth, low=0.0)
         self.margin = check_number("margin", margin, low=0.0)
         self.object_distance = check_number("object_distance", object_distance, low=0.0)
-        self.object_rule = _choice("object_rule", object_rule, OBJECT_RULES)
-        self.open_rule = _choice("open_rule", open_rule, OPEN_RULES)
+        self.object_rule = check_choice("object_rule", object_rule, OBJECT_RULES)
+        self.open_rule = check_choice("open_rule", open_rule, OPEN_RULES)
         try:
             self.reverse_antibodies = frozenset(int(i) for i in reverse_antibodies)
         except (TypeError, ValueError):
@@ -151,9 +151,3 @@ class PioneerReinforcer(Reinforcer):
             return self.success
         return self.failure * (self.collision_factor if outcome.collided else 1.0)
 
-
-def _choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
-    """``value`` if it is one of ``choices``, else a one-line error listing them."""
-    if not isinstance(value, str) or value not in choices:
-        raise ArbiterInputError(f"{name}: expected one of {', '.join(choices)}, got {value!r}")
-    return value
