@@ -215,7 +215,8 @@ def _write_gif(frames: Iterator[np.ndarray], path: str, fps: float, sample: np.n
     return len(images)
 
 
-def _write_mp4(frames: Iterator[np.ndarray], path: str, fps: float, size: tuple[int, int]) -> int:
+def _write_mp4(frames: Iterator[np.ndarray], path: str, fps: float, size: tuple[int, int], shown: Path) -> int:
+    """Frames piped to ffmpeg (H.264) writing ``path``; errors name ``shown``, the file asked for."""
     cmd = [shutil.which("ffmpeg") or "ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{size[0]}x{size[1]}",
            "-r", f"{fps:g}", "-i", "-", "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", path]
     proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -231,7 +232,7 @@ def _write_mp4(frames: Iterator[np.ndarray], path: str, fps: float, size: tuple[
         err = proc.stderr.read().decode(errors="replace").strip()  # type: ignore[union-attr]
         code = proc.wait()
     if code != 0:
-        raise ReplayError(f"{path}: ffmpeg failed: {(err.splitlines() or ['exit ' + str(code)])[-1]}")
+        raise ReplayError(f"{shown}: ffmpeg failed: {(err.splitlines() or ['exit ' + str(code)])[-1]}")
     return n
 
 
@@ -267,7 +268,7 @@ def write_replay(scene: RunScene, output: str | os.PathLike, *, speed: float = 2
             sample = np.vstack([renderer.frame(k) for k in (0, scene.n // 2, scene.n - 1)])
             n = _write_gif(frames, tmp, fps, sample)
         else:
-            n = _write_mp4(frames, tmp, fps, renderer.size)
+            n = _write_mp4(frames, tmp, fps, renderer.size, out)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)

@@ -11,8 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from arbiter_core import TABLE3_IDIOTOPE, ImmuneNetwork, cli, reinforce
-from arbiter_core.analysis import (alternative_rank, analyze, iterations_since_run, markdown,
+from arbiter_core.analysis import (REPLAY_TOLERANCE, alternative_rank, analyze, iterations_since_run, markdown,
                                    replay_paratope)
+from arbiter_core.intervals import wilson_ci
 from arbiter_core.immune import ranked
 from arbiter_core.registry import get_registry
 from arbiter_core.runs import META_FILE, RUNS_FILE
@@ -168,6 +169,25 @@ def test_markdown_says_when_a_system_keeps_no_concentrations(tmp_path):
     res = analyze(out, plots=False)
     assert "keeps no concentrations" in markdown(res)
     assert not (out / "plots").exists()
+
+
+def test_a_replay_off_the_traced_paratope_is_flagged(tmp_path):
+    good = trace([0, 0], [0, 1], [False, False], [0.1, 0.1])
+    bad = {**good, "final_paratope": good["final_paratope"] + np.float32(0.01)}
+    res = analyze(write_results(tmp_path / "good", {"a": good}), plots=False)
+    assert res["groups"][0]["paratope_replay_max_error"] < REPLAY_TOLERANCE
+    assert "**Warning.**" not in (tmp_path / "good" / "analysis.md").read_text()
+    res = analyze(write_results(tmp_path / "bad", {"a": bad}), plots=False)
+    assert res["groups"][0]["paratope_replay_max_error"] == pytest.approx(0.01, rel=1e-3)
+    md = (tmp_path / "bad" / "analysis.md").read_text()
+    assert "**Warning.** The paratope replayed through Eq. 14 ends up to 0.01 from the traced" in md
+
+
+def test_success_intervals_are_wilson_95(tmp_path):
+    out = write_results(tmp_path / "r", {"a": trace([0] * 4, [0, 0, 0, 1], [False] * 4, [0.1, -0.1, 0.2, 0.1])})
+    alpha = analyze(out, plots=False)["groups"][0]["success_rate"]["free"]["alpha"]
+    assert (alpha["successes"], alpha["iterations"]) == (2, 3)
+    assert alpha["interval"] == pytest.approx(list(wilson_ci(2, 3, confidence=0.95)))
 
 
 # -- bad input -----------------------------------------------------------------------------------

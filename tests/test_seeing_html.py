@@ -3,6 +3,7 @@ plots and run player; and the page in a real headless Chromium (Debian's package
 from __future__ import annotations
 
 import base64
+import html
 import io
 import json
 import os
@@ -17,6 +18,7 @@ from PIL import Image
 
 from arbiter_core import cli
 from arbiter_core.html_report import build_html, chosen_runs, write_html_report
+from arbiter_core.report import TABLE5_COLUMNS, TABLE6_COLUMNS
 from seeing_run import make_run
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -77,6 +79,24 @@ def test_tables_hold_the_summary_numbers_with_intervals(report_dir):
         assert f'[{lo:.0f}, {hi:.0f}]' in cells[5][1]
     t6 = re.search(r'<table id="table6".*?</table>', text, re.S).group(0)
     assert "F (Holm)" in t6 and 'data-value="90.0"' in t6
+
+
+def test_each_table_lists_its_columns_once(report_dir):
+    text = page(report_dir[0])
+    for table_id, columns in (("table5", TABLE5_COLUMNS), ("table6", TABLE6_COLUMNS)):
+        table = re.search(rf'<table id="{table_id}".*?</table>', text, re.S).group(0)
+        assert re.findall(r"<th\b[^>]*>(.*?)</th>", table) == [html.escape(h) for _, h in columns]
+        row = re.findall(r"<tr>(.*?)</tr>", table.split("<tbody>")[1], re.S)[0]
+        assert len(re.findall(r"<td", row)) == len(columns)
+
+
+@pytest.mark.parametrize("confidence, label", [(0.95, "95 % interval"), (0.9, "90 % interval"),
+                                               (0.995, "99.5 % interval")])
+def test_the_interval_level_is_the_summarys(report_dir, confidence, label):
+    out, summary = report_dir
+    text = build_html(out, {**summary, "intervals": {**summary.get("intervals", {}), "confidence": confidence}},
+                      runs_per_system=0)
+    assert f"Brackets: {label}, where the summary has one." in text
 
 
 def test_the_player_gets_the_best_and_worst_run_of_each_system(report_dir):

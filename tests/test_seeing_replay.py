@@ -199,6 +199,29 @@ def test_mp4_without_ffmpeg_is_a_one_line_error(run_dir, tmp_path, capsys, monke
     assert list(tmp_path.iterdir()) == []
 
 
+def test_an_ffmpeg_failure_exits_1_and_leaves_nothing(run_dir, tmp_path, capsys, monkeypatch):
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    fake = bin_dir / "ffmpeg"
+    fake.write_text("#!/bin/sh\n/bin/cat > /dev/null\necho \"Unknown encoder 'libx264'\" >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", str(bin_dir))
+    out = tmp_path / "r.mp4"
+    code = cli.main(["replay", str(run_dir), "R1/D1/1", "-o", str(out), "--speed", "100", "--dpi", "40"])
+    err = capsys.readouterr().err
+    assert code == 1 and "r.mp4: ffmpeg failed: Unknown encoder 'libx264'" in err and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bin"]
+
+
+def test_the_default_output_is_run_gif(run_dir, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code = cli.main(["replay", str(run_dir), "R1/D1/1", "--speed", "100", "--fps", "1", "--dpi", "40"])
+    assert code == 0 and capsys.readouterr().out.startswith("run.gif: ")
+    assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]
+    help_text = " ".join(cli.build_parser()._subparsers._group_actions[0].choices["replay"].format_help().split())
+    assert "(default: run.gif)" in help_text and "[-o run.gif]" in cli.__doc__
+
+
 @pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg is not installed")
 def test_mp4_with_ffmpeg(run_dir, tmp_path):
     out = tmp_path / "r.mp4"
