@@ -5,8 +5,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from arbiter_core import cli
 from arbiter_core.config import load_experiment
+from arbiter_core.runs import RUNS_FILE, read_runs
 
 FILE = Path(__file__).resolve().parents[1] / "examples" / "future-work.yaml"
 SYSTEMS_M1 = {"I_D", "R8", "MEM", "MEM-no-memory", "MEM-no-weighting", "MEM-no-rates", "MEM-no-similarity"}
@@ -44,4 +47,12 @@ def test_reduced_study_runs_and_is_analyzed(tmp_path, capsys):
     assert cli.main(["analyze", str(out), "--no-plots"]) == 0
     groups = json.loads((out / "analysis.json").read_text())["groups"]
     assert {(g["world"], g["system"]) for g in groups} == rows
+    # one run per system and world: analyze's overall difference rate is the run's mu rate (Table 5's mu)
+    recs = {(r["world"], r["system"]): r for r in read_runs(out / RUNS_FILE)}
+    t5 = {(r["world"], r["system"]): r for r in summary["table5"]}
+    for g in groups:
+        key = (g["world"], g["system"])
+        assert g["runs"] == 1 and g["iterations"] == recs[key]["iterations"]
+        assert g["difference_rates"]["all"]["rate"] == pytest.approx(recs[key]["mu_rate"])
+        assert t5[key]["mu_pct"] == pytest.approx(100 * recs[key]["mu_rate"])
     capsys.readouterr()
