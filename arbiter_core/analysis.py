@@ -4,7 +4,8 @@ resemble alpha and relate to past use (the paper's Section 6, items 1-4).
 Reads a results directory written with traces (``experiment.json``, ``runs.jsonl``,
 ``traces/*.npz`` carrying S1 and the initial paratope) and writes
 ``analysis.json``, ``analysis.md`` and ``plots/analysis_<world>_<system>.png``,
-one group per world and system:
+one group per world and system (and cell, in a sweep's directory: each run is read
+with its cell's configuration, :func:`arbiter_core.runs.run_config`):
 
 - ``difference_rates``: the share of iterations with chosen != alpha, stall / free;
 - ``rank_histogram``: the chosen antibody's rank by S1 (Eq. 6; alpha is rank 1) when
@@ -406,7 +407,7 @@ def markdown(result: Mapping[str, Any], images: list[str] = ()) -> str:
                       f"{fit['recency']} and similar = {fit['similar']:g} (mean log-likelihood "
                       f"{fit['loglik']:.3f}; {fit['loglik_without_similar']:.3f} with similar = 0; "
                       f"{fit['loglik_uniform']:.3f} for a uniform draw).", ""]
-        lines += [f"![{Path(p).stem}]({p})" for p in images if _slug(g) in p] + [""]
+        lines += [f"![{Path(p).stem}]({p})" for p in images if p == _plot_name(g)] + [""]
     return "\n".join(lines)
 
 
@@ -426,6 +427,10 @@ def _success_verdict(sr: Mapping[str, Any]) -> str:
 def _slug(g: Mapping[str, Any]) -> str:
     name = f"{g['world']}_{g['system']}" + (f"_{g['cell']}" if g.get("cell") else "")
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", name)
+
+
+def _plot_name(g: Mapping[str, Any]) -> str:
+    return f"{PLOT_PREFIX}{_slug(g)}.png"
 
 
 def _title(g: Mapping[str, Any]) -> str:
@@ -467,7 +472,7 @@ def _plot(out: Path, groups: list[dict[str, Any]]) -> list[str]:
         ax[3].set(title="concentration vs past use", xlabel="iterations since last run")
         fig.suptitle(_title(g))
         fig.tight_layout()
-        name = f"{PLOT_PREFIX}{_slug(g)}.png"
+        name = _plot_name(g)
         fig.savefig(out / name)
         images.append(name)
     return images

@@ -235,7 +235,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     result = analyze(args.dir, plots=not args.no_plots)
     for g in result["groups"]:
         r = g["difference_rates"]
-        print(f"{g['world']} {g['system']}: {g['runs']} runs, difference rate stall "
+        cell = f" [{g['cell']}]" if g.get("cell") else ""
+        print(f"{g['world']} {g['system']}{cell}: {g['runs']} runs, difference rate stall "
               f"{r['stall']['rate'] if r['stall']['rate'] is not None else float('nan'):.3f}, free "
               f"{r['free']['rate'] if r['free']['rate'] is not None else float('nan'):.3f}")
     print(f"analysis in {Path(args.dir) / JSON_FILE} and {Path(args.dir) / MD_FILE}")

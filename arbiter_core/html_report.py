@@ -9,7 +9,9 @@ the worst by F of each system of the first stage): the maze with its doors openi
 and closing (:func:`arbiter_core.scene.door_close_iterations`), the path, the robot
 and its heading, a caption with time, dominant antigen, alpha, chosen antibody and
 tau; play, pause, speed and a time slider. The player shows its state in
-``window.arbiterPlayer`` and the canvas's ``data-*`` attributes.
+``window.arbiterPlayer`` and the canvas's ``data-*`` attributes. A sweep's page holds
+the rows of sweep.csv in place of the tables, and its players the fastest and slowest
+runs by T of each system over all cells (:func:`sweep_runs`).
 """
 from __future__ import annotations
 

@@ -171,6 +171,20 @@ def test_markdown_says_when_a_system_keeps_no_concentrations(tmp_path):
     assert not (out / "plots").exists()
 
 
+def test_each_group_links_its_own_plot_only(tmp_path):
+    out = tmp_path / "r"
+    write_results(out, {"a": trace([0, 0], [0, 1], [False, False], [0.1, 0.1])}, system="R1")
+    with open(out / RUNS_FILE, "a") as fh:
+        np.savez(out / "traces" / "b.npz", **trace([0, 0], [1, 1], [False, False], [0.1, 0.1]))
+        fh.write(json.dumps({"run_id": "b", "world": "W", "system": "R10", "arbiter": "x",
+                             "trace": "traces/b.npz"}) + "\n")
+    analyze(out, plots=True)
+    md = (out / "analysis.md").read_text()
+    r1, r10 = md.split("## R10 in W")
+    assert "(plots/analysis_W_R1.png)" in r1 and "R10.png" not in r1
+    assert "(plots/analysis_W_R10.png)" in r10 and "R1.png" not in r10
+
+
 def test_a_replay_off_the_traced_paratope_is_flagged(tmp_path):
     good = trace([0, 0], [0, 1], [False, False], [0.1, 0.1])
     bad = {**good, "final_paratope": good["final_paratope"] + np.float32(0.01)}

@@ -94,6 +94,8 @@ def test_analyze_keeps_the_cells_apart(sweep_dir, capsys):
         assert g["paratope_replay_max_error"] < 1e-4
     md = (sweep_dir / "analysis.md").read_text()
     assert "## I_D in M1, cell fov=40.0,delta=0.5 (1 runs" in md
+    code, out, err = run_cli(capsys, "analyze", str(sweep_dir), "--no-plots")
+    assert code == 0 and "M1 I_D [fov=90.0,delta=1.0]: 1 runs" in out
 
 
 def test_report_html_of_a_sweep(sweep_dir, capsys):
