@@ -330,7 +330,8 @@ def analyze(out_dir: str | os.PathLike, *, plots: bool = True, registry: Any = N
         groups[key].add(tr, actions, idiotopes[cell], p_max)
     result = {"source": str(out), "experiment": meta.get("name"),
               "antibodies": meta.get("antibodies", []),
-              "groups": [g.result() for _, g in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
+              "groups": [g.result() for _, g in sorted(groups.items(),
+                                                       key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
     images = _plot(out, result["groups"]) if plots else []
     _write(out / JSON_FILE, json.dumps(result, indent=2) + "\n")
     _write(out / MD_FILE, markdown(result, images))

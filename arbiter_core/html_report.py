@@ -115,7 +115,7 @@ PLAYER_JS = """
   }
   function setRun(k){S.run=k; S.index=0; slider.max=runs[k].t.length-1; draw();}
   function tick(ts){ if(!S.playing){last=null;return;}
-    if(last!==null){acc+=(ts-last)/1000*parseFloat(speedSel.value)/D.delta;
+    if(last!==null){acc+=(ts-last)/1000*parseFloat(speedSel.value)/(runs[S.run].delta||D.delta);
       var step=Math.floor(acc); acc-=step; S.index=Math.min(S.index+step,runs[S.run].t.length-1);
       if(S.index>=runs[S.run].t.length-1){S.playing=false;playBtn.textContent='play';}
       draw();}
@@ -174,7 +174,7 @@ def run_json(scene: RunScene, label: str) -> dict[str, Any]:
             "alpha": tr["alpha"].astype(int).tolist(), "dominant": tr["dominant"].astype(int).tolist(),
             "tau": _round(tr["tau"], 2), "stalled": stalled.astype(int).tolist(),
             "stallStart": start.astype(int).tolist(), "collided": tr["collided"].astype(int).tolist(),
-            "doorClosedAt": scene.door_closed_at.astype(int).tolist()}
+            "doorClosedAt": scene.door_closed_at.astype(int).tolist(), "delta": scene.delta}
 
 
 def interval_label(summary: Mapping[str, Any]) -> str:
@@ -275,7 +275,8 @@ def _sweep_parts(summary: Mapping[str, Any]) -> list[str]:
             + f"; {summary.get('n_runs', 0)} of {summary.get('planned_runs', 0)} planned runs recorded; "
             f"φ per {html.escape(str(summary.get('sweep_phi', 'cell')))}.</p>",
             "<h2>Cells: the rows of sweep.csv</h2>", "<p>Click a header to sort.</p>",
-            table_html(rows, sweep_columns(summary), SWEEP_DIGITS, "sweep", text_keys=("stage", "world", "system", *axes))]
+            table_html(rows, sweep_columns(summary), SWEEP_DIGITS, "sweep",
+                       text_keys=("stage", "world", "system", *axes))]
 
 
 def _player_parts(out: Path, meta: Mapping[str, Any], picks: Sequence[tuple[str, str]], what: str,

@@ -134,7 +134,8 @@ def fmt_interval(ci: Any, digits: int) -> str | None:
     """``[low, high]`` of a (low, high) pair; ``None`` when ``ci`` is not one."""
     if not isinstance(ci, (list, tuple)) or len(ci) != 2:
         return None
-    return f"[{_fmt(float(ci[0]), digits)}, {_fmt(float(ci[1]), digits)}]"
+    low, high = (None if v is None else float(v) for v in ci)
+    return f"[{_fmt(low, digits)}, {_fmt(high, digits)}]"
 
 
 def _fmt_ci(value: Any, ci: Sequence[float] | None, digits: int) -> str:

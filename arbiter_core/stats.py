@@ -75,10 +75,11 @@ def bad_mask(F: np.ndarray, share: float = BAD_SHARE) -> np.ndarray:
 
 
 def standardize(x: np.ndarray) -> np.ndarray:
-    """``x`` standardised, (x - mean) / sd (population sd); zeros where ``x`` is constant."""
+    """``x`` standardised, (x - mean) / sd (population sd); zeros where ``x`` is constant
+    (all equal, or sd at most 1e-12)."""
     x = np.asarray(x, dtype=float)
     sd = x.std()
-    return (x - x.mean()) / sd if sd > 1e-12 else np.zeros_like(x)
+    return (x - x.mean()) / sd if sd > 1e-12 and np.ptp(x) > 0 else np.zeros_like(x)
 
 
 def _mean(values: Iterable[Any]) -> float | None:

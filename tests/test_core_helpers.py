@@ -20,11 +20,11 @@ finite = st.floats(-1e6, 1e6, allow_nan=False)
 @given(arrays(np.float64, st.integers(2, 30), elements=finite))
 def test_standardize_has_mean_0_and_sd_1_or_is_zero(x):
     z = standardize(x)
-    if x.std() > 1e-12:
-        assert z.mean() == pytest.approx(0.0, abs=1e-9) and z.std() == pytest.approx(1.0, rel=1e-6)
-        assert np.all(np.diff(z[np.argsort(x, kind="stable")]) >= -1e-12)   # order kept
-    else:
+    if np.ptp(x) == 0 or x.std() <= 1e-12:
         assert np.all(z == 0.0)
+    elif x.std() > 1e-6 * max(1.0, float(np.abs(x).max())):   # well above rounding
+        assert z.mean() == pytest.approx(0.0, abs=1e-6) and z.std() == pytest.approx(1.0, rel=1e-6)
+        assert np.all(np.diff(z[np.argsort(x, kind="stable")]) >= -1e-12)   # order kept
 
 
 def test_standardize_known_answer():

@@ -121,3 +121,5 @@ def test_report_html_of_a_sweep(sweep_dir, capsys):
         mine = sorted((r for r in recs if r["system"] == system), key=lambda r: (r["T"], r["run_id"]))
         shown = [r["id"] for r in data["runs"] if r["system"] == system]
         assert shown == [mine[0]["run_id"], mine[-1]["run_id"]]
+    cells = {r["run_id"]: r["cell"] for r in recs}
+    assert all(r["delta"] == cells[r["id"]]["delta"] for r in data["runs"])   # each run plays at its own delta
