@@ -27,9 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ArbiterInputError
+from .errors import ArbiterError, ArbiterInputError
 from .plotting import draw_world
-from .scene import RunScene, cast_rays, markers_in_view, sensor_origin
+from .scene import (RunScene, cast_rays, markers_in_view, normalized_concentrations, sensor_origin,
+                    stall_starts)
 
 FORMATS = (".gif", ".mp4")
 #: A GIF's frames are held in memory until written (about 0.35 MB each at 80 dpi).
@@ -37,6 +38,10 @@ MAX_GIF_FRAMES = 6000
 #: Rays drawn of the laser (spread over its field of view) and of the camera's field.
 LASER_RAYS = 37
 CAMERA_RAYS = 13
+
+
+class ReplayError(ArbiterError):
+    """Writing an animation failed for a reason other than the input (ffmpeg exited non-zero)."""
 
 
 def frame_iterations(times: np.ndarray, end_time: float, speed: float, fps: float) -> np.ndarray:
@@ -54,8 +59,7 @@ def _strip(scene: RunScene) -> tuple[np.ndarray, str]:
     """The strip's image (rows x iterations) and its label."""
     tr = scene.trace
     if "concentrations" in tr and tr["concentrations"].size:
-        C = tr["concentrations"].astype(float)
-        return (C / np.maximum(C.sum(axis=1, keepdims=True), 1e-12)).T, "concentration (normalized)"
+        return normalized_concentrations(tr["concentrations"]).T, "concentration (normalized)"
     if "S1" in tr and tr["S1"].size:
         return tr["S1"].astype(float).reshape(scene.n, -1).T, "S1"
     n_ab = max(len(scene.antibodies), int(tr["chosen"].max()) + 1 if scene.n else 1)
@@ -98,7 +102,7 @@ class Renderer:
         sx.imshow(strip, aspect="auto", origin="lower", cmap="viridis", interpolation="nearest",
                   extent=(0.0, t_end, -0.5, strip.shape[0] - 0.5))
         stalled, collided = scene.trace["stalled"], scene.trace["collided"]
-        start = stalled & ~np.concatenate([[False], stalled[:-1]])
+        start = stall_starts(stalled)
         sx.plot(times[start], np.full(int(start.sum()), strip.shape[0] - 0.5), "s", color="k", ms=3, clip_on=False)
         sx.plot(times[collided], np.full(int(collided.sum()), -0.5), "x", color="r", ms=3, clip_on=False)
         sx.set_ylabel(strip_label, fontsize=6)
@@ -211,7 +215,8 @@ def _write_gif(frames: Iterator[np.ndarray], path: str, fps: float, sample: np.n
     return len(images)
 
 
-def _write_mp4(frames: Iterator[np.ndarray], path: str, fps: float, size: tuple[int, int]) -> int:
+def _write_mp4(frames: Iterator[np.ndarray], path: str, fps: float, size: tuple[int, int], shown: Path) -> int:
+    """Frames piped to ffmpeg (H.264) writing ``path``; errors name ``shown``, the file asked for."""
     cmd = [shutil.which("ffmpeg") or "ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{size[0]}x{size[1]}",
            "-r", f"{fps:g}", "-i", "-", "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", path]
     proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -227,7 +232,7 @@ def _write_mp4(frames: Iterator[np.ndarray], path: str, fps: float, size: tuple[
         err = proc.stderr.read().decode(errors="replace").strip()  # type: ignore[union-attr]
         code = proc.wait()
     if code != 0:
-        raise ArbiterInputError(f"{path}: ffmpeg failed: {(err.splitlines() or ['exit ' + str(code)])[-1]}")
+        raise ReplayError(f"{shown}: ffmpeg failed: {(err.splitlines() or ['exit ' + str(code)])[-1]}")
     return n
 
 
@@ -263,7 +268,7 @@ def write_replay(scene: RunScene, output: str | os.PathLike, *, speed: float = 2
             sample = np.vstack([renderer.frame(k) for k in (0, scene.n // 2, scene.n - 1)])
             n = _write_gif(frames, tmp, fps, sample)
         else:
-            n = _write_mp4(frames, tmp, fps, renderer.size)
+            n = _write_mp4(frames, tmp, fps, renderer.size, out)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)

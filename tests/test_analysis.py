@@ -11,8 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from arbiter_core import TABLE3_IDIOTOPE, ImmuneNetwork, cli, reinforce
-from arbiter_core.analysis import (alternative_rank, analyze, iterations_since_run, markdown,
+from arbiter_core.analysis import (REPLAY_TOLERANCE, alternative_rank, analyze, iterations_since_run, markdown,
                                    replay_paratope)
+from arbiter_core.intervals import wilson_ci
 from arbiter_core.immune import ranked
 from arbiter_core.registry import get_registry
 from arbiter_core.runs import META_FILE, RUNS_FILE
@@ -170,6 +171,39 @@ def test_markdown_says_when_a_system_keeps_no_concentrations(tmp_path):
     assert not (out / "plots").exists()
 
 
+def test_each_group_links_its_own_plot_only(tmp_path):
+    out = tmp_path / "r"
+    write_results(out, {"a": trace([0, 0], [0, 1], [False, False], [0.1, 0.1])}, system="R1")
+    with open(out / RUNS_FILE, "a") as fh:
+        np.savez(out / "traces" / "b.npz", **trace([0, 0], [1, 1], [False, False], [0.1, 0.1]))
+        fh.write(json.dumps({"run_id": "b", "world": "W", "system": "R10", "arbiter": "x",
+                             "trace": "traces/b.npz"}) + "\n")
+    analyze(out, plots=True)
+    md = (out / "analysis.md").read_text()
+    r1, r10 = md.split("## R10 in W")
+    assert "(plots/analysis_W_R1.png)" in r1 and "R10.png" not in r1
+    assert "(plots/analysis_W_R10.png)" in r10 and "R1.png" not in r10
+
+
+def test_a_replay_off_the_traced_paratope_is_flagged(tmp_path):
+    good = trace([0, 0], [0, 1], [False, False], [0.1, 0.1])
+    bad = {**good, "final_paratope": good["final_paratope"] + np.float32(0.01)}
+    res = analyze(write_results(tmp_path / "good", {"a": good}), plots=False)
+    assert res["groups"][0]["paratope_replay_max_error"] < REPLAY_TOLERANCE
+    assert "**Warning.**" not in (tmp_path / "good" / "analysis.md").read_text()
+    res = analyze(write_results(tmp_path / "bad", {"a": bad}), plots=False)
+    assert res["groups"][0]["paratope_replay_max_error"] == pytest.approx(0.01, rel=1e-3)
+    md = (tmp_path / "bad" / "analysis.md").read_text()
+    assert "**Warning.** The paratope replayed through Eq. 14 ends up to 0.01 from the traced" in md
+
+
+def test_success_intervals_are_wilson_95(tmp_path):
+    out = write_results(tmp_path / "r", {"a": trace([0] * 4, [0, 0, 0, 1], [False] * 4, [0.1, -0.1, 0.2, 0.1])})
+    alpha = analyze(out, plots=False)["groups"][0]["success_rate"]["free"]["alpha"]
+    assert (alpha["successes"], alpha["iterations"]) == (2, 3)
+    assert alpha["interval"] == pytest.approx(list(wilson_ci(2, 3, confidence=0.95)))
+
+
 # -- bad input -----------------------------------------------------------------------------------
 
 def run_cli(capsys, *argv):
@@ -179,7 +213,10 @@ def run_cli(capsys, *argv):
 
 def test_bad_directories_are_one_line_errors(tmp_path, capsys):
     code, _, err = run_cli(capsys, "analyze", str(tmp_path / "none"))
-    assert code == 2 and "experiment.json: not found" in err and err.count("\n") == 1
+    assert code == 2 and "none: no such directory" in err and err.count("\n") == 1
+    (tmp_path / "empty").mkdir()
+    code, _, err = run_cli(capsys, "analyze", str(tmp_path / "empty"))
+    assert code == 2 and "no runs.jsonl" in err and err.count("\n") == 1
     tr = trace([0], [1], [False], [0.1])
     del tr["S1"]
     out = write_results(tmp_path / "old", {"a": tr})
