@@ -29,7 +29,7 @@ from typing import Any, NoReturn
 from .addressing import parse_path, set_value
 from .config import (SWEEP_METRICS, ConfigError, Experiment, _kind, _mapping, _name, _Source, experiment_from_data,
                      strip_where)
-from .errors import ArbiterInputError
+from .errors import ArbiterInputError, did_you_mean
 
 AXIS_KEYS = ("path", "values")
 #: First path parts a sweep axis may not address: they are the same for every cell
