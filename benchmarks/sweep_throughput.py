@@ -13,7 +13,9 @@ per executor with the runs per second. The paper protocol today does about
                                           [--workers 2] [--executors local,dask]
 
 Quick check that it works (not a figure): ``--cells 2 --runs 2 --time-limit 20``.
-``--peer`` also runs ``examples/paper.yaml`` (no sweep) in the same sitting. Runs
+``--peer`` also runs ``examples/paper.yaml`` (no sweep) in the same sitting; ``--engine``
+runs the same runs as a sweep over an axis that changes nothing and as one plain
+experiment, which isolates the sweep engine's own cost. Runs
 differ in length (a run that finishes early is cheap), so each line also gives the
 iterations per second, the like-for-like figure.
 """
@@ -53,6 +55,18 @@ def study(cells: int, runs: int, time_limit: float) -> str:
     return STUDY.format(time_limit=time_limit, d1=(runs + 1) // 2, d2=runs // 2, values=values)
 
 
+def engine_pair(cells: int, runs: int, time_limit: float) -> tuple[str, str]:
+    """The same runs twice: a sweep whose axis changes nothing a run does (the system's
+    description), and one experiment with as many replicates; the difference is the
+    sweep engine's own cost."""
+    text = STUDY.format(time_limit=time_limit, d1=(runs + 1) // 2, d2=runs // 2, values="[]")
+    swept = text.replace("  b: {path: systems.I_D.params.b, values: []}",
+                         f"  cell: {{path: systems.I_D.description, values: {[f'c{i}' for i in range(cells)]}}}")
+    plain = text.split("sweep:")[0].replace(f"D1: {(runs + 1) // 2}, D2: {runs // 2}",
+                                            f"D1: {cells * ((runs + 1) // 2)}, D2: {cells * (runs // 2)}")
+    return swept, plain + "report: {traces: true, plots: false}\n"
+
+
 def measure(text: str, executor: str, workers: int, cells: int, name: str = "sweep-throughput.yaml") -> dict:
     sweep = parse_experiment(text, filename=name)
     with tempfile.TemporaryDirectory() as tmp:
@@ -86,7 +100,15 @@ def main() -> None:
     p.add_argument("--executors", default="local,dask")
     p.add_argument("--peer", action="store_true",
                    help="also run examples/paper.yaml (no sweep) on the local executor, the same sitting's peer")
+    p.add_argument("--engine", action="store_true",
+                   help="only the engine's cost: the same runs as a sweep over a no-op axis and as one "
+                        "experiment, on the local executor")
     args = p.parse_args()
+    if args.engine:
+        swept, plain = engine_pair(args.cells, args.runs, args.time_limit)
+        print(json.dumps(measure(swept, "local", args.workers, args.cells, name="engine-sweep.yaml")), flush=True)
+        print(json.dumps(measure(plain, "local", args.workers, 1, name="engine-plain.yaml")), flush=True)
+        return
     text = study(args.cells, args.runs, args.time_limit)
     for executor in args.executors.split(","):
         print(json.dumps(measure(text, executor.strip(), args.workers, args.cells)), flush=True)
