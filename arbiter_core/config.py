@@ -386,9 +386,9 @@ BEST_KEYS = ("best", "in", "by")
 GENERATED_KEYS = ("count", "low", "high", "seed")
 EXECUTOR_KEYS = ("kind", "workers", "address", "timeout")
 REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap", "sweep_phi", "targets",
-               "sweep_plot_axes")
+               "sweep_plot_axes", "sweep_region")
 #: The keys of ``report`` that only a file with a ``sweep`` may have.
-SWEEP_REPORT_KEYS = ("sweep_phi", "targets", "sweep_plot_axes")
+SWEEP_REPORT_KEYS = ("sweep_phi", "targets", "sweep_plot_axes", "sweep_region")
 #: How a sweep scores F (Eqs. 16-17): phi from each cell's own stage, or pooled over every cell of the stage.
 SWEEP_PHI = ("cell", "stage")
 #: The metrics of a sweep's rows (sweep.csv), which ``report.targets`` may name.
@@ -640,6 +640,8 @@ def experiment_from_data(data: Any, src: _Source, *, base_dir: Path | None = Non
         report["targets"] = _targets(src, rep["targets"], ("report", "targets"), systems, stages)
     if rep.get("sweep_plot_axes") is not None:
         report["sweep_plot_axes"] = _plot_axes(src, rep["sweep_plot_axes"], ("report", "sweep_plot_axes"))
+    if rep.get("sweep_region") is not None:
+        report["sweep_region"] = _region(src, rep["sweep_region"], ("report", "sweep_region"))
 
     # every paratope used, loaded (built-ins lazily; generated ones in check_components)
     for s in stages:
@@ -737,6 +739,24 @@ def _plot_axes(src: _Source, raw: Any, path: Path_) -> list[str]:
     if len(set(names)) != len(names):
         src.fail(path, f"expected two different axes, got {names[0]!r} twice")
     return names
+
+
+def _region(src: _Source, raw: Any, path: Path_) -> dict[str, list[float]]:
+    """``report.sweep_region``: axis name -> [low, high], a closed box of the sweep
+    (its names are checked against the axes by :func:`arbiter_core.sweep.sweep_from_data`)."""
+    if not isinstance(raw, dict) or not raw:
+        src.fail(path, f"expected a mapping of axis name -> [low, high], got {_kind(raw)}")
+    out: dict[str, list[float]] = {}
+    for name, bounds in raw.items():
+        where = path + (name,)
+        _name(src, name, where)
+        if not isinstance(bounds, list) or len(bounds) != 2:
+            src.fail(where, f"expected [low, high], got {_kind(bounds)} {bounds!r}")
+        lo, hi = (_number(src, b, where + (i,)) for i, b in enumerate(bounds))
+        if lo > hi:
+            src.fail(where, f"expected low <= high, got [{lo:g}, {hi:g}]")
+        out[str(name)] = [lo, hi]
+    return out
 
 
 def _targets(src: _Source, raw: Any, path: Path_, systems: Mapping[str, SystemSpec],

@@ -187,6 +187,10 @@ def sweep_from_data(data: dict[str, Any], src: _Source, **kwargs: Any) -> Sweep:
         if name not in names:
             src.fail(("report", "sweep_plot_axes", i), f"unknown axis {name!r}{did_you_mean(name, names)} "
                      f"expected one of: {', '.join(names)}")
+    for name in first.report.get("sweep_region") or {}:
+        if name not in names:
+            src.fail(("report", "sweep_region", name), f"unknown axis {name!r}{did_you_mean(name, names)} "
+                     f"expected one of: {', '.join(names)}", key=True)
 
     def cell_data(cell: Mapping[str, Any]) -> dict[str, Any]:
         d = copy.deepcopy(base)

@@ -103,7 +103,9 @@ def _cell(v: Any, digits: int | None = None) -> str:
     if isinstance(v, float):
         if not math.isfinite(v):
             return str(v)
-        return f"{v:.3g}" if digits is None else f"{v:.{digits}f}"
+        if digits is None:
+            return f"{v:.0f}" if abs(v) >= 100 else f"{v:.3g}"
+        return f"{v:.{digits}f}"
     return str(v)
 
 

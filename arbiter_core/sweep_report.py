@@ -17,9 +17,11 @@ from typing import Any
 
 import numpy as np
 
+from .config import SWEEP_METRICS
 from .report import _json_default, _write
 from .stats import CONFIDENCE, N_BOOT, phi_of, stage_metrics
 from .sweep import CSV_COLUMNS, cell_key, format_value
+from .sweep_effects import EFFECT_COLUMNS, REGION_COLUMNS, axis_effects, region_contrast, region_text
 from .sweep_rank import RANK_COLUMNS, TARGET_COLUMNS, reference_ranks, table_csv, table_markdown, target_distances
 
 #: Digits of n and each metric in report.md (sweep.csv keeps full precision).
@@ -125,16 +127,16 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
                        runs_this_session: int | None = None) -> dict[str, Any]:
     """Write sweep.csv, summary.json, report.md and (unless disabled) the sweep plots."""
     config = meta["config"]
+    rep = config.get("report") or {}
     axes = [a["name"] for a in config["sweep"]]
     by_cell = records_by_cell(config, records)
     records = [r for rs in by_cell.values() for r in rs]
     rows, samples = sweep_rows(meta, records)
     _write(out / "sweep.csv", table_csv(axes, rows, CSV_COLUMNS))
-    want_plots = plots if plots is not None else (config.get("report") or {}).get("plots", True)
+    want_plots = plots if plots is not None else rep.get("plots", True)
     images: list[str] = []
     if want_plots and rows:
         from .sweep_plots import sweep_plots
-        rep = config.get("report") or {}
         images = sweep_plots(out, config["sweep"], rows, samples, confidence=rep.get("confidence", CONFIDENCE),
                              n_boot=rep.get("bootstrap", N_BOOT), plot_axes=rep.get("sweep_plot_axes"))
     planned = sum(_planned_runs(c["config"]) for c in config["cells"])
@@ -144,7 +146,7 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
         "cells": [{"id": c["id"], "cell": c["cell"],
                    "n_runs": len(by_cell[c["id"]])}
                   for c in config["cells"]],
-        "sweep_phi": (config.get("report") or {}).get("sweep_phi", "cell"), "rows": rows, "plots": images,
+        "sweep_phi": rep.get("sweep_phi", "cell"), "rows": _with_intervals(rows, samples, rep), "plots": images,
     }
     if run_wall_time is not None:
         summary["wall_time_s"] = round(run_wall_time, 2)
@@ -154,7 +156,18 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
     summary["reference_ranks"] = reference_ranks(axes, rows, references)
     if summary["reference_ranks"]:
         _write(out / "sweep_ranks.csv", table_csv(axes, summary["reference_ranks"], RANK_COLUMNS))
-    targets = (config.get("report") or {}).get("targets")
+    tested = rep.get("sweep_plot_axes") or axes
+    summary["tested_axes"] = list(tested)
+    summary["axis_effects"] = axis_effects(axes, tested, rows, samples)
+    if summary["axis_effects"]:
+        _write(out / "sweep_effects.csv", table_csv([a for a in axes if a not in tested],
+                                                    summary["axis_effects"], EFFECT_COLUMNS))
+    if rep.get("sweep_region"):
+        summary["sweep_region"] = rep["sweep_region"]
+        summary["region_contrast"] = region_contrast(axes, rep["sweep_region"], rows, samples)
+        _write(out / "sweep_region.csv", table_csv([a for a in axes if a not in rep["sweep_region"]],
+                                                   summary["region_contrast"], REGION_COLUMNS))
+    targets = rep.get("targets")
     if targets:
         summary["targets"] = targets
         summary["target_distances"] = target_distances(axes, rows, targets)
@@ -163,6 +176,20 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
     _write(out / "summary.json", json.dumps(summary, indent=2, default=_json_default) + "\n")
     _write(out / "report.md", sweep_report_markdown(summary, axes, rows, images))
     return summary
+
+
+def _with_intervals(rows: Sequence[Mapping[str, Any]], samples: Sequence[Mapping[str, Any]],
+                    rep: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The rows with ``<metric>_ci`` (``[low, high]`` or None) for each metric of
+    sweep.csv: the plots' bands (:func:`arbiter_core.sweep_plots.band`), for summary.json."""
+    from .sweep_plots import band
+    conf, n_boot = rep.get("confidence", CONFIDENCE), rep.get("bootstrap", N_BOOT)
+    out = []
+    for row, sample in zip(rows, samples):
+        cis = {f"{m}_ci": (None if row[m] is None else band(m, sample, confidence=conf, n_boot=n_boot))
+               for m in SWEEP_METRICS}
+        out.append({**row, **{k: None if v is None else list(v) for k, v in cis.items()}})
+    return out
 
 
 def _planned_runs(cfg: Mapping[str, Any]) -> int:
@@ -191,6 +218,22 @@ def sweep_report_markdown(summary: Mapping[str, Any], axes: Sequence[str], rows:
         lines.append(sweep_markdown(axes, rows))
     else:
         lines.append(f"({len(rows)} rows: too many to show here.)")
+    effects = summary.get("axis_effects") or []
+    if effects:
+        group = [a for a in axes if a not in summary["tested_axes"]]
+        lines += ["", "## Does an axis matter?", "",
+                  "Kruskal-Wallis tests of the per-run values across each axis's values, the other tested axes "
+                  "pooled, per value of the remaining axes (all: [sweep_effects.csv](sweep_effects.csv)):", ""]
+        if len(effects) <= MAX_TABLE_ROWS:
+            lines.append(table_markdown(group, effects, EFFECT_COLUMNS))
+    contrast = summary.get("region_contrast") or []
+    if contrast:
+        group = [a for a in axes if a not in summary["sweep_region"]]
+        lines += ["", f"## The region {region_text(summary['sweep_region'])} against the rest", "",
+                  "Means of the per-run values of the cells inside the region and outside it "
+                  "(all: [sweep_region.csv](sweep_region.csv)):", ""]
+        if len(contrast) <= MAX_TABLE_ROWS:
+            lines.append(table_markdown(group, contrast, REGION_COLUMNS))
     ranks = summary.get("reference_ranks") or []
     if ranks:
         first = sum(1 for r in ranks if r["rank"] == 1)

@@ -31,4 +31,10 @@ sweep:
   b: {path: systems.I_D.params.b, values: [10, 20, 40, 80, 160, 320, 640]}
   k1: {path: systems.I_D.params.k1, values: [0.5, 0.55, 0.575, 0.6, 0.65, 0.7, 0.8, 1.0]}
 
-report: {trajectories: 0, traces: false, plots: true, sweep_phi: stage, sweep_plot_axes: [b, k1]}
+report:
+  trajectories: 0
+  traces: false
+  plots: true
+  sweep_phi: stage                  # one phi over all cells, so F compares across them
+  sweep_plot_axes: [b, k1]          # heat maps of b x k1, a panel per (total, step)
+  sweep_region: {b: [40, 160], k1: [0.575, 0.65]}   # ref. [3]'s best region, against the rest

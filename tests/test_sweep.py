@@ -674,3 +674,70 @@ def test_runs_go_to_the_cell_their_record_names_even_when_one_cell_id_prefixes_a
     assert [c["n_runs"] for c in summary["cells"]] == [4, 4]
     assert [(r["d"], r["system"], r["n"], r["T"]) for r in summary["rows"]] == [
         ("x", "I_D", 2, 10.5), ("x", "FR", 2, 10.5), ("x/s1", "I_D", 2, 50.5), ("x/s1", "FR", 2, 50.5)]
+
+
+def _two_axis_sweep(tmp_path, report: str):
+    """HAND with a k1 axis too: cells (k1, p) over {0.5, 0.65} x {0.1, 0.9}, T depending on k1 only."""
+    text = HAND.replace("sweep:\n", "sweep:\n  k1: {path: systems.I_D.params.k1, values: [0.5, 0.65]}\n") + report
+    sw = load_experiment(write(tmp_path, text))
+    out = tmp_path / "out"
+    prepare_output(sw, out)
+    recs = []
+    for k1 in (0.5, 0.65):
+        for p in (0.1, 0.9):
+            cell = {"k1": k1, "p": p}
+            for s in ("I_D", "FR"):
+                for r in range(3):
+                    rec = _record(cell, s, r, 100 * k1 + r, r, r > 0, p)
+                    rec["run_id"] = f"{cell_id(cell)}/s1/fake-line/{s}/D1/{r}/0"
+                    recs.append(rec)
+    (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in recs))
+    return out
+
+
+def test_axis_effects_test_each_plot_axis_with_the_others_pooled(tmp_path):
+    from scipy import stats
+    out = _two_axis_sweep(tmp_path, "report: {plots: false, sweep_plot_axes: [k1]}\n")
+    summary = build_report(out)
+    eff = {(e["p"], e["system"], e["metric"]): e for e in summary["axis_effects"]}
+    # tested axis k1, grouped by p: T is 50 + r at k1 0.5 and 65 + r at 0.65
+    e = eff["0.1", "I_D", "T"]
+    assert (e["axis"], e["levels"], e["n"]) == ("k1", 2, 6)
+    assert e["p_value"] == pytest.approx(stats.kruskal([50, 51, 52], [65, 66, 67]).pvalue)
+    assert eff["0.1", "I_D", "stalls"]["p_value"] == pytest.approx(1.0)      # stalls 0, 1, 2 at both k1 values
+    rows = list(csv.reader(io.StringIO((out / "sweep_effects.csv").read_text())))
+    assert rows[0] == ["p", "stage", "system", "axis", "metric", "levels", "n", "H", "p_value"]
+
+
+def test_region_contrast_compares_the_box_with_the_rest(tmp_path):
+    out = _two_axis_sweep(tmp_path, "report: {plots: false, sweep_region: {k1: [0.6, 0.7]}}\n")
+    summary = build_report(out)
+    got = {(c["p"], c["system"], c["metric"]): c for c in summary["region_contrast"]}
+    c = got["0.9", "FR", "T"]
+    assert (c["inside"], c["outside"], c["n_inside"], c["n_outside"]) == (66.0, 51.0, 3, 3)
+    assert got["0.9", "FR", "completed_pct"]["inside"] == pytest.approx(200 / 3)
+    assert "k1 in [0.6, 0.7] against the rest" in (out / "report.md").read_text()
+
+
+@pytest.mark.parametrize("region,words", [
+    ("{q: [0, 1]}", "report.sweep_region.q: unknown axis 'q'"),
+    ("{p: [1, 0]}", "report.sweep_region.p: expected low <= high"),
+    ("{p: 0.5}", "report.sweep_region.p: expected [low, high]"),
+])
+def test_bad_region_is_a_one_line_error(tmp_path, region, words):
+    with pytest.raises(ConfigError, match=re.escape(words)):
+        load_experiment(write(tmp_path, HAND + f"report: {{sweep_region: {region}}}\n"))
+
+
+def test_summary_rows_carry_the_plots_bands(tmp_path):
+    from arbiter_core.sweep_plots import band
+    from arbiter_core.sweep_report import sweep_rows
+    out = _two_axis_sweep(tmp_path, "report: {plots: false, confidence: 0.9, bootstrap: 500}\n")
+    summary = build_report(out)
+    meta = json.loads((out / "experiment.json").read_text())
+    rows, samples = sweep_rows(meta, [json.loads(line) for line in (out / RUNS_FILE).read_text().splitlines()])
+    for got, row, sample in zip(summary["rows"], rows, samples):
+        assert got["F_ci"] == pytest.approx(list(band("F", sample, confidence=0.9, n_boot=500)))
+        assert got["F_ci"][0] <= row["F"] <= got["F_ci"][1]
+        assert got["completed_pct_ci"] == pytest.approx(list(band("completed_pct", sample, confidence=0.9)))
+        assert got["concentration_memory_pct_ci"] is None                  # not recorded by these runs
