@@ -192,6 +192,16 @@ def _with_intervals(rows: Sequence[Mapping[str, Any]], samples: Sequence[Mapping
     return out
 
 
+def _section(title: str, intro: str, csv_name: str, group: Sequence[str], rows: Sequence[Mapping[str, Any]],
+             columns: Sequence[str]) -> list[str]:
+    """A report.md section: a heading, one line saying what the rows are, their table (when
+    not too long) and a link to the CSV that holds them all."""
+    lines = ["", f"## {title}", "", f"{intro} (all: [{csv_name}]({csv_name})):", ""]
+    if len(rows) <= MAX_TABLE_ROWS:
+        lines.append(table_markdown(group, rows, columns))
+    return lines
+
+
 def _planned_runs(cfg: Mapping[str, Any]) -> int:
     return sum(len(st["systems"]) * sum(st["runs"].values()) for st in cfg["stages"])
 
@@ -218,22 +228,17 @@ def sweep_report_markdown(summary: Mapping[str, Any], axes: Sequence[str], rows:
         lines.append(sweep_markdown(axes, rows))
     else:
         lines.append(f"({len(rows)} rows: too many to show here.)")
-    effects = summary.get("axis_effects") or []
-    if effects:
-        group = [a for a in axes if a not in summary["tested_axes"]]
-        lines += ["", "## Does an axis matter?", "",
-                  "Kruskal-Wallis tests of the per-run values across each axis's values, the other tested axes "
-                  "pooled, per value of the remaining axes (all: [sweep_effects.csv](sweep_effects.csv)):", ""]
-        if len(effects) <= MAX_TABLE_ROWS:
-            lines.append(table_markdown(group, effects, EFFECT_COLUMNS))
-    contrast = summary.get("region_contrast") or []
-    if contrast:
-        group = [a for a in axes if a not in summary["sweep_region"]]
-        lines += ["", f"## The region {region_text(summary['sweep_region'])} against the rest", "",
-                  "Means of the per-run values of the cells inside the region and outside it "
-                  "(all: [sweep_region.csv](sweep_region.csv)):", ""]
-        if len(contrast) <= MAX_TABLE_ROWS:
-            lines.append(table_markdown(group, contrast, REGION_COLUMNS))
+    if summary.get("axis_effects"):
+        lines += _section("Does an axis matter?",
+                          "Kruskal-Wallis tests of the per-run values across each axis's values, the other tested "
+                          "axes pooled, per value of the remaining axes", "sweep_effects.csv",
+                          [a for a in axes if a not in summary["tested_axes"]], summary["axis_effects"],
+                          EFFECT_COLUMNS)
+    if summary.get("region_contrast"):
+        lines += _section(f"The region {region_text(summary['sweep_region'])} against the rest",
+                          "Means of the per-run values of the cells inside the region and outside it",
+                          "sweep_region.csv", [a for a in axes if a not in summary["sweep_region"]],
+                          summary["region_contrast"], REGION_COLUMNS)
     ranks = summary.get("reference_ranks") or []
     if ranks:
         first = sum(1 for r in ranks if r["rank"] == 1)

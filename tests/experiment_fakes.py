@@ -293,3 +293,20 @@ def kill_worker_after(pid: int, out: str | os.PathLike, records: int, *, within:
     thread = threading.Thread(target=killer, daemon=True)
     thread.start()
     return thread, killed
+
+
+def run_on_dask_killing_a_worker(exp: Any, out: str | os.PathLike, records: int = 3) -> bool:
+    """Run ``exp`` into ``out`` on a real 2-worker ``LocalCluster`` on loopback, SIGKILLing
+    one worker once ``records`` runs are recorded; whether the kill happened."""
+    from distributed import Client, LocalCluster
+    from arbiter_core.experiment import run_experiment
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      host="127.0.0.1", silence_logs=50) as cluster, \
+            Client(cluster.scheduler_address) as client:
+        pids = list(client.run(os.getpid).values())
+        assert len(pids) == 2
+        thread, killed = kill_worker_after(pids[0], out, records)
+        run_experiment(exp, out, executor_kind="dask", address=cluster.scheduler_address,
+                       progress=False, log=lambda m: None, report=False)
+        thread.join(5)
+    return bool(killed)

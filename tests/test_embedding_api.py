@@ -77,7 +77,7 @@ def test_the_idiotypic_arbiter_needs_no_generator():
 @pytest.mark.parametrize("name", ["R7", "R8", "R9"])
 def test_stall_antigens_are_5_and_6_unless_set_as_the_doc_says(name):
     text = " ".join(DOC.read_text(encoding="utf-8").split())
-    assert "**5 or 6**" in text and f'ac.create_arbiter("R8", stall_antigens=[2])' in text
+    assert "**5 or 6**" in text and 'ac.create_arbiter("R8", stall_antigens=[2])' in text
     net = ImmuneNetwork(np.full((16, 8), 0.5))
     default, moved = ac.create_arbiter(name), ac.create_arbiter(name, stall_antigens=[2])
     assert [default.case(net, Presentation({j}, j)) for j in range(8)] == \

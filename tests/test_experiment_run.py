@@ -249,20 +249,11 @@ def test_dask_gives_the_same_content(reference_run, tmp_path):
 def test_dask_worker_killed_mid_run_loses_and_duplicates_nothing(reference_run, tmp_path, monkeypatch):
     """Real worker processes; one is SIGKILLed while running; the scheduler reruns its task."""
     pytest.importorskip("distributed")
-    from distributed import Client, LocalCluster
     _, ref, _ = reference_run
     monkeypatch.setenv("PYTHONPATH", fakes.cli_env()["PYTHONPATH"])
     exp = exp_of(tmp_path, fakes.slowed(fakes.CONFIG, 0.004))
     out = tmp_path / "out"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      host="127.0.0.1", silence_logs=50) as cluster, \
-            Client(cluster.scheduler_address) as client:
-        pids = list(client.run(os.getpid).values())
-        t, killed = fakes.kill_worker_after(pids[0], out, 3)
-        run_experiment(exp, out, executor_kind="dask", address=cluster.scheduler_address,
-                       progress=False, log=lambda m: None, report=False)
-        t.join(5)
-    assert killed, "the worker was not killed"
+    assert fakes.run_on_dask_killing_a_worker(exp, out), "the worker was not killed"
     got = content(out)
     assert len(lines(out)) == len(got) == 20
     # same runs and same outcomes as the reference (the slow world only sleeps)

@@ -582,38 +582,11 @@ def test_targets_rank_the_cells_by_relative_distance(tmp_path):
     assert "Closest to the targets" in (out / "report.md").read_text()
 
 
-@pytest.mark.parametrize("targets,words", [
-    ("{system: XX, values: {T: 1}}", "report.targets.system: unknown system 'XX'"),
-    ("{system: I_D, stage: nope, values: {T: 1}}", "report.targets.stage: unknown stage 'nope'"),
-    ("{system: I_D, values: {speed: 1}}", "report.targets.values.speed: unknown metric 'speed'"),
-    ("{system: I_D, values: {T: 0}}", "report.targets.values.T: expected a target other than 0"),
-    ("{system: I_D, values: {}}", "report.targets.values: expected a non-empty mapping"),
-    ("{values: {T: 1}}", "report.targets: missing required key 'system'"),
-])
-def test_bad_targets_are_one_line_errors(tmp_path, targets, words):
-    with pytest.raises(ConfigError, match=re.escape(words)):
-        load_experiment(write(tmp_path, HAND + f"report: {{targets: {targets}}}\n"))
-
-
 def test_sweep_plot_axes_choose_the_heat_map_axes_and_lines(tmp_path):
     """report.sweep_plot_axes: [k1, p] draws k1 down and p across; [p] draws lines against p,
     one per system and value of the other axis."""
-    text = HAND.replace("sweep:\n", "sweep:\n  k1: {path: systems.I_D.params.k1, values: [0.5, 0.65]}\n")
-    sw = load_experiment(write(tmp_path, text))
-    assert [a.name for a in sw.axes] == ["k1", "p"]
-    out = tmp_path / "out"
-    prepare_output(sw, out)
-    recs = []
-    for k1 in (0.5, 0.65):
-        for p in (0.1, 0.9):
-            cell = {"k1": k1, "p": p}
-            rid = lambda s, r: f"{cell_id(cell)}/s1/fake-line/{s}/D1/{r}/0"  # noqa: E731
-            for s in ("I_D", "FR"):
-                for r in (0, 1):
-                    rec = _record(cell, s, r, 10.0 + 10 * r + 100 * k1, r, True, p)
-                    rec["run_id"] = rid(s, r)
-                    recs.append(rec)
-    (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in recs))
+    out = _two_axis_sweep(tmp_path, "report: {plots: false}\n")
+    recs = [json.loads(line) for line in (out / RUNS_FILE).read_text().splitlines()]
     from arbiter_core.sweep_plots import sweep_figures
     from arbiter_core.sweep_report import sweep_rows
     meta = json.loads((out / "experiment.json").read_text())
@@ -628,12 +601,7 @@ def test_sweep_plot_axes_choose_the_heat_map_axes_and_lines(tmp_path):
     assert ax.get_xlabel().startswith("p ") and not ax.images
     assert sorted(line.get_label() for line in ax.lines) == ["FR, k1=0.5", "FR, k1=0.65", "I_D, k1=0.5", "I_D, k1=0.65"]
     T_of = {line.get_label(): list(line.get_ydata()) for line in ax.lines}
-    assert T_of["I_D, k1=0.65"] == pytest.approx([80.0, 80.0])   # mean of 10 + 65 + {0, 10}
-
-
-def test_sweep_plot_axes_must_name_axes(tmp_path):
-    with pytest.raises(ConfigError, match=r"report.sweep_plot_axes\[0\]: unknown axis 'q'"):
-        load_experiment(write(tmp_path, HAND + "report: {sweep_plot_axes: [q]}\n"))
+    assert T_of["I_D, k1=0.65"] == pytest.approx([66.0, 66.0])   # mean of 65 + {0, 1, 2}
 
 
 @pytest.mark.parametrize("report", ["report: {plots: false, sweep_phi: stage}\n",
@@ -719,16 +687,6 @@ def test_region_contrast_compares_the_box_with_the_rest(tmp_path):
     assert "k1 in [0.6, 0.7] against the rest" in (out / "report.md").read_text()
 
 
-@pytest.mark.parametrize("region,words", [
-    ("{q: [0, 1]}", "report.sweep_region.q: unknown axis 'q'"),
-    ("{p: [1, 0]}", "report.sweep_region.p: expected low <= high"),
-    ("{p: 0.5}", "report.sweep_region.p: expected [low, high]"),
-])
-def test_bad_region_is_a_one_line_error(tmp_path, region, words):
-    with pytest.raises(ConfigError, match=re.escape(words)):
-        load_experiment(write(tmp_path, HAND + f"report: {{sweep_region: {region}}}\n"))
-
-
 def test_summary_rows_carry_the_plots_bands(tmp_path):
     from arbiter_core.sweep_plots import band
     from arbiter_core.sweep_report import sweep_rows
@@ -741,3 +699,20 @@ def test_summary_rows_carry_the_plots_bands(tmp_path):
         assert got["F_ci"][0] <= row["F"] <= got["F_ci"][1]
         assert got["completed_pct_ci"] == pytest.approx(list(band("completed_pct", sample, confidence=0.9)))
         assert got["concentration_memory_pct_ci"] is None                  # not recorded by these runs
+
+
+@pytest.mark.parametrize("report,words", [
+    ("{targets: {system: XX, values: {T: 1}}}", "report.targets.system: unknown system 'XX'"),
+    ("{targets: {system: I_D, stage: nope, values: {T: 1}}}", "report.targets.stage: unknown stage 'nope'"),
+    ("{targets: {system: I_D, values: {speed: 1}}}", "report.targets.values.speed: unknown metric 'speed'"),
+    ("{targets: {system: I_D, values: {T: 0}}}", "report.targets.values.T: expected a target other than 0"),
+    ("{targets: {system: I_D, values: {}}}", "report.targets.values: expected a non-empty mapping"),
+    ("{targets: {values: {T: 1}}}", "report.targets: missing required key 'system'"),
+    ("{sweep_region: {q: [0, 1]}}", "report.sweep_region.q: unknown axis 'q'"),
+    ("{sweep_region: {p: [1, 0]}}", "report.sweep_region.p: expected low <= high"),
+    ("{sweep_region: {p: 0.5}}", "report.sweep_region.p: expected [low, high]"),
+    ("{sweep_plot_axes: [q]}", "report.sweep_plot_axes[0]: unknown axis 'q'"),
+])
+def test_bad_sweep_report_keys_are_one_line_errors(tmp_path, report, words):
+    with pytest.raises(ConfigError, match=re.escape(words)):
+        load_experiment(write(tmp_path, HAND + f"report: {report}\n"))

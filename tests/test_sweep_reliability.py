@@ -4,7 +4,6 @@ worker processes) is survived with nothing lost or duplicated, and both give the
 records of an uninterrupted in-process run."""
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -73,20 +72,10 @@ def test_sweep_killed_with_sigkill_and_rerun_has_every_run_once(tmp_path, refere
 @pytest.mark.slow
 def test_dask_worker_killed_mid_sweep_loses_and_duplicates_nothing(tmp_path, reference, monkeypatch):
     pytest.importorskip("distributed")
-    from distributed import Client, LocalCluster
     monkeypatch.setenv("PYTHONPATH", fakes.cli_env()["PYTHONPATH"])
     sweep = load_experiment(write(tmp_path, SLOW, "slow.yaml"))
     out = tmp_path / "out"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
-                      host="127.0.0.1", silence_logs=50) as cluster, \
-            Client(cluster.scheduler_address) as client:
-        pids = list(client.run(os.getpid).values())
-        assert len(pids) == 2
-        t, killed = fakes.kill_worker_after(pids[0], out, 3)
-        run_experiment(sweep, out, executor_kind="dask", address=cluster.scheduler_address,
-                       progress=False, log=lambda m: None, report=False)
-        t.join(5)
-    assert killed, "the worker was not killed"
+    assert fakes.run_on_dask_killing_a_worker(sweep, out), "the worker was not killed"
     got = content(out)
     assert set(got) == set(reference)  # content() asserted one line per run: nothing duplicated
     assert got == reference
