@@ -64,7 +64,8 @@ def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
 # -- the output directory ----------------------------------------------------------------------
 
 def read_runs(path: Path, *, repair: bool = False) -> list[dict[str, Any]]:
-    """The records of a runs.jsonl, first one per run_id kept.
+    """The records of a runs.jsonl, first one per run_id kept, in run-id order (the
+    order runs finished in is not part of the results: every statistic is over this order).
 
     A last line without its newline (the writer was killed mid-line) is ignored;
     with ``repair`` it is also cut off the file so appending can go on.
@@ -92,7 +93,7 @@ def read_runs(path: Path, *, repair: bool = False) -> list[dict[str, Any]]:
             continue
         seen.add(rec["run_id"])
         records.append(rec)
-    return records
+    return sorted(records, key=lambda r: str(r["run_id"]))
 
 
 class RunWriter:

@@ -115,8 +115,9 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
     without ``intervals`` no ``_ci`` key (and no bootstrap) for callers that need the means only.
 
     ``phi`` (Eq. 17) defaults to the one of these records; a sweep pooling its cells
-    passes the stage's phi over all cells instead, so that F compares across cells."""
-    records = list(records)
+    passes the stage's phi over all cells instead, so that F compares across cells.
+    The records are taken in run-id order, so the numbers do not depend on the order given."""
+    records = sorted(records, key=lambda r: str(r["run_id"]))
     T = np.array([float(r["T"]) for r in records])
     S = np.array([float(r["stalls"]) for r in records])
     if phi is None:
@@ -217,8 +218,9 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
     records); ``reference`` the system Table 6 compares against (default: the
     first system of the first stage); ``order`` the preferred order of systems;
     ``seed``, ``confidence`` and ``n_boot`` set the intervals (see :func:`stage_metrics`).
+    Records are taken in run-id order, whatever order they come in.
     """
-    records = list(records)
+    records = sorted(records, key=lambda r: str(r["run_id"]))
     if stages is None:
         seen: dict[str, str] = {}
         for r in records:
