@@ -175,12 +175,32 @@ def _first_difference(a: Any, b: Any, path: str = "") -> str:
     return f"{path}: {json.dumps(a, default=str)} -> {json.dumps(b, default=str)}"
 
 
+#: Descriptors of the output locks this process holds; a forked child closes them.
+_HELD_LOCKS: set[int] = set()
+
+
+def _close_inherited_locks() -> None:
+    """In a forked child (a worker process): close the inherited lock descriptors, so
+    the lock stays with the process that took it and ends when that process ends."""
+    for fd in list(_HELD_LOCKS):
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _HELD_LOCKS.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_inherited_locks)
+
+
 class OutputLock:
     """An exclusive lock on an output directory: ``flock`` on ``DIR/.arbiter.lock``,
     which holds the pid of the process holding it.
 
-    The lock belongs to the open file, so it ends with the process however the
-    process ends (a killed run never leaves a lock behind); the file itself stays.
+    The lock belongs to the open file, which only the process that took it holds
+    (forked workers close their copy), so it ends with that process however it ends:
+    a later run takes over the directory of a killed one. The file itself stays.
     """
 
     def __init__(self, out_dir: Path):
@@ -206,10 +226,12 @@ class OutputLock:
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
         self._fd = fd
+        _HELD_LOCKS.add(fd)
         return self
 
     def release(self) -> None:
         if self._fd is not None:
+            _HELD_LOCKS.discard(self._fd)
             os.close(self._fd)  # closing the descriptor ends the flock
             self._fd = None
 

@@ -10,6 +10,7 @@ from typing import Any
 
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.executor import Executor
+from arbiter_core.lifetime import die_with_parent
 
 
 class LocalExecutor(Executor):
@@ -19,7 +20,8 @@ class LocalExecutor(Executor):
     they inherit the already imported packages and registry); each builds or
     inherits its registry once and keeps it. A worker that dies (killed, out of
     memory) breaks the pool: the pool is restarted and every task without a
-    result is submitted again, up to ``max_restarts`` times.
+    result is submitted again, up to ``max_restarts`` times. Workers end with the
+    process that started them (:func:`arbiter_core.lifetime.die_with_parent`).
     """
 
     name = "local"
@@ -52,7 +54,8 @@ class LocalExecutor(Executor):
         restarts = 0
         ctx = multiprocessing.get_context(self.start_method)
         while pending:
-            pool = ProcessPoolExecutor(max_workers=min(self.workers, len(pending)), mp_context=ctx)
+            pool = ProcessPoolExecutor(max_workers=min(self.workers, len(pending)), mp_context=ctx,
+                                       initializer=die_with_parent, initargs=(os.getpid(),))
             broken = False
             try:
                 futures = {pool.submit(fn, task): i for i, task in pending.items()}
