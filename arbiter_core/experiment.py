@@ -23,6 +23,7 @@ from .config import (BUILTIN_PARATOPES, BestOf, ConfigError, Experiment, StageSp
                      experiment_registry, load_builtin_paratope, load_experiment, parse_experiment)
 from .errors import ArbiterInputError, RunError
 from .progress import make_progress
+from .provenance import collect as collect_provenance
 from .registry import Registry, check_params
 from .runs import (RUNS_FILE, TRACE_DIR, OutputLock, RunWriter, check_output, compact_trace, make_output_dir,
                    prepare_output, read_runs, trace_name)
@@ -260,7 +261,7 @@ def run_experiment(exp: Experiment | Sweep, out_dir: str | os.PathLike, *, execu
     try:
         make_output_dir(out)
         lock.acquire()
-        records = prepare_output(exp, out, force=force)
+        records = prepare_output(exp, out, force=force, provenance=collect_provenance(exp, reg))
         fn = partial(execute_task, registry=registry) if (registry is not None and executor.in_process) \
             else execute_task
         for one in _experiments(exp):

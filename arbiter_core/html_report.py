@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .provenance import provenance_lines
 from .report import TABLE5_COLUMNS, TABLE6_COLUMNS, TABLE6_DIGITS, _DIGITS, _fmt, _write, fmt_interval, load_output
 from .scene import RunScene, load_run, stall_starts
 
@@ -317,6 +318,9 @@ def build_html(out_dir: str | os.PathLike, summary: Mapping[str, Any], *, runs_p
     traced = {r["run_id"] for r in records if r.get("trace")}
     name = html.escape(str(summary.get("experiment") or out.name))
     parts = [f"<h1>{name}</h1>"]
+    prov = provenance_lines(summary.get("provenance"))
+    if prov:
+        parts.append('<ul class="provenance">' + "".join(f"<li>{html.escape(line)}</li>" for line in prov) + "</ul>")
     if summary.get("sweep"):
         parts += _sweep_parts(summary)
         picks = sweep_runs(records, runs_per_system)

@@ -28,6 +28,7 @@ import numpy as np
 
 from .errors import ArbiterInputError
 from .plotting import draw_world
+from .provenance import provenance_lines
 from .runs import META_FILE, RUNS_FILE, read_runs
 from .scene import normalized_concentrations
 from .stats import CONFIDENCE, N_BOOT, analyse
@@ -83,7 +84,7 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
                       seed=int(config.get("seed") or 0), confidence=rep_cfg.get("confidence", CONFIDENCE),
                       n_boot=rep_cfg.get("bootstrap", N_BOOT))
     summary = {"experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),
-               "n_runs": len(records), **summary}
+               "provenance": meta.get("provenance"), "n_runs": len(records), **summary}
     if run_wall_time is not None:
         summary["wall_time_s"] = round(run_wall_time, 2)
         summary["runs_this_session"] = runs_this_session
@@ -208,6 +209,8 @@ def _csv(rows: Sequence[Mapping[str, Any]], keys: Sequence[str]) -> str:
 
 def report_markdown(summary: Mapping[str, Any], t5: str, t6: str, images: Sequence[str]) -> str:
     lines = [f"# {summary['experiment']}", ""]
+    lines += [f"- {line}" for line in provenance_lines(summary.get("provenance"))]
+    lines += [""] if summary.get("provenance") else []
     lines.append(f"{summary['n_runs']} runs. Reference system for Table 6: {summary['reference']}.")
     if summary.get("wall_time_s") is not None:
         lines.append(f"Last `arbiter run`: {summary.get('runs_this_session')} runs in {summary['wall_time_s']} s wall time.")

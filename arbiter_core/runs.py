@@ -19,6 +19,7 @@ import numpy as np
 
 from .config import Experiment
 from .errors import ArbiterInputError
+from .provenance import differences
 
 #: Version of the output directory layout (experiment.json, runs.jsonl, traces/).
 FORMAT = 1
@@ -275,11 +276,13 @@ def make_output_dir(out_dir: Path) -> None:
         raise ArbiterInputError(f"{out_dir}: cannot create the output directory: {exc.strerror or exc}") from None
 
 
-def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> list[dict[str, Any]]:
+def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False,
+                   provenance: Mapping[str, Any] | None = None) -> list[dict[str, Any]]:
     """Create or reopen ``out_dir``; return the records already there.
 
     An existing directory whose recorded configuration differs in anything that
-    changes results is refused unless ``force``, which discards its results; one
+    changes results, or whose recorded ``provenance`` (:mod:`arbiter_core.provenance`)
+    differs from this one, is refused unless ``force``, which discards its results; one
     without a finished run is simply taken over by the new configuration.
     """
     check_output(out_dir)
@@ -301,6 +304,14 @@ def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> li
                     f"{out_dir}: holds results of a different configuration{diff}; "
                     f"use --force to discard them, or --out another directory")
             _discard(out_dir)
+        elif provenance is not None and old.get("provenance") is not None:
+            changed = differences(old["provenance"], provenance)
+            if changed and not force and read_runs(runs_path):
+                raise ArbiterInputError(
+                    f"{out_dir}: holds results made with other versions ({'; '.join(changed)}); "
+                    f"use --force to discard them and rerun, or --out another directory")
+            if changed:
+                _discard(out_dir)
     elif runs_path.exists():
         if not force and read_runs(runs_path):
             raise ArbiterInputError(f"{out_dir}: has a {RUNS_FILE} but no {META_FILE}; "
@@ -311,6 +322,8 @@ def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> li
             "config_file": str(exp.path) if exp.path else None, "config": exp.config,
             "antibodies": list(exp.antibodies), "antigens": list(exp.antigens),
             "uses_concentrations": exp.uses_concentrations}
+    if provenance is not None:
+        meta["provenance"] = dict(provenance)
     tmp = meta_path.with_suffix(".tmp")
     tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n", encoding="utf-8")
     os.replace(tmp, meta_path)

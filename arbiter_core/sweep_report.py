@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .config import SWEEP_METRICS
+from .provenance import provenance_lines
 from .report import _json_default, _write
 from .stats import CONFIDENCE, N_BOOT, phi_of, stage_metrics
 from .sweep import CSV_COLUMNS, cell_key, format_value
@@ -142,7 +143,7 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
     planned = sum(_planned_runs(c["config"]) for c in config["cells"])
     summary: dict[str, Any] = {
         "experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),
-        "n_runs": len(records), "planned_runs": planned, "sweep": config["sweep"],
+        "provenance": meta.get("provenance"), "n_runs": len(records), "planned_runs": planned, "sweep": config["sweep"],
         "cells": [{"id": c["id"], "cell": c["cell"],
                    "n_runs": len(by_cell[c["id"]])}
                   for c in config["cells"]],
@@ -211,6 +212,7 @@ def sweep_report_markdown(summary: Mapping[str, Any], axes: Sequence[str], rows:
     """report.md of a sweep: what was swept, the table (or a pointer to the CSV), the plots."""
     spec = summary["sweep"]
     lines = [f"# {summary['experiment']}: a sweep of {len(summary['cells'])} cells", ""]
+    lines += [f"- {line}" for line in provenance_lines(summary.get("provenance"))]
     for a in spec:
         lines.append(f"- axis `{a['name']}`: `{a['path']}` in {', '.join(format_value(v) for v in a['values'])}")
     lines += ["", f"{summary['n_runs']} of {summary['planned_runs']} planned runs recorded "
