@@ -50,19 +50,34 @@ figure{margin:1em 0} figure img{max-width:100%;border:1px solid #ddd}
 """
 
 SORT_JS = """
+var arbiterSortOrder=function(keys,groups,dir){
+  /* The order of a table's rows sorted by keys ([0, number] or [1, text]) in dir ('asc'
+     or 'desc'), each group (a stage) kept together in its first-seen order; ties keep
+     their place. */
+  function cmp(a,b){if(a[0]!==b[0])return a[0]-b[0];return a[1]<b[1]?-1:a[1]>b[1]?1:0;}
+  var rank={},idx=[];
+  for(var i=0;i<keys.length;i++){var g=groups?groups[i]:'';if(!(g in rank))rank[g]=Object.keys(rank).length;idx.push(i);}
+  idx.sort(function(p,q){var gp=rank[groups?groups[p]:''],gq=rank[groups?groups[q]:''];if(gp!==gq)return gp-gq;
+    var c=cmp(keys[p],keys[q]);if(dir==='desc')c=-c;return c!==0?c:p-q;});
+  return idx;
+};
 (function(){
+  if(typeof document==='undefined')return;
   function key(td){var v=td.getAttribute('data-value');var f=parseFloat(v);
     return (v!==null&&v!==''&&isFinite(f))?[0,f]:[1,(td.textContent||'').trim()];}
-  function cmp(a,b){if(a[0]!==b[0])return a[0]-b[0];return a[1]<b[1]?-1:a[1]>b[1]?1:0;}
   document.querySelectorAll('table.sortable').forEach(function(table){
+    var group=table.getAttribute('data-group');
+    var groupCol=-1;
+    table.querySelectorAll('th').forEach(function(th,col){if(group&&th.getAttribute('data-key')===group)groupCol=col;});
     table.querySelectorAll('th').forEach(function(th,col){
       th.addEventListener('click',function(){
         var dir=th.getAttribute('data-sort')==='asc'?'desc':'asc';
         table.querySelectorAll('th').forEach(function(h){h.removeAttribute('data-sort');});
         th.setAttribute('data-sort',dir);
         var body=table.tBodies[0];var rows=Array.prototype.slice.call(body.rows);
-        rows.sort(function(r1,r2){var c=cmp(key(r1.cells[col]),key(r2.cells[col]));return dir==='asc'?c:-c;});
-        rows.forEach(function(r){body.appendChild(r);});
+        var keys=rows.map(function(r){return key(r.cells[col]);});
+        var groups=groupCol<0?null:rows.map(function(r){return r.cells[groupCol].getAttribute('data-value');});
+        arbiterSortOrder(keys,groups,dir).forEach(function(k){body.appendChild(rows[k]);});
       });
     });
   });
@@ -196,8 +211,10 @@ def _cell(value: Any, digits: int, ci: Any = None, text: bool = False) -> str:
 
 def table_html(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, str]],
                digits: Mapping[str, int], table_id: str,
-               text_keys: Sequence[str] = ("stage", "world", "system")) -> str:
-    """A sortable table; each cell's raw value in ``data-value``, a ``KEY_ci`` pair shown after it."""
+               text_keys: Sequence[str] = ("stage", "world", "system"), group: str | None = "stage") -> str:
+    """A sortable table; each cell's raw value in ``data-value``, a ``KEY_ci`` pair shown after it.
+    Sorting keeps the rows of each ``group`` column value (a stage: F is scored per stage)
+    together, in their order, and sorts within each."""
     head = "".join(f'<th{" class=txt" if k in text_keys else ""} data-key="{html.escape(k)}">'
                    f'{html.escape(h)}</th>' for k, h in columns)
     body = []
@@ -205,7 +222,8 @@ def table_html(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, s
         cells = "".join(_cell(r.get(k), digits.get(k, 1), r.get(k + CI_SUFFIX), k in text_keys)
                         for k, _ in columns)
         body.append(f"<tr>{cells}</tr>")
-    return (f'<table id="{table_id}" class="sortable"><thead><tr>{head}</tr></thead>'
+    grouped = f' data-group="{html.escape(group)}"' if group and any(k == group for k, _ in columns) else ""
+    return (f'<table id="{table_id}" class="sortable"{grouped}><thead><tr>{head}</tr></thead>'
             f'<tbody>{"".join(body)}</tbody></table>')
 
 
@@ -247,6 +265,14 @@ def _experiment_parts(summary: Mapping[str, Any]) -> list[str]:
                      f"{st['n_runs']} runs, φ = {_fmt(st.get('phi'), 3)}, mean F = {_fmt(st.get('mean_F'), 1)}, "
                      f"bad runs: F ≥ {_fmt(st.get('bad_threshold_F'), 1)}</li>")
     parts.append("</ul>")
+    short = [r for r in summary.get("runs_planned") or [] if r["finished"] < r["planned"]]
+    if short:
+        done = sum(r["finished"] for r in summary["runs_planned"])
+        planned = sum(r["planned"] for r in summary["runs_planned"])
+        parts += [f'<p class="partial"><strong>Partial results: {done} of {planned} planned runs finished.</strong> '
+                  "Stages and systems with fewer runs than planned:</p>",
+                  table_html(short, [("stage", "Stage"), ("system", "System"), ("finished", "Finished"),
+                                     ("planned", "Planned")], {}, "partial")]
     parts += ["<h2>Table 5: means of T, σ, F and μ, with % of good and bad runs</h2>",
               f"<p>Click a header to sort. Brackets: {interval_label(summary)}, where the summary has one.</p>",
               table_html(summary.get("table5") or [], TABLE5_COLUMNS, _DIGITS, "table5"),

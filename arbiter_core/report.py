@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .completeness import completeness, is_partial, partial_lines
 from .errors import ArbiterInputError
 from .plotting import draw_world
 from .provenance import provenance_lines
@@ -90,6 +91,11 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
         summary["runs_this_session"] = runs_this_session
     for st in summary["stages"]:
         st["systems_run"] = list(st["systems"])
+    summary["runs_planned"] = completeness(config, records)
+    summary["partial"] = is_partial(summary["runs_planned"])
+    planned = {(r["stage"], r["system"]): r["planned"] for r in summary["runs_planned"]}
+    for row in summary["table5"]:
+        row["planned"] = planned.get((row["stage"], row["system"]))
 
     t5_md, t6_md = table5_markdown(summary["table5"]), table6_markdown(summary["table6"])
     _write(out / "table5.md", t5_md)
@@ -169,7 +175,10 @@ def _md_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, st
 
 def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Table 5: means of T, sigma, F, mu (%) and good/bad run percentages per system and
-    stage, each as ``mean [low, high]`` with its interval."""
+    stage, each as ``mean [low, high]`` with its interval; n as ``n of planned`` where
+    fewer runs finished than planned."""
+    rows = [{**r, "n": f"{r['n']} of {r['planned']}"} if r.get("planned") not in (None, r.get("n")) else r
+            for r in rows]
     return _md_table(rows, TABLE5_COLUMNS, _DIGITS, INTERVAL_KEYS)
 
 
@@ -184,7 +193,7 @@ def table5_csv_keys() -> list[str]:
     keys = []
     for k, _ in TABLE5_COLUMNS:
         keys += [k, f"{k}_low", f"{k}_high"] if k in INTERVAL_KEYS else [k]
-    return keys
+    return keys + ["planned"]
 
 
 def _interval_columns(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -211,6 +220,7 @@ def report_markdown(summary: Mapping[str, Any], t5: str, t6: str, images: Sequen
     lines = [f"# {summary['experiment']}", ""]
     lines += [f"- {line}" for line in provenance_lines(summary.get("provenance"))]
     lines += [""] if summary.get("provenance") else []
+    lines += partial_lines(summary.get("runs_planned") or [])
     lines.append(f"{summary['n_runs']} runs. Reference system for Table 6: {summary['reference']}.")
     if summary.get("wall_time_s") is not None:
         lines.append(f"Last `arbiter run`: {summary.get('runs_this_session')} runs in {summary['wall_time_s']} s wall time.")
