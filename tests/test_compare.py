@@ -1,0 +1,99 @@
+"""``arbiter compare``: several results directories side by side, per (cell, stage, world,
+system); differences with Welch and Mann-Whitney tests, Holm over the rows; the
+unmatched keys listed; bad input one line and exit 2."""
+from __future__ import annotations
+
+import csv
+import io
+
+import pytest
+from scipy import stats
+
+import experiment_fakes as fakes
+from arbiter_core.compare import compare, write_comparison
+from arbiter_core.errors import ArbiterInputError
+from arbiter_core.experiment import load_experiment, run_experiment
+from arbiter_core.intervals import holm
+from arbiter_core.runs import RUNS_FILE, read_runs
+
+SWEEP = fakes.CONFIG + "sweep:\n  p: {path: systems.FR1.params.p, values: [0.2, 0.4]}\n"
+
+
+def _run(tmp, name, text):
+    cfg = tmp / f"{name}.yaml"
+    cfg.write_text(text, encoding="utf-8")
+    run_experiment(load_experiment(cfg), tmp / name, workers=1, progress=False, log=lambda m: None, report=False)
+    return tmp / name
+
+
+@pytest.fixture(scope="module")
+def dirs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("compare")
+    a = _run(tmp, "a", fakes.CONFIG)
+    b = _run(tmp, "b", fakes.CONFIG.replace("seed: 7", "seed: 8"))
+    c = _run(tmp, "c", fakes.CONFIG.replace("systems: [I_D, FR1, FR2]", "systems: [I_D, FR1]")
+             .replace("systems: [I_D, {best: all, in: s1}]", "systems: [I_D]"))
+    return tmp, a, b, c
+
+
+def test_two_directories_side_by_side(dirs, tmp_path):
+    _, a, b, _ = dirs
+    result = write_comparison([a, b], tmp_path / "cmp")
+    for name in ("compare.md", "compare.csv", "compare.png"):
+        assert (tmp_path / "cmp" / name).is_file()
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "cmp" / "compare.csv").read_text())))
+    ra, rb = read_runs(a / RUNS_FILE), read_runs(b / RUNS_FILE)
+    xa = [r["T"] for r in ra if (r["stage"], r["system"]) == ("s1", "FR2")]
+    xb = [r["T"] for r in rb if (r["stage"], r["system"]) == ("s1", "FR2")]
+    row = next(r for r in rows if (r["stage"], r["system"], r["metric"], r["directory"]) == ("s1", "FR2", "T", "b"))
+    assert float(row["mean"]) == pytest.approx(sum(xb) / len(xb))
+    assert float(row["difference"]) == pytest.approx(sum(xb) / len(xb) - sum(xa) / len(xa))
+    assert float(row["welch_p"]) == pytest.approx(stats.ttest_ind(xb, xa, equal_var=False).pvalue)
+    assert float(row["mannwhitney_p"]) == pytest.approx(stats.mannwhitneyu(xb, xa, alternative="two-sided").pvalue)
+    assert float(row["low"]) <= float(row["mean"]) <= float(row["high"])
+    # Holm over the rows of one metric
+    family = [r for r in result["rows"] if r["metric"] == "T" and r["directory"] == "b"]
+    assert [r["welch_p_holm"] for r in family] == holm([r["welch_p"] for r in family])
+    # s2's chosen system may differ between the two: what is not in both is listed
+    md = (tmp_path / "cmp" / "compare.md").read_text()
+    assert "| s1 | fake-line | FR2 |" in md and "## T (s)" in md and "## σ (stalls)" in md
+    shared = {tuple(k) for k in result["shared"]}
+    assert ("", "s1", "fake-line", "I_D") in shared
+    for u in result["unmatched"]:
+        assert f"- {' / '.join(p for p in u['key'] if p)}: in" in md
+
+
+def test_different_systems_are_matched_on_what_they_share(dirs):
+    _, a, b, c = dirs
+    result = compare([a, b, c])
+    shared = {tuple(k)[1:] for k in result["shared"]}
+    assert shared == {("s1", "fake-line", "I_D"), ("s1", "fake-line", "FR1"), ("s2", "fake-line", "I_D")}
+    unmatched = {tuple(u["key"])[1:]: u["in"] for u in result["unmatched"]}
+    assert unmatched[("s1", "fake-line", "FR2")] == ["a", "b"]
+    assert {r["directory"] for r in result["rows"]} == {"a", "b", "c"}
+    assert all(r["baseline"] == "a" for r in result["rows"] if r["directory"] != "a")
+
+
+def test_a_sweep_is_compared_per_cell(tmp_path):
+    s1 = _run(tmp_path, "s1", SWEEP)
+    s2 = _run(tmp_path, "s2", SWEEP.replace("seed: 7", "seed: 9"))
+    result = write_comparison([s1, s2], tmp_path / "cmp")
+    cells = {k[0] for k in result["shared"]}
+    assert cells == {"p=0.2", "p=0.4"}
+    md = (tmp_path / "cmp" / "compare.md").read_text()
+    assert "| Cell | Stage | World | System |" in md and "| p=0.4 | s1 | fake-line | FR1 |" in md
+
+
+def test_bad_input_is_one_line(dirs, tmp_path):
+    _, a, _, _ = dirs
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "file.txt").write_text("x")
+    cases = [([a], "expected at least two results directories, got 1"),
+             ([a, tmp_path / "junk"], "no runs.jsonl"),
+             ([a, tmp_path / "nowhere"], "no such directory"),
+             ([a, tmp_path / "file.txt"], "no such directory")]
+    for given, part in cases:
+        with pytest.raises(ArbiterInputError) as err:
+            write_comparison(given, tmp_path / "out")
+        assert part in str(err.value) and "\n" not in str(err.value)
+    assert not (tmp_path / "out").exists()  # nothing half-written
