@@ -189,6 +189,7 @@ def _summarize(task: Mapping[str, Any], reg: Registry, res: Any, t0: float) -> d
         "wall_time": round(time.perf_counter() - t0, 4),
     }
     record.update(statistics_fields(record, res.arbiter_statistics))
+    record["statistics"] = sorted(res.arbiter_statistics)
     trace = None
     if task.get("trace", True):
         trace = compact_trace(res, uses_c)

@@ -286,8 +286,9 @@ def sweep_columns(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
     """The sweep table's columns: the axes, then sweep.csv's columns."""
     from .sweep import CSV_COLUMNS
     from .sweep_report import _HEADINGS
-    named = {"stage": "Stage", "world": "World", "system": "System", **_HEADINGS}
-    return [(a["name"], a["name"]) for a in summary["sweep"]] + [(k, named.get(k, k)) for k in CSV_COLUMNS]
+    named = {"stage": "Stage", "world": "World", "system": "System", **_HEADINGS, **(summary.get("headings") or {})}
+    columns = (*CSV_COLUMNS, *(summary.get("statistic_columns") or ()))
+    return [(a["name"], a["name"]) for a in summary["sweep"]] + [(k, named.get(k, k)) for k in columns]
 
 
 def _sweep_parts(summary: Mapping[str, Any]) -> list[str]:

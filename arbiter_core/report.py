@@ -100,7 +100,8 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
     t5_md, t6_md = table5_markdown(summary["table5"]), table6_markdown(summary["table6"])
     _write(out / "table5.md", t5_md)
     _write(out / "table6.md", t6_md)
-    _write(out / "table5.csv", _csv(_interval_columns(summary["table5"]), table5_csv_keys()))
+    _write(out / "table5.csv", _csv(_interval_columns(summary["table5"]),
+                                    table5_csv_keys() + statistic_names(summary["table5"])))
     _write(out / "table6.csv", _csv(summary["table6"], [k for k, _ in TABLE6_COLUMNS] + ["reference", "n", "n_reference"]))
 
     want_plots = plots if plots is not None else (config.get("report") or {}).get("plots", True)
@@ -177,9 +178,21 @@ def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Table 5: means of T, sigma, F, mu (%) and good/bad run percentages per system and
     stage, each as ``mean [low, high]`` with its interval; n as ``n of planned`` where
     fewer runs finished than planned."""
+    names = statistic_names(rows)
     rows = [{**r, "n": f"{r['n']} of {r['planned']}"} if r.get("planned") not in (None, r.get("n")) else r
             for r in rows]
-    return _md_table(rows, TABLE5_COLUMNS, _DIGITS, INTERVAL_KEYS)
+    rows = [{**r, **(r.get("statistics") or {})} for r in rows]
+    return _md_table(rows, [*TABLE5_COLUMNS, *((n, n) for n in names)],
+                     {**_DIGITS, **dict.fromkeys(names, STATISTIC_DIGITS)}, INTERVAL_KEYS)
+
+
+#: Digits of the arbiters' own statistics in the tables.
+STATISTIC_DIGITS = 3
+
+
+def statistic_names(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The names of the arbiters' ``statistics()`` figures the rows carry (under ``statistics``), in order."""
+    return list(dict.fromkeys(n for r in rows for n in r.get("statistics") or {}))
 
 
 def table6_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
@@ -199,7 +212,7 @@ def table5_csv_keys() -> list[str]:
 def _interval_columns(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     out = []
     for r in rows:
-        flat = dict(r)
+        flat = {**r, **(r.get("statistics") or {})}
         for k in INTERVAL_KEYS:
             ci = r.get(f"{k}_ci")
             flat[f"{k}_low"], flat[f"{k}_high"] = (None, None) if ci is None else ci

@@ -149,6 +149,7 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
             "idiotypic_difference_free_pct": _pct(_mean(r.get("idiotypic_difference_free") for r in rs)),
             "antibody_usage": np.sum([r.get("antibody_usage") or [] for r in rs], axis=0).tolist()
             if all(r.get("antibody_usage") for r in rs) else None,
+            "statistics": arbiter_statistics(rs),
         }
         if not intervals:
             continue
@@ -172,6 +173,13 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
         "runs": [{"run_id": r["run_id"], "system": r["system"], "F": float(f), "good": bool(g), "bad": bool(b)}
                  for r, f, g, b in zip(records, F, good, bad)],
     }
+
+
+def arbiter_statistics(records: Sequence[Mapping[str, Any]]) -> dict[str, float | None]:
+    """The mean over ``records`` of each figure their arbiter's ``statistics()`` reported
+    (the names each record lists under ``statistics``; runs where it is None skipped)."""
+    names = dict.fromkeys(n for r in records for n in r.get("statistics") or ())
+    return {n: _mean(r.get(n) for r in records) for n in names}
 
 
 def welch_p(x: Sequence[float], ref: Sequence[float]) -> float | None:
@@ -242,6 +250,7 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
             row5 = {"stage": stage, "world": world, "system": label, "n": s["n"]}
             for key in (*MEAN_KEYS, *SHARE_KEYS):
                 row5[key], row5[f"{key}_ci"] = s[key], s[f"{key}_ci"]
+            row5["statistics"] = s["statistics"]
             table5.append(row5)
         if reference not in m["systems"]:
             continue

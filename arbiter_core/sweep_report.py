@@ -89,9 +89,17 @@ def sweep_rows(meta: Mapping[str, Any],
                              "idiotypic_difference_pct": s["mu_pct"] if conc else None,
                              "idiotypic_difference_stall_pct": _mean(sample["idiotypic_difference_stall_pct"]),
                              "idiotypic_difference_free_pct": _mean(sample["idiotypic_difference_free_pct"]),
-                             "concentration_memory_pct": _mean(sample["concentration_memory_pct"])})
+                             "concentration_memory_pct": _mean(sample["concentration_memory_pct"]),
+                             **{n: v for n, v in s["statistics"].items() if f"{n}_pct" not in CSV_COLUMNS}})
                 samples.append(sample)
     return rows, samples
+
+
+def statistic_columns(axes: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The columns sweep.csv adds for the arbiters' own ``statistics()`` figures (those
+    not already a sweep metric), in order of appearance."""
+    known = {"stage", "world", "system", *CSV_COLUMNS, *axes}
+    return list(dict.fromkeys(k for r in rows for k in r if k not in known))
 
 
 def records_by_cell(config: Mapping[str, Any],
@@ -118,9 +126,25 @@ def _mean(values: Sequence[float]) -> float | None:
     return float(np.mean(values)) if len(values) else None
 
 
-def sweep_markdown(axes: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> str:
-    """The rows of sweep.csv as a Markdown table (rounded)."""
-    return table_markdown(axes, rows, CSV_COLUMNS, headings=_HEADINGS, digits=_DIGITS)
+def sweep_markdown(axes: Sequence[str], rows: Sequence[Mapping[str, Any]],
+                   headings: Mapping[str, str] | None = None) -> str:
+    """The rows of sweep.csv as a Markdown table (rounded); ``headings`` override the default ones."""
+    extra = statistic_columns(axes, rows)
+    return table_markdown(axes, rows, (*CSV_COLUMNS, *extra), headings={**_HEADINGS, **(headings or {})},
+                          digits={**_DIGITS, **dict.fromkeys(extra, 3)})
+
+
+def difference_heading(config: Mapping[str, Any]) -> str:
+    """The heading of ``idiotypic_difference_pct`` (chosen != alpha, for the systems with
+    concentrations): "Idiotypic diff." when every such system is the idiotypic arbiter,
+    else "Conc. diff." (an arbiter of another kind has concentrations too)."""
+    arbiters = set()
+    for cell in config.get("cells") or [{"config": config, "uses_concentrations": {}}]:
+        systems = (cell.get("config") or {}).get("systems") or {}
+        for label, uses in (cell.get("uses_concentrations") or {}).items():
+            if uses:
+                arbiters.add((systems.get(label) or {}).get("arbiter"))
+    return "Idiotypic diff. (%)" if arbiters <= {"idiotypic"} else "Conc. diff. (%)"
 
 
 def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Mapping[str, Any]], *,
@@ -133,7 +157,8 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
     by_cell = records_by_cell(config, records)
     records = [r for rs in by_cell.values() for r in rs]
     rows, samples = sweep_rows(meta, records)
-    _write(out / "sweep.csv", table_csv(axes, rows, CSV_COLUMNS))
+    extra = statistic_columns(axes, rows)
+    _write(out / "sweep.csv", table_csv(axes, rows, (*CSV_COLUMNS, *extra)))
     want_plots = plots if plots is not None else rep.get("plots", True)
     images: list[str] = []
     if want_plots and rows:
@@ -148,6 +173,8 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
                    "n_runs": len(by_cell[c["id"]])}
                   for c in config["cells"]],
         "sweep_phi": rep.get("sweep_phi", "cell"), "rows": _with_intervals(rows, samples, rep), "plots": images,
+        "headings": {"idiotypic_difference_pct": difference_heading(config)},
+        "statistic_columns": extra,
     }
     if run_wall_time is not None:
         summary["wall_time_s"] = round(run_wall_time, 2)
@@ -227,7 +254,7 @@ def sweep_report_markdown(summary: Mapping[str, Any], axes: Sequence[str], rows:
     lines += ["", f"Scoring: {scoring}. Per-cell Tables 5 and 6 are not drawn here; every run is in "
               "`runs.jsonl` with its `cell`.", "", "## Results", "", "All rows: [sweep.csv](sweep.csv).", ""]
     if len(rows) <= MAX_TABLE_ROWS:
-        lines.append(sweep_markdown(axes, rows))
+        lines.append(sweep_markdown(axes, rows, summary.get("headings")))
     else:
         lines.append(f"({len(rows)} rows: too many to show here.)")
     if summary.get("axis_effects"):
