@@ -17,6 +17,7 @@ from .errors import ArbiterInputError
 from .immune import check_presentation, reinforce, strength_of_match
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
 from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as_matrix
+from .protocols import DoorStates
 from .registry import Registry, check_params, get_registry
 
 
@@ -49,6 +50,7 @@ class IterationRecord:
     stalled: bool                    # a stall antigen presented in this iteration
     concentrations: tuple[float, ...] | None
     S1: tuple[float, ...] | None = None  # Eq. 6 for every antibody, before this iteration's Eq. 14
+    doors_closed: tuple[bool, ...] | None = None  # at the iteration's start, where the world tells (DoorStates)
 
 
 @dataclass
@@ -79,6 +81,9 @@ class EpisodeResult:
     initial_paratope: np.ndarray | None = None
     trace: list[IterationRecord] = field(default_factory=list)
     arbiter_statistics: dict[str, float | None] = field(default_factory=dict)
+    #: The end state: the pose when the episode ended and, where the world tells, its closed doors.
+    final_pose: tuple[float, float, float] | None = None
+    final_doors_closed: tuple[bool, ...] | None = None
 
     @property
     def mu_rate(self) -> float:
@@ -190,6 +195,7 @@ class Episode:
         self.world_name, self.arbiter_name = world_name, arbiter_name
         self.n_steps = int(round(steps))
         self.record_trace = record_trace
+        self._trace_doors = record_trace and isinstance(sim, DoorStates)
         streams = _seed_streams(seed)
         sim.reset(seed=streams["world"])
         for s in self.sensors.values():
@@ -227,6 +233,7 @@ class Episode:
         sim, readings, presentation = self.sim, self.readings, self.presentation
         N = len(self.antibodies)
         t0, pose0, doors0, odo0 = sim.time, sim.pose, sim.doors_crossed, sim.odometer
+        closed0 = tuple(sim.doors_closed) if self._trace_doors else None
         S1 = None
         if self.network is not None:
             check_presentation(self.network, presentation)
@@ -277,7 +284,7 @@ class Episode:
             self.iterations - 1, t0, pose0, tuple(sorted(presentation.presenting)), presentation.dominant,
             selection.alpha, chosen, tau, collided, stalled,
             tuple(self.network.concentrations.tolist()) if self._keep_conc else None,
-            None if S1 is None else tuple(S1.tolist()))
+            None if S1 is None else tuple(S1.tolist()), closed0)
         if self.record_trace:
             self.trace.append(record)
         if self._observe:
@@ -303,7 +310,8 @@ class Episode:
             mu_count=self.mu, stall_iterations=self.stall_iters, stall_differences=self.stall_diffs,
             initial_paratope=self.initial_paratope,
             collisions=self.collisions, doors_crossed=int(sim.doors_crossed), antibody_usage=list(self.usage),
-            final_paratope=paratope, trace=self.trace, arbiter_statistics=self._arbiter_statistics())
+            final_paratope=paratope, trace=self.trace, arbiter_statistics=self._arbiter_statistics(),
+            final_pose=tuple(float(v) for v in sim.pose), final_doors_closed=_doors_closed(sim))
         if self._registry is not None and not self._ended:
             self._ended = True
             self._registry.notify("arbiter_episode_end", episode=self.info, result=result)
@@ -311,6 +319,11 @@ class Episode:
 
     def _arbiter_statistics(self) -> dict[str, float | None]:
         return {} if self.arbiter is None else check_statistics(self.arbiter_name, self.arbiter.statistics())
+
+
+def _doors_closed(sim: Any) -> tuple[bool, ...] | None:
+    """The world's closed doors where it tells them (:class:`~arbiter_core.protocols.DoorStates`)."""
+    return tuple(bool(c) for c in sim.doors_closed) if isinstance(sim, DoorStates) else None
 
 
 def check_statistics(arbiter: str, statistics: Any) -> dict[str, float | None]:

@@ -6,9 +6,9 @@ holds Tables 5 and 6 (with the intervals, at summary.json's ``intervals.confiden
 and Holm-adjusted levels where it has them), sortable by clicking a header; every PNG under ``DIR/plots``
 (sweep heat maps included); and a canvas player over a few chosen runs (the best and
 the worst by F of each system of the first stage): the maze with its doors opening
-and closing (:func:`arbiter_core.scene.door_close_iterations`), the path, the robot
+and closing (as the trace records them, :mod:`arbiter_core.scene`), the path, the robot
 and its heading, a caption with time, dominant antigen, alpha, chosen antibody and
-tau; play, pause, speed and a time slider. The player shows its state in
+the last scored tau, and the run's end state as its last step; play, pause, speed and a time slider. The player shows its state in
 ``window.arbiterPlayer`` and the canvas's ``data-*`` attributes. A sweep's page holds
 the rows of sweep.csv in place of the tables, and its players the fastest and slowest
 runs by T of each system over all cells (:func:`sweep_runs`).
@@ -101,7 +101,7 @@ PLAYER_JS = """
   function poly(p){ctx.beginPath();ctx.moveTo(X(p[0][0]),Y(p[0][1]));
     for(var i=1;i<p.length;i++)ctx.lineTo(X(p[i][0]),Y(p[i][1]));ctx.closePath();}
   function seg(s){ctx.beginPath();ctx.moveTo(X(s[0]),Y(s[1]));ctx.lineTo(X(s[2]),Y(s[3]));ctx.stroke();}
-  function name(list,i){return (i>=0&&i<list.length)?list[i]:String(i);}
+  function name(list,i){return i<0?'-':(i<list.length)?list[i]:String(i);}
   function draw(){
     var r=runs[S.run], w=world(), i=S.index; fit();
     ctx.clearRect(0,0,W,H); ctx.fillStyle='#fff'; ctx.fillRect(0,0,W,H);
@@ -124,9 +124,13 @@ PLAYER_JS = """
     S.x=x; S.y=y; S.theta=th; S.time=r.t[i];
     canvas.dataset.robotX=x; canvas.dataset.robotY=y; canvas.dataset.index=i; canvas.dataset.run=r.id;
     var nClosed=r.doorClosedAt.filter(function(a){return a<=i;}).length;
+    var tau=(i>0&&i<=r.tau.length)?r.tau[i-1].toFixed(2):'none yet';
+    var atEnd=r.end&&i===r.t.length-1;
     caption.textContent=r.label+'\\nt = '+r.t[i].toFixed(1)+' s   doors '+nClosed+'/'+w.doors.length+
+      (atEnd?'   end of run ('+(r.completed?'finished':'time limit')+')   last tau = '+tau:
       '   dominant: '+name(D.antigens,r.dominant[i])+'   alpha: '+name(D.antibodies,r.alpha[i])+
-      '   chosen: '+name(D.antibodies,r.chosen[i])+'   tau = '+r.tau[i].toFixed(2);
+      '   chosen: '+name(D.antibodies,r.chosen[i])+'   last tau = '+tau);
+    canvas.dataset.doorsClosed=nClosed;
     slider.value=i;
   }
   function setRun(k){S.run=k; S.index=0; slider.max=runs[k].t.length-1; draw();}
@@ -180,16 +184,22 @@ def world_json(scene: RunScene) -> dict[str, Any]:
 
 
 def run_json(scene: RunScene, label: str) -> dict[str, Any]:
-    """One run's trace for the player."""
+    """One run's trace for the player, one entry per state: the traced iterations and,
+    where recorded, the end state (pose and doors at T; no antibody, tau or flags)."""
     tr = scene.trace
     stalled = tr["stalled"].astype(bool)
     start = stall_starts(stalled)
+    poses = [scene.pose_at(i) for i in range(scene.states)]
+    extra = [-1] if scene.has_end else []
+    flag = [0] if scene.has_end else []
     return {"id": scene.record["run_id"], "label": label, "system": scene.record.get("system"),
-            "world": scene.record["world"], "t": _round(tr["time"], 2), "x": _round(tr["x"], 3),
-            "y": _round(tr["y"], 3), "th": _round(tr["theta"], 3), "chosen": tr["chosen"].astype(int).tolist(),
-            "alpha": tr["alpha"].astype(int).tolist(), "dominant": tr["dominant"].astype(int).tolist(),
-            "tau": _round(tr["tau"], 2), "stalled": stalled.astype(int).tolist(),
-            "stallStart": start.astype(int).tolist(), "collided": tr["collided"].astype(int).tolist(),
+            "world": scene.record["world"], "t": _round([scene.time_at(i) for i in range(scene.states)], 2),
+            "x": _round([p[0] for p in poses], 3), "y": _round([p[1] for p in poses], 3),
+            "th": _round([p[2] for p in poses], 3), "chosen": tr["chosen"].astype(int).tolist() + extra,
+            "alpha": tr["alpha"].astype(int).tolist() + extra, "dominant": tr["dominant"].astype(int).tolist() + extra,
+            "tau": _round(tr["tau"], 2), "stalled": stalled.astype(int).tolist() + flag,
+            "stallStart": start.astype(int).tolist() + flag, "collided": tr["collided"].astype(int).tolist() + flag,
+            "end": scene.has_end, "completed": bool(scene.record.get("completed")),
             "doorClosedAt": scene.door_closed_at.astype(int).tolist(), "delta": scene.delta}
 
 

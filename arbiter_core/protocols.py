@@ -10,6 +10,7 @@ frame, theta counter-clockwise from the x axis. Bearings are in the robot frame,
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -71,6 +72,28 @@ class CollisionSensor(Protocol):
 
     @property
     def collided(self) -> bool:
+        ...
+
+
+@runtime_checkable
+class DoorStates(Protocol):
+    """Which doors are closed (crossed), in the order of :attr:`WorldMap.doors`.
+
+    Optional: a world that offers it has its door states recorded in each run's trace,
+    so a replay shows them as they were."""
+
+    @property
+    def doors_closed(self) -> tuple[bool, ...]:
+        ...
+
+
+@runtime_checkable
+class Placement(Protocol):
+    """Put the robot at a pose with given doors closed, for reading the sensors there
+    (the replay draws what the scanner and camera of the opened world see at each
+    traced pose). Optional; time, odometer and the episode's progress are not touched."""
+
+    def place(self, pose: tuple[float, float, float], doors_closed: "Sequence[bool]") -> None:
         ...
 
 

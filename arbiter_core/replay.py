@@ -2,14 +2,17 @@
 
 Frame ``k`` shows the run at simulated time ``k * speed / fps`` (the last traced
 iteration started by then), so a run of task time T gives ``floor(T * fps / speed) + 1``
-frames of ``1 / fps`` s each. Each frame: the maze with its doors (closed ones drawn
-as walls), the path so far with stalls (black squares, at each stall's start) and
-collisions (red crosses), the robot with its heading, laser rays and the camera's
-field cast against the geometry (:mod:`arbiter_core.scene`), the markers in view
-ringed; a caption with the time, dominant antigen, alpha (Eq. 6), the chosen antibody
-and tau (the RL score of Eq. 14); under it a strip over the whole run with a cursor:
-the normalized concentrations (Eq. 13) for idiotypic systems, S1 (Eq. 6) where the
-trace has it, else the chosen antibody.
+frames of ``1 / fps`` s each; the last frame is the run's end state (its final pose and
+doors at T) where the trace has it. Each frame: the maze with its doors (closed ones
+drawn as walls), the path so far with stalls (black squares, at each stall's start)
+and collisions (red crosses), the robot with its heading, the laser rays and the
+camera's field as the opened world's own scanner reads them at the traced pose, the
+markers its camera model sees ringed (:mod:`arbiter_core.scene`); a caption with the
+time, dominant antigen, alpha (Eq. 6), the chosen antibody and tau, the RL score
+(Eq. 14) of the last iteration scored by then (none before the first); under it a
+strip over the whole run with a cursor, its rows labelled by antibody and its colour
+scale beside it: the normalized concentrations (Eq. 13) for idiotypic systems, S1
+(Eq. 6) where the trace has it, else the chosen antibody.
 
 The static figure is drawn once; each frame restores it and redraws only the moving
 artists (blitting on the Agg canvas).
@@ -29,8 +32,7 @@ import numpy as np
 
 from .errors import ArbiterError, ArbiterInputError
 from .plotting import draw_world
-from .scene import (RunScene, cast_rays, markers_in_view, normalized_concentrations, sensor_origin,
-                    stall_starts)
+from .scene import RunScene, markers_in_view, normalized_concentrations, sensor_origin, stall_starts
 
 FORMATS = (".gif", ".mp4")
 #: A GIF's frames are held in memory until written (about 0.35 MB each at 80 dpi).
@@ -38,6 +40,8 @@ MAX_GIF_FRAMES = 6000
 #: Rays drawn of the laser (spread over its field of view) and of the camera's field.
 LASER_RAYS = 37
 CAMERA_RAYS = 13
+#: Above this many antibodies the strip's rows are numbered, not named.
+MAX_NAMED_ROWS = 24
 
 
 class ReplayError(ArbiterError):
@@ -56,7 +60,7 @@ def frame_iterations(times: np.ndarray, end_time: float, speed: float, fps: floa
 
 
 def _strip(scene: RunScene) -> tuple[np.ndarray, str]:
-    """The strip's image (rows x iterations) and its label."""
+    """The strip's image (antibodies x iterations) and what its colour means."""
     tr = scene.trace
     if "concentrations" in tr and tr["concentrations"].size:
         return normalized_concentrations(tr["concentrations"]).T, "concentration (normalized)"
@@ -83,32 +87,45 @@ class Renderer:
         x0, y0, x1, y1 = wm.bounds
         aspect = max(0.2, min(2.0, (y1 - y0) / max(x1 - x0, 1e-9)))
         strip, strip_label = _strip(scene)
+        rows = strip.shape[0]
+        named = rows <= MAX_NAMED_ROWS
         maze_h = width * aspect
-        height = maze_h + 2.2
+        strip_in = max(0.85, 0.1 * rows) if named else 0.85
+        height = maze_h + strip_in + 1.35
         # even pixel sizes: yuv420p video needs them
         wpx, hpx = 2 * round(width * dpi / 2), 2 * round(height * dpi / 2)
         fig = Figure(figsize=(wpx / dpi, hpx / dpi), dpi=dpi)
         self.canvas = FigureCanvasAgg(fig)
         self.fig = fig
-        top, bottom, strip_h, gap = 0.45 / height, 0.4 / height, 0.85 / height, 0.5 / height
-        ax = fig.add_axes((0.07, bottom + strip_h + gap, 0.9, 1 - top - bottom - strip_h - gap))
+        top, bottom, strip_h, gap = 0.45 / height, 0.4 / height, strip_in / height, 0.5 / height
+        left = 1.0 / width if named else 0.07
+        ax = fig.add_axes((left, bottom + strip_h + gap, 0.9 - left + 0.07, 1 - top - bottom - strip_h - gap))
         draw_world(ax, wm, show_start=False, margin=0.2)
         ax.tick_params(labelsize=6)
         ax.xaxis.label.set_size(7)
         ax.yaxis.label.set_size(7)
-        sx = fig.add_axes((0.07, bottom, 0.9, strip_h))
+        sx = fig.add_axes((left, bottom, 0.86 - left, strip_h))
+        cx = fig.add_axes((0.88, bottom, 0.015, strip_h))
         times = scene.trace["time"].astype(float)
         t_end = max(scene.end_time, float(times[-1]) if scene.n else 0.0, 1e-9)
-        sx.imshow(strip, aspect="auto", origin="lower", cmap="viridis", interpolation="nearest",
-                  extent=(0.0, t_end, -0.5, strip.shape[0] - 0.5))
+        image = sx.imshow(strip, aspect="auto", origin="lower", cmap="viridis", interpolation="nearest",
+                          extent=(0.0, t_end, -0.5, rows - 0.5))
+        bar = fig.colorbar(image, cax=cx)
+        bar.ax.tick_params(labelsize=5)
+        bar.set_label(strip_label, fontsize=5, labelpad=2)
         stalled, collided = scene.trace["stalled"], scene.trace["collided"]
         start = stall_starts(stalled)
-        sx.plot(times[start], np.full(int(start.sum()), strip.shape[0] - 0.5), "s", color="k", ms=3, clip_on=False)
-        sx.plot(times[collided], np.full(int(collided.sum()), -0.5), "x", color="r", ms=3, clip_on=False)
-        sx.set_ylabel(strip_label, fontsize=6)
+        if start.any():
+            sx.plot(times[start], np.full(int(start.sum()), rows - 0.5), "s", color="k", ms=3, clip_on=False)
+        if collided.any():
+            sx.plot(times[collided], np.full(int(collided.sum()), -0.5), "x", color="r", ms=3, clip_on=False)
         sx.tick_params(labelsize=6)
         sx.set_xlim(0.0, t_end)
-        sx.set_yticks([])
+        if named:
+            sx.set_yticks(range(rows), [scene.antibody_name(j) for j in range(rows)], fontsize=4.5)
+        else:
+            sx.set_yticks([0, rows - 1], ["0", str(rows - 1)], fontsize=5)
+        sx.set_ylabel("antibody", fontsize=6, labelpad=1)
         sx.set_xlabel("time (s)   (black: stall starts, red: collisions)", fontsize=6, labelpad=1)
 
         r = wm.robot_radius
@@ -151,41 +168,43 @@ class Renderer:
         self._cam_b = np.linspace(-0.5, 0.5, CAMERA_RAYS) * math.radians(scene.camera.fov)
 
     def update(self, i: int) -> None:
-        """Set the moving artists to iteration ``i``."""
+        """Set the moving artists to state ``i`` (a traced iteration, or the end state n)."""
         sc, tr = self.scene, self.scene.trace
-        x, y, th = float(tr["x"][i]), float(tr["y"][i]), float(tr["theta"][i])
-        segs = sc.segments_at(i)
+        x, y, th = sc.pose_at(i)
         doors = sc.world_map.doors
-        closed = [k for k, at in enumerate(sc.door_closed_at) if at <= i]
+        closed = np.flatnonzero(sc.doors_at(i)).tolist()
         self.closed.set_segments([np.asarray(doors[k].line, float) for k in closed])
         self.dim.set_verts([np.asarray(doors[k].marker, float) for k in closed])
         lx, ly = sensor_origin((x, y, th), sc.laser.offset)
-        d = cast_rays(segs, (lx, ly), self._laser_b + th, sc.laser.max_range)
-        ends = np.stack([lx + d * np.cos(self._laser_b + th), ly + d * np.sin(self._laser_b + th)], axis=1)
+        d = sc.laser_ranges(i, self._laser_b)
+        d = np.zeros(0) if d is None else d
+        b = self._laser_b[:len(d)] + th
+        ends = np.stack([lx + d * np.cos(b), ly + d * np.sin(b)], axis=1)
         self.rays.set_segments(np.stack([np.broadcast_to((lx, ly), ends.shape), ends], axis=1))
         cx, cy = sensor_origin((x, y, th), sc.camera.offset)
-        dc = cast_rays(segs, (cx, cy), self._cam_b + th, sc.camera.max_range)
+        dc = sc.camera_ranges(i, self._cam_b)
+        dc = np.zeros(len(self._cam_b)) if dc is None else dc
         fan = np.stack([cx + dc * np.cos(self._cam_b + th), cy + dc * np.sin(self._cam_b + th)], axis=1)
         self.cam.set_xy(np.vstack([[cx, cy], fan]))
         self.seen.set_verts([np.asarray(doors[k].marker, float) for k in markers_in_view(sc, i)])
-        self.path.set_data(tr["x"][:i + 1], tr["y"][:i + 1])
+        last = min(i, sc.n - 1)
+        px, py = tr["x"][:last + 1], tr["y"][:last + 1]
+        if i >= sc.n:
+            px, py = np.append(px, x), np.append(py, y)
+        self.path.set_data(px, py)
         s = self._stall_idx[self._stall_idx <= i]
         self.stall_pts.set_data(tr["x"][s], tr["y"][s])
         h = self._hit_idx[self._hit_idx <= i]
         self.hit_pts.set_data(tr["x"][h], tr["y"][h])
         self.body.center = (x, y)
-        self.body.set_facecolor("k" if tr["stalled"][i] else ("tab:red" if tr["collided"][i] else "tab:orange"))
+        end = i >= sc.n
+        self.body.set_facecolor("tab:orange" if end else "k" if tr["stalled"][i] else
+                                ("tab:red" if tr["collided"][i] else "tab:orange"))
         r = sc.world_map.robot_radius
         self.heading.set_data([x, x + 1.4 * r * math.cos(th)], [y, y + 1.4 * r * math.sin(th)])
-        t = float(tr["time"][i])
+        t = sc.time_at(i)
         self.cursor.set_xdata([t, t])
-        chosen, alpha = int(tr["chosen"][i]), int(tr["alpha"][i])
-        mark = "" if chosen == alpha else " (idiotypic)" if "concentrations" in tr else " (not alpha)"
-        self.caption.set_text(
-            f"{sc.record.get('system', '?')} {sc.record.get('paratope', '')} in {sc.record.get('world', '?')}   "
-            f"t = {t:6.1f} s   doors {len(closed)}/{len(doors)}\n"
-            f"dominant: {sc.antigen_name(int(tr['dominant'][i]))}   alpha: {sc.antibody_name(alpha)}   "
-            f"chosen: {sc.antibody_name(chosen)}{mark}   tau = {float(tr['tau'][i]):+.2f}")
+        self.caption.set_text(caption(sc, i, len(closed)))
 
     def frame(self, i: int) -> np.ndarray:
         """The RGB image (H x W x 3, uint8) of iteration ``i``."""
@@ -197,11 +216,36 @@ class Renderer:
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
+def caption(scene: RunScene, i: int, n_closed: int) -> str:
+    """The caption of state ``i``: run, time and doors closed; then the dominant antigen,
+    alpha, the chosen antibody and the tau of the last iteration scored by then (Eq. 14:
+    an iteration is scored when it ends, so none at the first)."""
+    tr, rec = scene.trace, scene.record
+    head = (f"{rec.get('system', '?')} {rec.get('paratope', '')} in {rec.get('world', '?')}   "
+            f"t = {scene.time_at(i):6.1f} s   doors {n_closed}/{len(scene.world_map.doors)}")
+    tau = f"{float(tr['tau'][i - 1]):+.2f}" if 0 < i <= scene.n else "none yet"
+    if i >= scene.n:
+        done = "finished" if rec.get("completed") else "time limit"
+        return f"{head}   end of run ({done})\nlast tau = {tau}"
+    chosen, alpha = int(tr["chosen"][i]), int(tr["alpha"][i])
+    mark = "" if chosen == alpha else " (idiotypic)" if "concentrations" in tr else " (not alpha)"
+    return (f"{head}\ndominant: {scene.antigen_name(int(tr['dominant'][i]))}   alpha: {scene.antibody_name(alpha)}   "
+            f"chosen: {scene.antibody_name(chosen)}{mark}   last tau = {tau}")
+
+
+def frame_states(scene: RunScene, speed: float, fps: float) -> np.ndarray:
+    """The state each frame shows: :func:`frame_iterations`, the last frame the end state where recorded."""
+    idx = frame_iterations(scene.trace["time"].astype(float), scene.end_time, speed, fps)
+    if scene.has_end and len(idx):
+        idx[-1] = scene.n
+    return idx
+
+
 def render_frames(scene: RunScene, *, speed: float = 20.0, fps: float = 10.0, dpi: int = 80,
                   renderer: Renderer | None = None) -> Iterator[np.ndarray]:
     """The frames of ``scene``'s animation (see the module docstring)."""
     renderer = renderer or Renderer(scene, dpi=dpi)
-    for i in frame_iterations(scene.trace["time"].astype(float), scene.end_time, speed, fps):
+    for i in frame_states(scene, speed, fps):
         yield renderer.frame(int(i))
 
 
@@ -265,7 +309,7 @@ def write_replay(scene: RunScene, output: str | os.PathLike, *, speed: float = 2
     os.close(fd)
     try:
         if suffix == ".gif":
-            sample = np.vstack([renderer.frame(k) for k in (0, scene.n // 2, scene.n - 1)])
+            sample = np.vstack([renderer.frame(k) for k in (0, scene.n // 2, scene.states - 1)])
             n = _write_gif(frames, tmp, fps, sample)
         else:
             n = _write_mp4(frames, tmp, fps, renderer.size, out)

@@ -35,9 +35,11 @@ def trace_name(rid: str) -> str:
 
 
 def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
-    """A run's trace in compact columns (float32, int8): enough to draw its
-    trajectory, antibody choices and concentration timeline, S1 per antibody (Eq. 6)
-    and the initial paratope (from which Eq. 14 replays P over time)."""
+    """A run's trace in compact columns (float32, int8, bool): enough to draw its
+    trajectory, antibody choices and concentration timeline, S1 per antibody (Eq. 6),
+    the initial paratope (from which Eq. 14 replays P over time), the closed doors at
+    each iteration's start (``doors_closed``, iterations x doors, where the world tells
+    them) and the end state (``end_time``, ``end_pose``, ``end_doors_closed``)."""
     t = res.trace
     n = len(t)
     out = {
@@ -59,6 +61,13 @@ def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
         out["S1"] = np.array([r.S1 for r in t], dtype=np.float32)
     if getattr(res, "initial_paratope", None) is not None:
         out["initial_paratope"] = np.asarray(res.initial_paratope, dtype=np.float64)
+    if n and t[0].doors_closed is not None:
+        out["doors_closed"] = np.array([r.doors_closed for r in t], dtype=bool).reshape(n, -1)
+    if getattr(res, "final_pose", None) is not None:
+        out["end_time"] = np.float32(res.T)
+        out["end_pose"] = np.asarray(res.final_pose, dtype=np.float32)
+        if res.final_doors_closed is not None:
+            out["end_doors_closed"] = np.asarray(res.final_doors_closed, dtype=bool)
     return out
 
 

@@ -2,19 +2,20 @@
 
 :func:`load_run` finds a run of an output directory by id (exact, unique prefix or
 unique substring) and returns a :class:`RunScene`: the record, the compact trace
-(``traces/*.npz``, see :func:`arbiter_core.runs.compact_trace`), the world's
-:class:`~arbiter_core.protocols.WorldMap` (opened through the registry, as the
-report's trajectory plots do) and the robot's laser and camera geometry.
+(``traces/*.npz``, see :func:`arbiter_core.runs.compact_trace`), the opened world (a
+Simulation, through the registry, as the report's trajectory plots do), its
+:class:`~arbiter_core.protocols.WorldMap` and the robot's laser and camera geometry.
 
-What the trace does not hold is rebuilt from the world geometry:
+Everything drawn comes from the simulator's own state, never from a second model of it:
 
-* door states: the protocol's door rule (crossing a door's line closes it behind the
-  robot once its disc has left the line) applied to the traced path,
-  :func:`door_close_iterations`;
-* laser rays and the camera's field: rays cast from the traced pose against the
-  walls, obstacles and closed doors, :func:`cast_rays`;
-* the markers in view: open doors' markers within the camera's field of view and
-  range and in line of sight, :func:`markers_in_view`.
+* door states: the closed doors the trace records at each iteration's start
+  (``doors_closed``, from a world offering :class:`~arbiter_core.protocols.DoorStates`),
+  and at the end state (``end_doors_closed``);
+* the states: one per traced iteration, then the run's end state (its final pose and
+  doors at time T) where the trace has it;
+* laser rays and the markers in view: the opened world's own ``range_scan`` and
+  ``visible_markers``, with the robot placed at the traced pose and doors
+  (:class:`~arbiter_core.protocols.Placement`); none for a world that cannot be placed.
 """
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ArbiterInputError
-from .protocols import MarkerCamera, RangeScanner, WorldMap
+from .protocols import MarkerCamera, Placement, RangeScanner, WorldMap
 
 #: Used when the robot has no laser-like sensor (a RangeScanner sensor with fov/max_range).
 DEFAULT_LASER = {"fov": 180.0, "max_range": 8.0, "offset": (0.0, 0.0)}
@@ -49,7 +50,10 @@ class SensorField:
 
 @dataclass
 class RunScene:
-    """A recorded run and everything needed to draw it."""
+    """A recorded run and everything needed to draw it.
+
+    Its *states* are indexed 0..n-1 (the traced iterations, each at its start) and, where
+    the trace has the end state, n (the run's end: its final pose and doors at T)."""
 
     record: dict[str, Any]
     trace: dict[str, np.ndarray]
@@ -59,12 +63,23 @@ class RunScene:
     antibodies: list[str]
     antigens: list[str]
     delta: float
-    door_closed_at: np.ndarray     # per door: first iteration index at which it is closed (n: never)
+    door_closed_at: np.ndarray     # per door: the first state at which it is closed (``states``: never)
+    sim: Any = None                # the opened world, placed at a state to read its sensors
 
     @property
     def n(self) -> int:
         """Number of traced iterations."""
         return len(self.trace["time"])
+
+    @property
+    def has_end(self) -> bool:
+        """Whether the trace holds the run's end state (state n)."""
+        return "end_pose" in self.trace
+
+    @property
+    def states(self) -> int:
+        """Number of states: the traced iterations, and the end state where recorded."""
+        return self.n + int(self.has_end)
 
     @property
     def end_time(self) -> float:
@@ -77,15 +92,45 @@ class RunScene:
     def antigen_name(self, i: int) -> str:
         return self.antigens[i] if 0 <= i < len(self.antigens) else str(i)
 
-    def segments_at(self, i: int) -> np.ndarray:
-        """Every solid segment at iteration ``i`` (walls, obstacle edges, closed doors), S x 2 x 2."""
-        closed = [d.line for d, at in zip(self.world_map.doors, self.door_closed_at) if at <= i]
-        if not closed:
-            return self._static
-        return np.concatenate([self._static, np.asarray(closed, dtype=float).reshape(-1, 2, 2)])
+    def pose_at(self, i: int) -> tuple[float, float, float]:
+        """The robot's pose at state ``i``."""
+        if i >= self.n:
+            return tuple(float(v) for v in self.trace["end_pose"])  # type: ignore[return-value]
+        return float(self.trace["x"][i]), float(self.trace["y"][i]), float(self.trace["theta"][i])
 
-    def __post_init__(self) -> None:
-        self._static = static_segments(self.world_map)
+    def time_at(self, i: int) -> float:
+        """The simulated time of state ``i`` (s)."""
+        return self.end_time if i >= self.n else float(self.trace["time"][i])
+
+    def doors_at(self, i: int) -> np.ndarray:
+        """Which doors are closed at state ``i`` (bool per door)."""
+        return self.door_closed_at <= i
+
+    def placed(self, i: int) -> Any:
+        """The opened world with the robot at state ``i``'s pose and doors; None when
+        the world cannot be placed (:class:`~arbiter_core.protocols.Placement`)."""
+        if not isinstance(self.sim, Placement):
+            return None
+        self.sim.place(self.pose_at(i), self.doors_at(i).tolist())
+        return self.sim
+
+    def laser_ranges(self, i: int, bearings: np.ndarray) -> np.ndarray | None:
+        """What the world's scanner reads at state ``i`` along robot-frame ``bearings``
+        from the laser's offset (None without a placeable scanner)."""
+        sim = self.placed(i)
+        if not isinstance(sim, RangeScanner):
+            return None
+        return np.asarray(sim.range_scan(np.asarray(bearings, float), self.laser.max_range,
+                                         offset=self.laser.offset), dtype=float)
+
+    def camera_ranges(self, i: int, bearings: np.ndarray) -> np.ndarray | None:
+        """The camera's field at state ``i``: the scanner's ranges along ``bearings`` from
+        the camera's offset, to the camera's range (None without a placeable scanner)."""
+        sim = self.placed(i)
+        if not isinstance(sim, RangeScanner):
+            return None
+        return np.asarray(sim.range_scan(np.asarray(bearings, float), self.camera.max_range,
+                                         offset=self.camera.offset), dtype=float)
 
 
 # -- finding a run --------------------------------------------------------------------------
@@ -133,10 +178,26 @@ def load_run(out_dir: str | os.PathLike, query: str, *, registry: Any | None = N
     world_map = sim.world_map()
     laser, camera = sensor_fields(reg, spec, config.get("components") or {})
     delta = float(config.get("delta") or spec.delta)
-    x, y = trace["x"].astype(float), trace["y"].astype(float)
-    closed = door_close_iterations(x, y, world_map, int(rec.get("doors_crossed", 0)))
+    closed = door_closed_at(trace, len(world_map.doors))
     return RunScene(rec, trace, world_map, laser, camera, list(meta.get("antibodies") or []),
-                    list(meta.get("antigens") or []), delta, closed)
+                    list(meta.get("antigens") or []), delta, closed, sim)
+
+
+def door_closed_at(trace: Mapping[str, np.ndarray], n_doors: int) -> np.ndarray:
+    """Per door, the first state at which the trace records it closed: an iteration whose
+    ``doors_closed`` row has it, else the end state (n) by ``end_doors_closed``; the
+    number of states where never (a trace without door columns: never)."""
+    n = len(trace["time"])
+    states = n + int("end_pose" in trace)
+    out = np.full(n_doors, states, dtype=np.int64)
+    rows = np.asarray(trace.get("doors_closed", np.zeros((0, n_doors), bool)), dtype=bool).reshape(-1, n_doors)
+    if len(rows):
+        ever = rows.any(axis=0)
+        out[ever] = rows[:, ever].argmax(axis=0)
+    end = trace.get("end_doors_closed")
+    if end is not None and len(end) == n_doors:
+        out[np.asarray(end, bool) & (out >= states)] = n
+    return out
 
 
 def _registry(config: Mapping[str, Any]) -> Any:
@@ -180,34 +241,6 @@ def normalized_concentrations(concentrations: np.ndarray) -> np.ndarray:
 
 # -- geometry -------------------------------------------------------------------------------
 
-def static_segments(world_map: WorldMap) -> np.ndarray:
-    """The walls and every obstacle polygon's edges, S x 2 x 2."""
-    parts = [np.asarray(world_map.walls, dtype=float).reshape(-1, 2, 2)]
-    for poly in world_map.obstacles:
-        p = np.asarray(poly, dtype=float)
-        parts.append(np.stack([p, np.roll(p, -1, axis=0)], axis=1))
-    return np.concatenate(parts)
-
-
-def cast_rays(segments: np.ndarray, origin: tuple[float, float], angles: np.ndarray,
-              max_range: float) -> np.ndarray:
-    """Distance along each world-frame angle from ``origin`` to the nearest segment,
-    ``max_range`` where none is nearer."""
-    ang = np.asarray(angles, dtype=float).ravel()
-    if not len(segments):
-        return np.full(ang.shape, float(max_range))
-    d = np.stack([np.cos(ang), np.sin(ang)], axis=1)[:, None, :]          # R x 1 x 2
-    p, e = segments[None, :, 0, :], (segments[:, 1, :] - segments[:, 0, :])[None]
-    w = p - np.asarray(origin, dtype=float)                                # 1 x S x 2
-    denom = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]                  # R x S
-    ok = np.abs(denom) > 1e-12                                             # not parallel
-    denom = np.where(ok, denom, 1.0)
-    t = (w[..., 0] * e[..., 1] - w[..., 1] * e[..., 0]) / denom
-    s = (w[..., 0] * d[..., 1] - w[..., 1] * d[..., 0]) / denom
-    hit = ok & (t >= 0) & (s >= 0) & (s <= 1)
-    return np.minimum(np.where(hit, t, np.inf).min(axis=1), float(max_range))
-
-
 def sensor_origin(pose: tuple[float, float, float], offset: tuple[float, float]) -> tuple[float, float]:
     """A robot-frame ``offset`` in world coordinates at ``pose``."""
     x, y, th = pose
@@ -216,77 +249,12 @@ def sensor_origin(pose: tuple[float, float, float], offset: tuple[float, float])
 
 
 def markers_in_view(scene: RunScene, i: int) -> list[int]:
-    """Doors whose markers the camera sees at iteration ``i``: door open, marker centre
-    within the field of view and range, and no segment in between; nearest first."""
-    pose = (float(scene.trace["x"][i]), float(scene.trace["y"][i]), float(scene.trace["theta"][i]))
-    ox, oy = sensor_origin(pose, scene.camera.offset)
-    half = math.radians(scene.camera.fov) / 2
-    segs = scene.segments_at(i)
-    seen = []
-    for k, door in enumerate(scene.world_map.doors):
-        if scene.door_closed_at[k] <= i:
-            continue
-        cx, cy = np.asarray(door.marker, dtype=float).mean(axis=0)
-        dist = math.hypot(cx - ox, cy - oy)
-        bearing = (math.atan2(cy - oy, cx - ox) - pose[2] + math.pi) % (2 * math.pi) - math.pi
-        if dist > scene.camera.max_range or dist < 1e-9 or abs(bearing) > half:
-            continue
-        if cast_rays(segs, (ox, oy), np.array([math.atan2(cy - oy, cx - ox)]), dist)[0] < dist - 1e-6:
-            continue
-        seen.append((dist, k))
-    return [k for _, k in sorted(seen)]
-
-
-def _crosses(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Whether each move p[k] -> q[k] crosses the segment a-b (strictly)."""
-    def side(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
-        return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
-    s1, s2 = side(a, b, p), side(a, b, q)
-    s3, s4 = side(p, q, a), side(p, q, b)
-    return (s1 * s2 < 0) & (s3 * s4 < 0)
-
-
-def _dist_to_segment(pts: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    e = b - a
-    t = np.clip(((pts - a) @ e) / max(float(e @ e), 1e-18), 0.0, 1.0)
-    return np.hypot(*(pts - (a + t[:, None] * e)).T)
-
-
-def door_close_iterations(x: np.ndarray, y: np.ndarray, world_map: WorldMap, crossed: int | None = None) -> np.ndarray:
-    """Per door, the first iteration at whose start it is closed (``len(x)`` if never).
-
-    The Simulation protocol's door rule on the traced path: a move across an open door's
-    line puts it in transit (a move back cancels it); a door in transit closes once the
-    robot's centre is a radius away from the line. Poses are traced once per iteration,
-    so a door closes here at the first traced pose past it. The last crossing of a run
-    happens after its last traced pose: where ``crossed`` (the run's doors_crossed) is
-    more than the doors closed on the path, the missing ones close at the last
-    iteration, doors in transit first, then the open doors nearest the last pose.
-    """
-    n = len(x)
-    pts = np.stack([np.asarray(x, float), np.asarray(y, float)], axis=1)
-    r = float(world_map.robot_radius)
-    out = np.full(len(world_map.doors), n, dtype=np.int64)
-    in_transit: set[int] = set()
-    for k, door in enumerate(world_map.doors):
-        a, b = np.asarray(door.line, dtype=float)
-        cross = _crosses(pts[:-1], pts[1:], a, b) if n > 1 else np.zeros(0, bool)
-        far = _dist_to_segment(pts, a, b) >= r if n else np.zeros(0, bool)
-        transit = False
-        for j in range(1, n):
-            if cross[j - 1]:
-                transit = not transit
-            if transit and far[j]:
-                out[k] = j
-                break
-        else:
-            if transit:
-                in_transit.add(k)
-    missing = 0 if crossed is None or not n else int(crossed) - int((out < n).sum())
-    if missing > 0:
-        def nearness(k: int) -> tuple[bool, float]:
-            a, b = np.asarray(world_map.doors[k].line, dtype=float)
-            return (k not in in_transit, float(_dist_to_segment(pts[-1:], a, b)[0]))
-        for k in sorted((k for k in range(len(out)) if out[k] >= n), key=nearness)[:missing]:
-            out[k] = n - 1
-    return out
+    """Doors whose markers the world's camera model sees at state ``i`` (its
+    ``visible_markers`` with the camera's field, range and offset), nearest first;
+    none without a placeable camera."""
+    sim = scene.placed(i)
+    if not isinstance(sim, MarkerCamera):
+        return []
+    sightings = sim.visible_markers(math.radians(scene.camera.fov), scene.camera.max_range,
+                                    offset=scene.camera.offset)
+    return [int(m.marker) for m in sightings]

@@ -116,7 +116,12 @@ def test_the_player_gets_the_best_and_worst_run_of_each_system(report_dir):
     first = data["runs"][0]
     trace = np.load(out / next(json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()
                                if json.loads(line)["run_id"] == first["id"])["trace"])
-    np.testing.assert_allclose(first["x"], trace["x"], atol=1e-3)
+    np.testing.assert_allclose(first["x"][:-1], trace["x"], atol=1e-3)
+    # the player's last step is the run's end state: its final pose and every door it crossed
+    assert first["end"] is True and first["x"][-1] == pytest.approx(float(trace["end_pose"][0]), abs=1e-3)
+    assert first["t"][-1] == pytest.approx(float(trace["end_time"]), abs=0.01)
+    n = len(first["t"])
+    assert sum(at <= n - 1 for at in first["doorClosedAt"]) == int(trace["end_doors_closed"].sum())
     assert len(data["worlds"]["M1"]["doors"]) == 5
 
 

@@ -1,5 +1,7 @@
-"""``arbiter replay``: run lookup, door states and rays rebuilt from the geometry, and the
-GIF of a real run (frame count and durations from speed and fps, frames that differ)."""
+"""``arbiter replay``: run lookup; door states, rays and markers from the simulator's own
+state (the trace's doors, the opened world's scanner and camera); the end state as the last
+frame; and the GIF of a real run (frame count and durations from speed and fps, frames
+that differ)."""
 from __future__ import annotations
 
 import json
@@ -10,16 +12,14 @@ import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
-from matplotlib.path import Path
 from PIL import Image
 
 from arbiter_core import cli
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.protocols import Door, WorldMap
 from arbiter_core.registry import get_registry
-from arbiter_core.replay import frame_iterations, write_replay
-from arbiter_core.scene import (cast_rays, door_close_iterations, find_run, load_run, sensor_origin,
-                                static_segments)
+from arbiter_core import scene as scene_module
+from arbiter_core.replay import Renderer, caption, frame_iterations, frame_states, write_replay
+from arbiter_core.scene import find_run, load_run, markers_in_view
 from seeing_run import make_run
 
 
@@ -53,64 +53,68 @@ def test_an_unknown_run_id_suggests_the_closest():
         find_run(IDS, "m1/M1/R2/D1/0/13")
 
 
-# -- geometry ---------------------------------------------------------------------------------
+# -- the simulator's own state ------------------------------------------------------------------
 
-@settings(max_examples=40, deadline=None)
-@given(st.floats(0.3, 20.7), st.floats(0.3, 11.7), st.floats(-math.pi, math.pi))
-@example(5.5, 1.25, 0.0)  # inside an obstacle
-@example(1.5, 1.5, math.pi / 2)  # M1's start
-def test_rays_match_the_simulators_range_scan(x, y, theta):
-    sim = get_registry().open_world("M1")
-    try:
-        sim.set_pose(x, y, theta)
-    except ArbiterInputError:
-        return  # touching an obstacle or a wall
-    if any(Path(p).contains_point((x, y)) for p in sim.world_map().obstacles):
-        return  # wholly inside an obstacle, whose one-sided outline the simulator's rays leave
-    bearings = np.linspace(-math.pi / 2, math.pi / 2, 19)
-    want = sim.range_scan(bearings, 8.0, offset=(0.15, 0.0))
-    got = cast_rays(static_segments(sim.world_map()), sensor_origin((x, y, theta), (0.15, 0.0)),
-                    bearings + theta, 8.0)
-    np.testing.assert_allclose(got, want, atol=1e-9)
-
-
-ONE_DOOR = WorldMap(name="door", bounds=(0.0, 0.0, 4.0, 2.0), walls=np.zeros((0, 2, 2)),
-                    doors=[Door(line=np.array([[2.0, 0.0], [2.0, 2.0]]),
-                                marker=np.array([[1.9, 0.9], [2.1, 0.9], [2.1, 1.1], [1.9, 1.1]]))],
-                    robot_radius=0.25)
-
-
-def test_a_door_closes_once_the_robot_is_a_radius_past_its_line():
-    x = np.array([1.0, 1.5, 1.9, 2.1, 2.2, 2.3, 2.6])
-    assert door_close_iterations(x, np.ones_like(x), ONE_DOOR).tolist() == [5]
-
-
-def test_backing_out_through_a_door_cancels_it():
-    x = np.array([1.5, 1.9, 2.1, 1.9, 1.5, 1.0])
-    assert door_close_iterations(x, np.ones_like(x), ONE_DOOR).tolist() == [len(x)]
-
-
-def test_a_last_crossing_after_the_last_pose_closes_at_the_end():
-    x = np.array([1.0, 1.5, 1.9])
-    assert door_close_iterations(x, np.ones_like(x), ONE_DOOR, crossed=1).tolist() == [2]
-    assert door_close_iterations(x, np.ones_like(x), ONE_DOOR, crossed=0).tolist() == [3]
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.floats(0.0, 1.95), min_size=1, max_size=30), st.lists(st.floats(0.0, 2.0), min_size=30, max_size=30))
-def test_a_path_that_never_reaches_a_door_never_closes_it(xs, ys):
-    x = np.array(xs)
-    assert door_close_iterations(x, np.array(ys[:len(xs)]), ONE_DOOR).tolist() == [len(x)]
-
-
-def test_door_states_from_real_traces_agree_with_the_runs(run_dir):
+def test_the_trace_records_the_doors_closed_at_each_iteration_and_the_end_state(run_dir):
     crossed = []
     for rec in records(run_dir):
         scene = load_run(run_dir, rec["run_id"])
-        closed = int((scene.door_closed_at < scene.n).sum())
-        assert closed == rec["doors_crossed"], rec["run_id"]
-        crossed.append(closed)
-    assert max(crossed) >= 2  # the check above saw doors close
+        tr = scene.trace
+        assert tr["doors_closed"].shape == (scene.n, len(scene.world_map.doors))
+        assert not tr["doors_closed"][0].any()  # all open at the start
+        # a door once closed stays closed, and the end state holds every door the run crossed
+        assert np.all(np.diff(tr["doors_closed"].astype(int), axis=0) >= 0)
+        assert int(tr["end_doors_closed"].sum()) == rec["doors_crossed"]
+        assert float(tr["end_time"]) == pytest.approx(rec["T"])
+        assert int(scene.doors_at(scene.states - 1).sum()) == rec["doors_crossed"]
+        assert int((scene.door_closed_at < scene.states).sum()) == rec["doors_crossed"]
+        crossed.append(rec["doors_crossed"])
+    assert max(crossed) >= 2  # the checks above saw doors close
+
+
+def test_rays_and_markers_are_the_worlds_own_at_the_traced_pose(run_dir):
+    scene = load_run(run_dir, "I_D/D1/0")
+    reg = get_registry()
+    bearings = np.linspace(-math.pi / 2, math.pi / 2, 19)
+    for i in (0, scene.n // 2, scene.states - 1):
+        fresh = reg.open_world("M1")  # a world of its own, placed by hand at the same state
+        fresh.place(scene.pose_at(i), scene.doors_at(i).tolist())
+        want = fresh.range_scan(bearings, scene.laser.max_range, offset=scene.laser.offset)
+        np.testing.assert_array_equal(scene.laser_ranges(i, bearings), want)
+        seen = [m.marker for m in fresh.visible_markers(math.radians(scene.camera.fov), scene.camera.max_range,
+                                                        offset=scene.camera.offset)]
+        assert markers_in_view(scene, i) == seen
+    assert not hasattr(scene_module, "cast_rays") and not hasattr(scene_module, "door_close_iterations")
+
+
+def test_the_replays_last_frame_is_the_end_state(run_dir):
+    rec = max(records(run_dir), key=lambda r: (r["doors_crossed"], r["run_id"]))
+    scene = load_run(run_dir, rec["run_id"])
+    states = frame_states(scene, 40.0, 10.0)
+    assert states[-1] == scene.n and scene.pose_at(states[-1]) == tuple(float(v) for v in scene.trace["end_pose"])
+    last = caption(scene, int(states[-1]), int(scene.doors_at(scene.n).sum()))
+    n_doors = len(scene.world_map.doors)
+    assert f"t = {rec['T']:6.1f} s   doors {rec['doors_crossed']}/{n_doors}" in last and "end of run" in last
+
+
+def test_no_tau_before_the_first_scored_iteration(run_dir):
+    scene = load_run(run_dir, "R1/D1/1")
+    assert "last tau = none yet" in caption(scene, 0, 0)
+    assert f"last tau = {float(scene.trace['tau'][0]):+.2f}" in caption(scene, 1, 0)
+
+
+def test_the_strip_names_its_antibodies_and_has_a_colour_scale(run_dir):
+    scene = load_run(run_dir, "I_D/D1/0")
+    fig = Renderer(scene, dpi=40).fig
+    strip = next(a for a in fig.axes if a.get_xlabel().startswith("time (s)"))
+    labels = [t.get_text() for t in strip.get_yticklabels()]
+    assert labels == scene.antibodies and "track-blobs" in labels
+    bars = [a for a in fig.axes if a is not strip and a.get_ylabel() == "concentration (normalized)"]
+    assert len(bars) == 1
+    fig.canvas.draw()
+    tight = fig.get_tightbbox(fig.canvas.get_renderer())  # inches: everything drawn, text included
+    assert tight.x0 >= -0.01 and tight.y0 >= -0.01
+    assert tight.x1 <= fig.get_figwidth() + 0.01 and tight.y1 <= fig.get_figheight() + 0.01
 
 
 def test_the_robots_sensors_come_from_its_components(run_dir):

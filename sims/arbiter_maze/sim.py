@@ -1,7 +1,9 @@
 """The simulation: a disc robot with unicycle kinematics in a :class:`MazeWorld`.
 
 Implements :class:`arbiter_core.protocols.Simulation` (and so the range scanner,
-marker camera, odometer and collision sensor protocols).
+marker camera, odometer and collision sensor protocols), and the optional
+:class:`~arbiter_core.protocols.DoorStates` (``doors_closed``) and
+:class:`~arbiter_core.protocols.Placement` (``place``).
 
 Motion. ``step(v, omega)`` integrates the unicycle exactly over ``dt`` (a circular
 arc). If the disc at the new pose would overlap any solid geometry the whole move is
@@ -17,6 +19,7 @@ the transit. Crossing every door completes the episode; its time is the task tim
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -156,6 +159,23 @@ class MazeSim:
         if self._overlaps(float(x), float(y)):
             raise ArbiterInputError(f"set_pose: the robot at ({x:g}, {y:g}) would overlap geometry")
         self._x, self._y, self._th = float(x), float(y), _wrap(float(theta))
+
+    def place(self, pose: tuple[float, float, float], doors_closed: "Sequence[bool]") -> None:
+        """Put the robot at ``pose`` with exactly the doors ``doors_closed`` closed
+        (:class:`arbiter_core.protocols.Placement`), for reading the sensors there; no
+        overlap check (a traced pose is one the robot reached), time and odometer kept."""
+        closed = [bool(c) for c in doors_closed]
+        if len(closed) != len(self._doors):
+            raise ArbiterInputError(f"place: doors_closed: expected {len(self._doors)} values, got {len(closed)}")
+        x, y, theta = (float(v) for v in pose)
+        self._x, self._y, self._th = x, y, _wrap(theta)
+        self._closed = closed
+        self._transit = [False] * len(self._doors)
+        self._crossed = sum(closed)
+        self._completed = bool(self._doors) and self._crossed == len(self._doors)
+        self._closed_segs = [seg for seg, c in zip(self._doors, closed) if c]
+        self._caster = (RayCaster(np.concatenate([self._static.edges, two_sided(np.array(self._closed_segs))]))
+                        if self._closed_segs else self._static.caster)
 
     # -- motion -----------------------------------------------------------------------
     def _overlaps(self, x: float, y: float) -> bool:
