@@ -30,6 +30,7 @@ from .completeness import completeness, is_partial, partial_lines
 from .errors import ArbiterInputError
 from .plotting import draw_world
 from .provenance import provenance_lines
+from .textfit import wrap_to
 from .runs import META_FILE, RUNS_FILE, read_runs
 from .scene import normalized_concentrations
 from .stats import CONFIDENCE, N_BOOT, analyse
@@ -432,13 +433,15 @@ def f_boxplot_figure(stages: Sequence[Mapping[str, Any]], colors: Mapping[str, A
             patch.set_facecolor(colors[lab])
             patch.set_alpha(0.6)
         ax.axhline(st["mean_F"], color="0.4", lw=0.8, ls="--")
-        ax.set_title(f"F in {st['world']} ({st['stage']}); dashed: the stage's mean F = {st['mean_F']:.0f}",
-                     fontsize=9)
+        ax.set_title(wrap_to(f"F in {st['world']} ({st['stage']}); dashed: the stage's mean F = {st['mean_F']:.0f}",
+                             fig.get_figwidth() / len(stages) - 0.6, 9), fontsize=9)
         if i == 1:
             ax.set_ylabel("F = (T + φσ)/2  (lower is better)")
             handles = [Line2D([], [], color="0.4", lw=0.8, ls="--"), bp["medians"][0]]
-    fig.legend(handles, ["the stage's mean F over all its runs (a run below it is good)", "median of the system"],
-               loc="outside lower center", ncol=2, fontsize=8, frameon=False)
+    names = ["the stage's mean F over all its runs (a run below it is good)", "median of the system"]
+    wide = fig.get_figwidth() >= 7.5
+    fig.legend(handles, names if wide else [wrap_to(n, fig.get_figwidth() - 0.8, 8) for n in names],
+               loc="outside lower center", ncol=2 if wide else 1, fontsize=8, frameon=False)
     return fig
 
 

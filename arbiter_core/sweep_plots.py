@@ -25,6 +25,7 @@ import numpy as np
 
 from .intervals import bootstrap_mean_ci, wilson_ci
 from .report import _colors, _figure, _safe
+from .textfit import wrap_to
 from .stats import CONFIDENCE, N_BOOT, ci_seed
 from .sweep import format_value
 
@@ -102,6 +103,7 @@ def _lines(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
     index = {format_value(v): i for i, v in enumerate(values)}
     stages = list(dict.fromkeys((r["stage"], r["world"]) for r in rows))
     fig = _figure(max(4.5, 4.2 * len(stages)), 4.0)
+    fig.set_layout_engine("constrained")
     for k, (stage, world) in enumerate(stages, 1):
         ax = fig.add_subplot(1, len(stages), k)
         series = dict.fromkeys((r["system"], *(format_value(r[a["name"]]) for a in further))
@@ -128,13 +130,14 @@ def _lines(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
                             color=None if one_system and further else colors[system], label=name)
             ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.18, lw=0)
         ax.set_xticks(xs, [format_value(v) for v in values], fontsize=8)
-        ax.set_xlabel(f"{axis['name']} ({axis['path']})", fontsize=8)
-        ax.set_ylabel(label, fontsize=8)
-        ax.set_title(f"{stage} in {world}", fontsize=9)
+        panel = fig.get_figwidth() / len(stages) - 0.7
+        ax.set_xlabel(wrap_to(f"{axis['name']} ({axis['path']})", panel, 8), fontsize=8)
+        ax.set_ylabel(wrap_to(label, 2.6, 8), fontsize=8)
+        ax.set_title(wrap_to(f"{stage} in {world}", panel, 9), fontsize=9)
         if ax.lines:
             ax.legend(fontsize=7)
-    fig.suptitle(f"{label}: mean per cell, {100 * confidence:g} % band", fontsize=10)
-    fig.tight_layout()
+    fig.suptitle(wrap_to(f"{label}: mean per cell, {100 * confidence:g} % band", fig.get_figwidth() - 0.2, 10),
+                 fontsize=10)
     return fig
 
 
@@ -159,6 +162,7 @@ def _heatmaps(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any
     cell_w = 0.55 * len(i1) + 1.6
     cell_h = 0.4 * len(i0) + 1.4
     fig = _figure(max(4.0, cols * cell_w + 1.2), nrows * cell_h + 0.6)
+    fig.set_layout_engine("constrained")
     finite = np.concatenate([g[np.isfinite(g)] for g in panels.values()])
     vmin, vmax = float(finite.min()), float(finite.max())
     im = None
@@ -175,9 +179,10 @@ def _heatmaps(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any
         ax.set_xlabel(a1["name"], fontsize=8)
         ax.set_ylabel(a0["name"], fontsize=8)
         extra = ", ".join(f"{a['name']}={v}" for a, v in zip(further, key[3:]))
-        ax.set_title(f"{key[2]} in {key[1]} ({key[0]}){', ' + extra if extra else ''}", fontsize=8)
-    fig.suptitle(f"{label}: mean per cell ({a0['name']} = {a0['path']}, {a1['name']} = {a1['path']})", fontsize=9)
-    fig.tight_layout()
+        ax.set_title(wrap_to(f"{key[2]} in {key[1]} ({key[0]}){', ' + extra if extra else ''}",
+                             fig.get_figwidth() / cols - 0.5, 8), fontsize=8)
+    fig.suptitle(wrap_to(f"{label}: mean per cell ({a0['name']} = {a0['path']}, {a1['name']} = {a1['path']})",
+                         fig.get_figwidth() - 0.2, 9), fontsize=9)
     if im is not None:
         fig.colorbar(im, ax=fig.axes, fraction=0.03, pad=0.02)
     return fig

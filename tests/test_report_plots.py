@@ -104,13 +104,13 @@ def test_f_boxplot_labels_its_dashed_line():
               for w, s, m in (("M1", "m1", 3.0), ("M2", "m2", 4.5))]
     fig = _draw(report.f_boxplot_figure(stages, {"A": "red", "B": "blue"}))
     (legend,) = fig.legends
-    texts = [t.get_text() for t in legend.get_texts()]
+    texts = [t.get_text().replace("\n", " ") for t in legend.get_texts()]  # wrapped to fit a narrow figure
     assert texts[0] == "the stage's mean F over all its runs (a run below it is good)"
     assert legend.legend_handles[0].get_linestyle() == "--"
     for ax, m in zip(fig.axes, (3.0, 4.5)):
         (dashed,) = [ln for ln in ax.lines if ln.get_linestyle() == "--"]
         assert list(dashed.get_ydata()) == [m, m]
-        assert ax.get_title().endswith(f"dashed: the stage's mean F = {m:.0f}")
+        assert ax.get_title().replace("\n", " ").endswith(f"dashed: the stage's mean F = {m:.0f}")
 
 
 TINY = """\
