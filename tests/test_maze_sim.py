@@ -271,3 +271,22 @@ def test_registry_opens_worlds_by_name_and_file(tmp_path):
     with pytest.raises(ArbiterInputError, match="unknown parameter 'speed'"):
         reg.open_world(str(path), speed=1)
     assert M1().world_map().name == "M1"
+
+
+def test_placed_with_doors_closed_it_senses_as_if_it_had_crossed_them():
+    from arbiter_core.protocols import DoorStates, Placement
+    sim = make()
+    assert isinstance(sim, DoorStates) and isinstance(sim, Placement)
+    crossed = make()
+    crossed.set_pose(3.0, 2.0, 0.0)
+    _through_first_door(crossed)
+    pose, doors = crossed.pose, crossed.doors_closed
+    sim.place(pose, doors)
+    assert sim.pose == pytest.approx(pose) and sim.doors_closed == (True, False) and sim.doors_crossed == 1
+    np.testing.assert_array_equal(sim.range_scan(LASER, 8.0), crossed.range_scan(LASER, 8.0))
+    assert [m.marker for m in sim.visible_markers(math.radians(60), 8.0)] == \
+        [m.marker for m in crossed.visible_markers(math.radians(60), 8.0)]
+    sim.place(pose, (False, False))  # the door open again: the ray behind passes the doorway
+    assert sim.range_scan(np.array([math.pi]), 8.0)[0] > crossed.range_scan(np.array([math.pi]), 8.0)[0]
+    with pytest.raises(ArbiterInputError, match="doors_closed: expected 2 values, got 1"):
+        sim.place(pose, (True,))
