@@ -285,7 +285,8 @@ def _experiment_parts(summary: Mapping[str, Any]) -> list[str]:
                                      ("planned", "Planned")], {}, "partial")]
     parts += ["<h2>Table 5: means of T, σ, F and μ, with % of good and bad runs</h2>",
               f"<p>Click a header to sort. Brackets: {interval_label(summary)}, where the summary has one.</p>",
-              table_html(summary.get("table5") or [], TABLE5_COLUMNS, _DIGITS, "table5"),
+              table_html([{**r, "n": f"{r['n']} of {r['planned']}"} if r.get("planned") not in (None, r.get("n"))
+                          else r for r in summary.get("table5") or []], TABLE5_COLUMNS, _DIGITS, "table5"),
               "<h2>Table 6: significance levels against the reference</h2>",
               f"<p>Test: {html.escape(str(summary.get('ttest', '')))}.</p>",
               table_html(summary.get("table6") or [], TABLE6_COLUMNS, TABLE6_DIGITS, "table6")]

@@ -69,11 +69,12 @@ def test_a_partial_run_says_what_is_missing_everywhere(full_run, tmp_path):
     assert "| s1 | I_D | 4 | 4 |" not in md
     t5 = table5_markdown(summary["table5"])  # what the terminal prints
     fr2 = next(line for line in t5.splitlines() if "| FR2 |" in line)
-    assert fr2.rstrip().endswith("| 1 of 4 |")
+    assert "| 1 of 4 |" in fr2
     assert "4 of 4" not in t5
     page = write_html_report(out, summary).read_text()
     assert "Partial results: 9 of 20 planned runs finished." in page
     assert 'id="partial"' in page
+    assert re.search(r'<td data-value="1 of 4">1 of 4</td>', page)  # FR2's n in the page's Table 5
 
 
 class _Cells(HTMLParser):
