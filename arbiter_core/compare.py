@@ -34,6 +34,8 @@ METRICS = (("T", "T (s)"), ("stalls", "σ (stalls)"))
 CSV_COLUMNS = ("cell", "stage", "world", "system", "metric", "directory", "n", "mean", "low", "high",
                "baseline", "difference", "welch_p", "welch_p_holm", "mannwhitney_p", "mannwhitney_p_holm")
 MD_FILE, CSV_FILE, PLOT_FILE = "compare.md", "compare.csv", "compare.png"
+#: The plot shows at most this many keys (the first ones); the CSV has them all.
+MAX_PLOTTED = 40
 
 Key = tuple[str, str, str, str]
 
@@ -199,10 +201,11 @@ def compare_csv(result: Mapping[str, Any]) -> str:
 
 
 def compare_figure(result: Mapping[str, Any]) -> Any:
-    """One panel per metric: each shared key's mean and interval per directory, side by side."""
+    """One panel per metric: each shared key's mean and interval per directory, side by side
+    (the first :data:`MAX_PLOTTED` keys)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    labels, shared = result["labels"], result["shared"]
+    labels, shared = result["labels"], result["shared"][:MAX_PLOTTED]
     fig = Figure(figsize=(max(5.0, 0.5 * len(shared) * len(labels) + 2.5), 6.0), dpi=110,
                  layout="constrained")
     FigureCanvasAgg(fig)
@@ -222,7 +225,9 @@ def compare_figure(result: Mapping[str, Any]) -> Any:
     axes[-1].set_xticks(np.arange(len(shared)), names, rotation=45 if len(shared) > 3 else 0, ha="right"
                         if len(shared) > 3 else "center", fontsize=7)
     axes[0].legend(fontsize=7, loc="best")
-    fig.suptitle(f"Means with {100 * result['confidence']:g} % intervals", fontsize=10)
+    more = len(result["shared"]) - len(shared)
+    fig.suptitle(f"Means with {100 * result['confidence']:g} % intervals" +
+                 (f" (the first {len(shared)} of {len(result['shared'])})" if more > 0 else ""), fontsize=10)
     return fig
 
 
