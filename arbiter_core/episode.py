@@ -133,41 +133,13 @@ class Episode:
             _check_positive("time_limit", time_limit)
         seed = _check_seed(seed)
 
-        wopts = dict(world_options or {})
-        wopts.setdefault("robot_radius", spec.radius)
-        if time_limit is not None:
-            wopts["time_limit"] = time_limit
-        if isinstance(world, (str, os.PathLike)):
-            world_name = os.fspath(world)
-            sim = reg.open_world(world_name, **wopts)
-        else:
-            sim, world_name = world, getattr(world, "name", type(world).__name__)
-            if time_limit is not None:
-                sim.time_limit = time_limit
+        sim, world_name = open_world(reg, world, spec, time_limit, world_options)
         dt = float(sim.dt)
         _check_positive("dt", dt)
         steps = delta / dt
         if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
             raise ArbiterInputError(f"delta: expected a multiple of the world's dt={dt:g} s, got {delta:g}")
-
-        unknown = set(components) - set(spec.sensors) - {spec.detector, spec.reinforcer} - set(spec.antibodies)
-        if unknown:
-            raise ArbiterInputError(
-                f"components: unknown component {sorted(unknown)[0]!r} of robot {spec.name!r}")
-
-        def make(kind: str, name: str) -> Any:
-            return reg.create(kind, name, **dict(components.get(name, {})))
-
-        self.sensors = {name: make("sensor", name) for name in spec.sensors}
-        self.detector = make("detector", spec.detector)
-        self.antibodies = [make("antibody", name) for name in spec.antibodies]
-        self.reinforcer = make("reinforcer", spec.reinforcer)
-        for name, antibody in zip(spec.antibodies, self.antibodies):
-            missing = [n for n in antibody.needs if n not in self.sensors]
-            if missing:
-                raise ArbiterInputError(
-                    f"robot {spec.name!r}: antibody {name!r} needs sensor {missing[0]!r}, "
-                    f"which the robot does not have (sensors: {', '.join(spec.sensors)})")
+        self.sensors, self.detector, self.antibodies, self.reinforcer = make_robot(reg, spec, components)
         if isinstance(arbiter, str):
             arbiter_name = arbiter
             self.arbiter: Arbiter | None = reg.create("arbiter", arbiter, **dict(arbiter_params or {}))
@@ -175,14 +147,8 @@ class Episode:
             self.arbiter = arbiter
             arbiter_name = getattr(arbiter, "name", type(arbiter).__name__) if arbiter is not None else "external"
 
-        N, L = len(self.antibodies), len(self.detector.antigens)
-        self.network: ImmuneNetwork | None = None
-        if paratope is not None:
-            P0 = as_matrix("paratope", paratope, shape=(N, L), low=0.0, high=p_max)
-            if idiotope is None:
-                idiotope = TABLE3_IDIOTOPE if (N, L) == TABLE3_IDIOTOPE.shape else np.zeros((N, L))
-            self.network = ImmuneNetwork(P0.copy(), idiotope, p_max=p_max)
-        elif self.arbiter is not None:
+        self.network = make_network(paratope, idiotope, (len(self.antibodies), len(self.detector.antigens)), p_max)
+        if self.network is None and self.arbiter is not None:
             raise ArbiterInputError("paratope: expected an N x L matrix when an arbiter selects")
         self.initial_paratope = None if self.network is None else self.network.paratope.copy()
 
@@ -212,7 +178,7 @@ class Episode:
         self.readings: dict[str, Any] = {name: s.read(sim) for name, s in self.sensors.items()}
         self.presentation: Presentation = self.detector.detect(self.readings)
         self.trace: list[IterationRecord] = []
-        self.usage = [0] * N
+        self.usage = [0] * len(self.antibodies)
         self.iterations = self.mu = self.stalls = self.stall_iters = self.stall_diffs = self.collisions = 0
         self._was_stalled = False
         self._ended = False
@@ -311,6 +277,56 @@ class Episode:
 
     def _arbiter_statistics(self) -> dict[str, float | None]:
         return {} if self.arbiter is None else check_statistics(self.arbiter_name, self.arbiter.statistics())
+
+
+def open_world(reg: Registry, world: Any, spec: RobotSpec, time_limit: float | None,
+               world_options: Mapping[str, Any] | None) -> tuple[Any, str]:
+    """The episode's Simulation and its name: a registered world or file opened with the
+    robot's radius and ``time_limit``, or a ready Simulation (its time limit set)."""
+    options = dict(world_options or {})
+    options.setdefault("robot_radius", spec.radius)
+    if time_limit is not None:
+        options["time_limit"] = time_limit
+    if isinstance(world, (str, os.PathLike)):
+        name = os.fspath(world)
+        return reg.open_world(name, **options), name
+    if time_limit is not None:
+        world.time_limit = time_limit
+    return world, getattr(world, "name", type(world).__name__)
+
+
+def make_robot(reg: Registry, spec: RobotSpec, components: Mapping[str, Mapping[str, Any]]) -> tuple[Any, ...]:
+    """The robot's sensors (by name), detector, antibodies (Table 2 order) and reinforcer,
+    each created with its ``components`` parameters; every antibody's ``needs`` checked."""
+    unknown = set(components) - set(spec.sensors) - {spec.detector, spec.reinforcer} - set(spec.antibodies)
+    if unknown:
+        raise ArbiterInputError(f"components: unknown component {sorted(unknown)[0]!r} of robot {spec.name!r}")
+
+    def make(kind: str, name: str) -> Any:
+        return reg.create(kind, name, **dict(components.get(name, {})))
+
+    sensors = {name: make("sensor", name) for name in spec.sensors}
+    detector = make("detector", spec.detector)
+    antibodies = [make("antibody", name) for name in spec.antibodies]
+    for name, antibody in zip(spec.antibodies, antibodies):
+        missing = [n for n in antibody.needs if n not in sensors]
+        if missing:
+            raise ArbiterInputError(
+                f"robot {spec.name!r}: antibody {name!r} needs sensor {missing[0]!r}, "
+                f"which the robot does not have (sensors: {', '.join(spec.sensors)})")
+    return sensors, detector, antibodies, make("reinforcer", spec.reinforcer)
+
+
+def make_network(paratope: Any | None, idiotope: Any | None, shape: tuple[int, int],
+                 p_max: float) -> ImmuneNetwork | None:
+    """The episode's network from a copy of ``paratope`` (N x L); the idiotope defaults to
+    Table 3 for 16 x 8, else zeros. None without a paratope."""
+    if paratope is None:
+        return None
+    P0 = as_matrix("paratope", paratope, shape=shape, low=0.0, high=p_max)
+    if idiotope is None:
+        idiotope = TABLE3_IDIOTOPE if shape == TABLE3_IDIOTOPE.shape else np.zeros(shape)
+    return ImmuneNetwork(P0.copy(), idiotope, p_max=p_max)
 
 
 def check_statistics(arbiter: str, statistics: Any) -> dict[str, float | None]:

@@ -3,7 +3,7 @@
 An executor maps a function over run tasks and yields the results as they
 finish, in any order. A task is a plain ``dict`` (picklable, small: names,
 numbers and the initial paratope as nested lists) and the function is a
-module-level function (:func:`arbiter_core.experiment.execute_task`), so a worker
+module-level function (:func:`arbiter_core.experiments.experiment.execute_task`), so a worker
 process needs nothing from the driver but the installed packages: it builds its
 own registry from the entry points once and keeps it for every later task.
 

@@ -23,13 +23,9 @@ Observation
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import pluggy
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .episode import EpisodeInfo, EpisodeResult, IterationRecord
-    from .registry import Registry
 
 PROJECT = "arbiter"
 hookspec = pluggy.HookspecMarker(PROJECT)
@@ -37,7 +33,7 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
 @hookspec
-def arbiter_register(register: "Registry") -> None:
+def arbiter_register(register: Any) -> None:
     """Add your components to ``register``. Called once per process, when the
     registry is first built.
 
@@ -61,7 +57,7 @@ def arbiter_register(register: "Registry") -> None:
 @hookspec
 def arbiter_experiment_start(experiment: Any) -> None:
     """Called once before the first run of an experiment, in the process that
-    drives it. ``experiment`` is the validated :class:`~arbiter_core.config.Experiment`
+    drives it. ``experiment`` is the validated :class:`~arbiter_core.experiments.model.Experiment`
     (for a sweep: once per cell, each cell an ``Experiment`` with its ``cell``)."""
 
 
@@ -72,17 +68,17 @@ def arbiter_experiment_end(experiment: Any, summary: dict) -> None:
 
 
 @hookspec
-def arbiter_episode_start(episode: "EpisodeInfo") -> None:
+def arbiter_episode_start(episode: Any) -> None:
     """Called at the start of every episode, after the world, robot and arbiter
     are reset and before the first iteration."""
 
 
 @hookspec
-def arbiter_iteration(episode: "EpisodeInfo", record: "IterationRecord") -> None:
+def arbiter_iteration(episode: Any, record: Any) -> None:
     """Called after every iteration with what happened in it: the presentation,
     alpha, the chosen antibody, tau, the pose, collisions and concentrations."""
 
 
 @hookspec
-def arbiter_episode_end(episode: "EpisodeInfo", result: "EpisodeResult") -> None:
+def arbiter_episode_end(episode: Any, result: Any) -> None:
     """Called when an episode ends (completed or out of time) with its result."""

@@ -103,11 +103,15 @@ class Arbiter(ABC):
 
     ``uses_concentrations`` says whether the arbiter maintains the network's
     concentrations (the idiotypic one does), so that reports know whether the
-    concentration trace means anything.
+    concentration trace means anything; ``baseline`` marks a reference policy that
+    ``best: all`` never picks.
     """
 
     name: ClassVar[str] = ""
     uses_concentrations: ClassVar[bool] = False
+    #: A baseline (a fixed policy, say) is reported beside the systems but is no
+    #: competitor: a stage's ``best: all`` leaves it out unless it is named.
+    baseline: ClassVar[bool] = False
 
     def reset(self, network: ImmuneNetwork, rng: np.random.Generator | None = None) -> None:
         """Called at the start of every episode; forget any per-episode state."""

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import matplotlib
 
-from arbiter_core.experiment import load_experiment, run_experiment
-from arbiter_core.replay import write_replay
-from arbiter_core.scene import load_run
+from arbiter_core.experiments import load_experiment, run_experiment
+from arbiter_core.views.replay import write_replay
+from arbiter_core.views.scene import load_run
 
 CONFIG = """\
 name: bench-replay
@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         cfg = Path(tmp) / "bench.yaml"
         cfg.write_text(CONFIG, encoding="utf-8")
-        run_experiment(load_experiment(cfg), Path(tmp) / "out", workers=1, progress=False, report=False,
+        run_experiment(load_experiment(cfg), Path(tmp) / "out", workers=1, progress=False,
                        log=lambda m: None)
         scene = load_run(Path(tmp) / "out", "R1")
         results = {}

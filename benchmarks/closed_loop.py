@@ -32,7 +32,7 @@ import numpy as np
 
 import arbiter_core as ac
 from arbiter_core.episode import run_episode
-from arbiter_core.experiment import load_builtin_paratope
+from arbiter_core.experiments import load_builtin_paratope
 
 
 def one(world: str, arbiter: str, paratope: np.ndarray, seed: int, time_limit: float | None,

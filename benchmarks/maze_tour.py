@@ -15,7 +15,7 @@ import statistics
 from pathlib import Path
 
 import arbiter_core as ac
-from arbiter_core.plotting import render_world
+from arbiter_core.views.plotting import render_world
 from arbiter_maze.reference import reference_tour
 
 

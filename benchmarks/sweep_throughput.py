@@ -31,9 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-from arbiter_core.config import parse_experiment
-from arbiter_core.experiment import run_experiment
-from arbiter_core.runs import RUNS_FILE, read_runs
+from arbiter_core.experiments import parse_experiment
+from arbiter_core.experiments import run_experiment
+from arbiter_core.experiments.output import RUNS_FILE, read_runs
 
 STUDY = """\
 name: sweep-throughput
@@ -77,11 +77,11 @@ def measure(text: str, executor: str, workers: int, cells: int, name: str = "swe
                               dashboard_address=":0", silence_logs=50) as cluster:
                 start = time.perf_counter()
                 run_experiment(sweep, out, executor_kind="dask", address=cluster.scheduler_address,
-                               progress=False, report=False, log=lambda m: None)
+                               progress=False, log=lambda m: None)
                 wall = time.perf_counter() - start
         else:
             start = time.perf_counter()
-            run_experiment(sweep, out, executor_kind="local", workers=workers, progress=False, report=False,
+            run_experiment(sweep, out, executor_kind="local", workers=workers, progress=False,
                            log=lambda m: None)
             wall = time.perf_counter() - start
         iterations = sum(r["iterations"] for r in read_runs(out / RUNS_FILE))

@@ -244,7 +244,7 @@ def cli_env() -> dict[str, str]:
 
 
 def _count(runs_file: Path) -> int:
-    from arbiter_core.runs import read_runs
+    from arbiter_core.experiments.output import read_runs
     return len(read_runs(runs_file)) if runs_file.exists() else 0
 
 
@@ -253,7 +253,7 @@ def kill_run_after(cmd: list[str], out: str | os.PathLike, records: int, *, with
     SIGKILL it with its worker processes once ``out`` holds ``records`` finished
     runs; fails the test if it finishes first or does not get there ``within`` s."""
     import pytest
-    from arbiter_core.runs import RUNS_FILE
+    from arbiter_core.experiments.output import RUNS_FILE
     runs_file = Path(out) / RUNS_FILE
     proc = subprocess.Popen(cmd, env=cli_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             start_new_session=True)
@@ -277,7 +277,7 @@ def kill_worker_after(pid: int, out: str | os.PathLike, records: int, *, within:
     """A started daemon thread that SIGKILLs the (Dask worker) process ``pid`` once
     ``out`` holds ``records`` finished runs, and the list it appends ``pid`` to then."""
     import threading
-    from arbiter_core.runs import RUNS_FILE
+    from arbiter_core.experiments.output import RUNS_FILE
     runs_file = Path(out) / RUNS_FILE
     killed: list[int] = []
 
@@ -299,7 +299,7 @@ def run_on_dask_killing_a_worker(exp: Any, out: str | os.PathLike, records: int 
     """Run ``exp`` into ``out`` on a real 2-worker ``LocalCluster`` on loopback, SIGKILLing
     one worker once ``records`` runs are recorded; whether the kill happened."""
     from distributed import Client, LocalCluster
-    from arbiter_core.experiment import run_experiment
+    from arbiter_core.experiments import run_experiment
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                       host="127.0.0.1", silence_logs=50) as cluster, \
             Client(cluster.scheduler_address) as client:
@@ -307,6 +307,6 @@ def run_on_dask_killing_a_worker(exp: Any, out: str | os.PathLike, records: int 
         assert len(pids) == 2
         thread, killed = kill_worker_after(pids[0], out, records)
         run_experiment(exp, out, executor_kind="dask", address=cluster.scheduler_address,
-                       progress=False, log=lambda m: None, report=False)
+                       progress=False, log=lambda m: None)
         thread.join(5)
     return bool(killed)

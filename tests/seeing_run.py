@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from arbiter_core.experiment import load_experiment, run_experiment
+from arbiter_core.experiments import load_experiment, run_experiment
+from arbiter_core.views.report import build_report
 
 CONFIG = """\
 name: seeing
@@ -29,5 +30,5 @@ def make_run(tmp: Path) -> tuple[Path, dict]:
     cfg = tmp / "seeing.yaml"
     cfg.write_text(CONFIG, encoding="utf-8")
     out = tmp / "out"
-    summary = run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None)
+    summary = run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None, report=build_report)
     return out, summary

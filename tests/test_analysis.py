@@ -11,12 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from arbiter_core import TABLE3_IDIOTOPE, ImmuneNetwork, cli, reinforce
-from arbiter_core.analysis import (REPLAY_TOLERANCE, alternative_rank, analyze, iterations_since_run, markdown,
+from arbiter_core.results.analysis import (REPLAY_TOLERANCE, alternative_rank, analyze, iterations_since_run, markdown,
                                    replay_paratope)
-from arbiter_core.intervals import wilson_ci
+from arbiter_core.results.intervals import wilson_ci
 from arbiter_core.immune import ranked
 from arbiter_core.registry import get_registry
-from arbiter_core.runs import META_FILE, RUNS_FILE
+from arbiter_core.experiments.output import META_FILE, RUNS_FILE
 
 N, L = 16, 8
 
@@ -148,7 +148,7 @@ def test_items_on_a_hand_built_trace(tmp_path):
 @given(st.lists(st.tuples(st.integers(0, N - 1), st.integers(0, N - 1), st.booleans()), min_size=1,
                 max_size=30))
 def test_rank_histogram_counts_sum_to_the_split_differing_iterations(rows):
-    from arbiter_core.analysis import _Group
+    from arbiter_core.results.analysis import _Group
     g = _Group("W", "X", "x", N)
     S1 = np.random.default_rng(len(rows)).uniform(0, 1, (len(rows), N))
     alpha = S1.argmax(axis=1)
@@ -268,7 +268,7 @@ def test_real_small_run_through_the_cli(tmp_path, capsys):
 
 
 def test_choice_fit_recovers_the_parameters_of_simulated_choices():
-    from arbiter_core.analysis import choice_fit
+    from arbiter_core.results.analysis import choice_fit
     rng = np.random.default_rng(4)
     K, M = 1500, 15
     zS, zM, D = rng.normal(size=(K, M)), rng.normal(size=(K, M)), rng.uniform(0, 2, (K, M))

@@ -45,7 +45,7 @@ def test_bench_stdout_is_json_lines(tmp_path):
 def test_bench_dir_must_exist(tmp_path):
     proc = bench("--dir", str(tmp_path / "missing"), cwd=tmp_path)
     assert proc.returncode == 2 and proc.stdout == ""
-    assert proc.stderr == f"arbiter: error: bench --dir {tmp_path / 'missing'}: not a directory\n"
+    assert proc.stderr == f"arbiter bench: error: bench --dir {tmp_path / 'missing'}: not a directory\n"
 
 
 @pytest.mark.skipif(importlib.util.find_spec("irsim") is not None, reason="IR-SIM is installed here")
@@ -56,7 +56,7 @@ def test_bench_peer_without_irsim_fails_before_running_anything(tmp_path):
     (d / "b.py").write_text(f"open({str(marker)!r}, 'w').write('x')\nprint('{{}}')\n")
     proc = bench("--peer", "--dir", str(d), cwd=tmp_path)
     assert proc.returncode == 2 and proc.stdout == ""
-    assert proc.stderr == "arbiter: error: bench --peer needs IR-SIM, which is not installed: pip install ir-sim\n"
+    assert proc.stderr == "arbiter bench: error: bench --peer needs IR-SIM, which is not installed: pip install ir-sim\n"
     assert not marker.exists()
 
 

@@ -2,6 +2,8 @@
 and a run killed with SIGKILL that resumes without losing anything."""
 from __future__ import annotations
 
+import re
+
 import json
 import subprocess
 import sys
@@ -9,8 +11,9 @@ import sys
 import pytest
 
 import experiment_fakes as fakes
-from arbiter_core import cli
-from arbiter_core.experiment import RUNS_FILE, read_runs
+from arbiter_core.cli import app as cli
+from arbiter_core.cli import bench as bench_command
+from arbiter_core.experiments import RUNS_FILE, read_runs
 
 
 def run_cli(capsys, *argv):
@@ -26,7 +29,7 @@ def write(tmp_path, text, name="exp.yaml"):
 
 
 def assert_one_line_error(err: str, *parts: str):
-    assert err.startswith("arbiter: error: "), err
+    assert re.match(r"arbiter [a-z]+: error: ", err), err   # one prefix: arbiter CMD: error:
     assert err.count("\n") == 1 and "Traceback" not in err, err
     for part in parts:
         assert part in err, err
@@ -160,7 +163,7 @@ def test_report_of_a_missing_directory(capsys, tmp_path):
 
 
 def test_other_failures_exit_1_and_debug_shows_the_traceback(capsys, tmp_path, monkeypatch):
-    import arbiter_core.experiment as ex
+    import arbiter_core.cli.run as ex
 
     def broken(*a, **k):
         raise RuntimeError("disk on fire\nsecond line")
@@ -176,7 +179,7 @@ def test_other_failures_exit_1_and_debug_shows_the_traceback(capsys, tmp_path, m
 
 
 def test_render(capsys, tmp_path):
-    pytest.importorskip("arbiter_core.plotting")
+    pytest.importorskip("arbiter_core.views.plotting")
     from arbiter_core.registry import get_registry
     worlds = get_registry().names("world")
     if not worlds:
@@ -193,13 +196,13 @@ def test_render(capsys, tmp_path):
 def test_bench_prints_each_benchmarks_json(capsys, tmp_path, monkeypatch):
     (tmp_path / "b1.py").write_text("import json; print(json.dumps({'benchmark': 'b1', 'value': 1}))\n")
     (tmp_path / "b2.py").write_text("raise SystemExit('broken bench')\n")
-    monkeypatch.setattr(cli, "_bench_dir", lambda: tmp_path)
+    monkeypatch.setattr(bench_command, "bench_dir", lambda: tmp_path)
     code, out, _ = run_cli(capsys, "bench")
     rows = [json.loads(line) for line in out.splitlines()]
     assert rows[0] == {"benchmark": "b1", "value": 1}
     assert rows[1] == {"benchmark": "b2.py", "error": "broken bench"}
     assert code == 1
-    monkeypatch.setattr(cli, "_bench_dir", lambda: None)
+    monkeypatch.setattr(bench_command, "bench_dir", lambda: None)
     code, _, err = run_cli(capsys, "bench")
     assert code == 2 and "no benchmarks found" in err
 

@@ -5,6 +5,8 @@ tests/test_plugin_template.py, which now install their fixtures on a fresh venv'
 """
 from __future__ import annotations
 
+import re
+
 import http.server
 import io
 import json
@@ -22,12 +24,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from arbiter_core import cli
-from arbiter_core.config import load_experiment, parse_yaml
+from arbiter_core.cli import app as cli
+from arbiter_core.experiments import load_experiment, parse_yaml
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.experiment import RUNS_FILE, read_runs, run_experiment
-from arbiter_core.progress import LineProgress, NoProgress, make_progress
-from arbiter_core.runs import LOCK_FILE, META_FILE, OutputLock, prepare_output
+from arbiter_core.experiments import RUNS_FILE, read_runs, run_experiment
+from arbiter_core.experiments.progress import LineProgress, NoProgress, make_progress
+from arbiter_core.experiments.output import LOCK_FILE, META_FILE, OutputLock, prepare_output
 
 TESTS = Path(__file__).resolve().parent
 ONE_DOOR = TESTS / "fixtures" / "worlds" / "one_door.yaml"
@@ -62,7 +64,7 @@ def write(path: Path, text: str) -> Path:
 
 
 def one_line(err: str, *parts: str) -> None:
-    assert err.startswith("arbiter: error: "), err
+    assert re.match(r"arbiter [a-z]+: error: ", err), err   # one prefix: arbiter CMD: error:
     assert err.count("\n") == 1 and "Traceback" not in err and "Exception ignored" not in err, err
     for part in parts:
         assert part in err, err
@@ -104,7 +106,7 @@ def test_item2_delta_not_a_multiple_of_dt_fails_validate_at_its_position(tmp_pat
     one_line(err, where, "is not a multiple of the dt=")
     out = tmp_path / "out"
     code, _, err2 = run_cli(capsys, "run", cfg, "--out", out, "--workers", 1)
-    assert (code, err2) == (2, err) and not out.exists()  # the same error, nothing written
+    assert (code, err2.replace("arbiter run:", "arbiter validate:", 1)) == (2, err) and not out.exists()  # the same error, nothing written
 
 
 def test_item2_a_directory_without_finished_runs_never_blocks_a_corrected_config(tmp_path, capsys):
@@ -144,7 +146,7 @@ def test_item2_validate_checks_the_executor_options(tmp_path, capsys):
 HOLD = """\
 import sys, time
 from pathlib import Path
-from arbiter_core.runs import OutputLock
+from arbiter_core.experiments.output import OutputLock
 lock = OutputLock(Path(sys.argv[1])).acquire()
 print("locked", flush=True)
 time.sleep(120)
@@ -392,7 +394,7 @@ def test_item6_a_run_that_raises_is_named_and_the_others_are_kept(tmp_path, caps
     assert code == 1
     err = "".join(line for line in err.splitlines(True) if not line.startswith("runs: "))  # progress lines
     exp = load_experiment(cfg)
-    from arbiter_core.experiment import plan
+    from arbiter_core.experiments import plan
     task = next(t for t in plan(exp, [])[0] if t["system"] == "B")
     one_line(err, f"run {task['run_id']} (stage s2, system B, paratope D2, seed {task['seed']}) failed: "
                   "RuntimeError: boom at select 3",
@@ -449,7 +451,7 @@ def test_item7_a_broken_plugin_is_listed_as_failed_and_the_rest_works(tmp_path, 
     bad = arbiter("validate", needs, env=broken_plugins)
     assert bad.returncode == 2
     last = bad.stderr.splitlines()[-1]
-    assert last.startswith("arbiter: error: ") and "unknown arbiter 'constant'" in last
+    assert last.startswith("arbiter validate: error: ") and "unknown arbiter 'constant'" in last
     assert "plugin 'broken-import'" in last and "'broken-hook'" in last
     assert "ARBITER_DISABLE_PLUGIN_AUTOLOAD=1" in last
 
@@ -549,11 +551,11 @@ def test_item10_spawned_workers_get_the_directory_through_the_task(tmp_path):
     from arbiter_executors.local import LocalExecutor
     cfg = _beside(tmp_path, "spawn")
     exp = load_experiment(cfg)
-    from arbiter_core.experiment import plan
+    from arbiter_core.experiments import plan
     assert {t["plugin_dir"] for t in plan(exp, [])[0]} == {str(cfg.parent.resolve())}
     # spawned (not forked) workers start from nothing: they import the module through the task
     with LocalExecutor(workers=2, start_method="spawn") as ex:
-        run_experiment(exp, tmp_path / "out", executor=ex, report=False, progress=False, log=lambda m: None)
+        run_experiment(exp, tmp_path / "out", executor=ex, progress=False, log=lambda m: None)
     assert {r["arbiter"] for r in read_runs(tmp_path / "out" / RUNS_FILE)} == {"idiotypic", "beside-spawn"}
 
 

@@ -9,9 +9,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.report import _fmt_ci, fmt_interval
-from arbiter_core.scene import normalized_concentrations, stall_starts
-from arbiter_core.stats import standardize
+from arbiter_core.results.tables import fmt_ci, fmt_interval
+from arbiter_core.views.scene import normalized_concentrations, stall_starts
+from arbiter_core.numeric import standardize
 from arbiter_core.validation import check_choice, check_flag
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
@@ -45,8 +45,8 @@ def test_check_choice_and_check_flag():
 def test_fmt_interval_and_the_markdown_cell():
     assert fmt_interval([1.25, 3.5], 1) == "[1.2, 3.5]" and fmt_interval((0, 1), 0) == "[0, 1]"
     assert fmt_interval(None, 1) is None and fmt_interval([1.0], 1) is None
-    assert _fmt_ci(2.0, [1.0, 3.0], 1) == "2.0 [1.0, 3.0]"
-    assert _fmt_ci(2.0, None, 1) == "2.0" and _fmt_ci(None, [1.0, 3.0], 1) == "n/a"
+    assert fmt_ci(2.0, [1.0, 3.0], 1) == "2.0 [1.0, 3.0]"
+    assert fmt_ci(2.0, None, 1) == "2.0" and fmt_ci(None, [1.0, 3.0], 1) == "n/a"
 
 
 @given(st.lists(st.booleans(), max_size=40))

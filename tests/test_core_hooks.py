@@ -285,10 +285,10 @@ def test_observer_hook_that_raises_is_reported_by_name():
 
 
 def test_experiment_hooks(tmp_path):
-    if importlib.util.find_spec("arbiter_core.experiment") is None:
-        pytest.skip("arbiter_core.experiment does not exist yet (issue 6)")
+    if importlib.util.find_spec("arbiter_core.experiments.experiment") is None:
+        pytest.skip("arbiter_core.experiments.experiment does not exist yet (issue 6)")
     from arbiter_core.executor import Executor
-    from arbiter_core.experiment import parse_experiment, run_experiment
+    from arbiter_core.experiments import parse_experiment, run_experiment
 
     class Inline(Executor):
         """Runs tasks one by one in this process."""
@@ -319,7 +319,7 @@ def test_experiment_hooks(tmp_path):
         "stages: [{name: s1, world: corridor, systems: [I_D], runs: {C1: 2}}]\n"
         "executor: {kind: inline}\nreport: {plots: false, traces: false}\n",
         filename="tiny.yaml", base_dir=tmp_path, registry=reg)
-    summary = run_experiment(exp, tmp_path / "out", registry=reg, progress=False, report=False,
+    summary = run_experiment(exp, tmp_path / "out", registry=reg, progress=False,
                              log=lambda msg: None)
     kinds = [e[0] for e in observer.events]
     assert kinds[0] == "experiment_start" and kinds[-1] == "experiment_end"

@@ -87,7 +87,7 @@ def test_stall_antigens_are_5_and_6_unless_set_as_the_doc_says(name):
 
 
 def test_the_docs_yaml_form_of_moved_stall_antigens_validates(tmp_path):
-    from arbiter_core.config import ConfigError, load_experiment
+    from arbiter_core.experiments import ConfigError, load_experiment
     line = "R8: {arbiter: R8, params: {stall_antigens: [2]}}"
     assert line in " ".join(DOC.read_text(encoding="utf-8").split())
     cfg = tmp_path / "moved.yaml"

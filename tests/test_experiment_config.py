@@ -11,7 +11,7 @@ import pytest
 
 import experiment_fakes as fakes
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.experiment import (BUILTIN_PARATOPES, BestOf, ConfigError, derive_seed,
+from arbiter_core.experiments import (BUILTIN_PARATOPES, BestOf, ConfigError, derive_seed,
                                      load_builtin_paratope, load_experiment, parse_experiment, plan,
                                      run_id)
 
@@ -250,3 +250,38 @@ def test_paper_yaml_states_the_protocol():
     assert all(exp.systems[r].arbiter == r for r in rs)
     assert exp.reference == "I_D" and exp.robot == "pioneer3dx"
     assert exp.total_runs == 144
+
+
+def test_best_all_leaves_out_a_baseline_unless_named(tmp_path):
+    """``best: all`` never picks a system whose arbiter is a baseline (Arbiter.baseline);
+    naming it in ``best: [...]`` lets it compete."""
+    import arbiter_core as ac
+    from arbiter_core.experiments import plan, resolve_stage
+
+    class Fixed(ac.Arbiter):
+        """Always alpha: a stand-in baseline."""
+        name = "fixed-baseline"
+        baseline = True
+
+        def select(self, network, presentation, rng=None):
+            S1 = ac.strength_of_match(network.paratope, presentation)
+            alpha = int(S1.argmax())
+            return ac.Selection(alpha, alpha)
+
+    class Plugin:
+        @ac.hookimpl
+        def arbiter_register(register):
+            register.add_arbiter(Fixed)
+
+    reg = ac.registry_from_plugins([Plugin], entry_points=True)
+    text = ("seed: 1\ntime_limit: 20\nsystems: {I_D: idiotypic, R1: R1, BASE: fixed-baseline}\n"
+            "stages:\n  - {name: a, world: M1, systems: [I_D, R1, BASE], runs: {D1: 1}}\n"
+            "  - {name: b, world: M1, systems: [{best: all, in: a}], runs: {D1: 1}}\n"
+            "  - {name: c, world: M1, systems: [{best: [R1, BASE], in: a}], runs: {D1: 1}}\n")
+    exp = parse_experiment(text, registry=reg)
+    assert exp.baselines == frozenset({"BASE"})
+    tasks, _ = plan(exp, [])
+    records = [{"run_id": t["run_id"], "stage": t["stage"], "system": t["system"], "T": T, "stalls": 0}
+               for t, T in zip(tasks, (900.0, 800.0, 10.0))]
+    assert resolve_stage(exp, exp.stage("b"), records) == ["R1"]       # BASE is best but a baseline
+    assert resolve_stage(exp, exp.stage("c"), records) == ["BASE"]     # named, it competes

@@ -13,10 +13,10 @@ from scipy import stats as sps
 
 import experiment_fakes as fakes
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.experiment import load_experiment, run_experiment
-from arbiter_core.intervals import bootstrap_mean_ci, wilson_ci
-from arbiter_core.report import build_report
-from arbiter_core.stats import analyse, ci_seed
+from arbiter_core.experiments import load_experiment, run_experiment
+from arbiter_core.results.intervals import bootstrap_mean_ci, wilson_ci
+from arbiter_core.views.report import build_report
+from arbiter_core.results.stats import analyse, ci_seed
 
 CI_KEYS = ("T_ci", "stalls_ci", "F_ci", "mu_pct_ci", "good_pct_ci", "bad_pct_ci", "completed_pct_ci")
 
@@ -141,7 +141,7 @@ def run_dir(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("iv")
     (tmp / "exp.yaml").write_text(CONFIG, encoding="utf-8")
     out = tmp / "out"
-    summary = run_experiment(load_experiment(tmp / "exp.yaml"), out, workers=1, progress=False, log=lambda m: None)
+    summary = run_experiment(load_experiment(tmp / "exp.yaml"), out, workers=1, progress=False, log=lambda m: None, report=build_report)
     return out, summary
 
 

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from arbiter_core.experiment import RUNS_FILE, load_experiment, read_runs, run_experiment
+from arbiter_core.experiments import RUNS_FILE, load_experiment, read_runs, run_experiment
 from arbiter_core.registry import get_registry
+from arbiter_core.views.report import build_report
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -61,7 +62,7 @@ def tiny_local(tmp_path_factory):
     (tmp / "tiny.yaml").write_text(TINY)
     exp = load_experiment(tmp / "tiny.yaml")
     out = tmp / "local"
-    summary = run_experiment(exp, out, workers=2, progress=False, log=lambda m: None)
+    summary = run_experiment(exp, out, workers=2, progress=False, log=lambda m: None, report=build_report)
     return tmp, exp, out, summary
 
 
@@ -84,7 +85,7 @@ def test_tiny_protocol_dask_matches_local(tiny_local):
                                   host="127.0.0.1", protocol="tcp://") as cluster:
         dout = tmp / "dask"
         run_experiment(exp, dout, executor_kind="dask", address=cluster.scheduler_address,
-                       progress=False, log=lambda m: None, report=False)
+                       progress=False, log=lambda m: None)
     assert content(dout) == content(out)
 
 

@@ -14,8 +14,9 @@ from hypothesis import strategies as st
 
 import experiment_fakes as fakes
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.experiment import derive_seed, load_experiment, parse_experiment, plan, run_id
-from arbiter_core.paratopes import expand_glob, natural_key
+from arbiter_core.experiments import derive_seed, load_experiment, parse_experiment, plan, run_id
+from arbiter_core.experiments.paratopes import expand_glob, natural_key
+from arbiter_core.views.report import build_report
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -203,7 +204,7 @@ def _have_real_components() -> bool:
 @pytest.mark.skipif(not _have_real_components(), reason="world M1, robot pioneer3dx or arbiters not registered")
 def test_many_paratopes_example_reduced(tmp_path):
     """examples/paratopes-many.yaml, reduced (2 generated paratopes, 1 run each, 2 systems, 30 s)."""
-    from arbiter_core.experiment import RUNS_FILE, read_runs, run_experiment
+    from arbiter_core.experiments import RUNS_FILE, read_runs, run_experiment
     text = (ROOT / "examples" / "paratopes-many.yaml").read_text()
     full = load_experiment(ROOT / "examples" / "paratopes-many.yaml")
     assert full.stages[0].runs == {f"G{i}": 3 for i in range(10)} and full.total_runs == 300
@@ -213,7 +214,7 @@ def test_many_paratopes_example_reduced(tmp_path):
     assert small.count("count: 2") == 1 and "{G*: 1}" in small and "time_limit: 30" in small
     (tmp_path / "small.yaml").write_text(small)
     summary = run_experiment(load_experiment(tmp_path / "small.yaml"), tmp_path / "out", workers=1,
-                             progress=False, log=lambda m: None)
+                             progress=False, log=lambda m: None, report=build_report)
     recs = read_runs(tmp_path / "out" / RUNS_FILE)
     assert sorted((r["system"], r["paratope"]) for r in recs) == [
         ("I_D", "G0"), ("I_D", "G1"), ("R8", "G0"), ("R8", "G1")]

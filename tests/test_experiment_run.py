@@ -12,10 +12,10 @@ import pytest
 import experiment_fakes as fakes
 from arbiter_core import hookimpl
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.experiment import (RUNS_FILE, RunWriter, experiment_registry, load_experiment, read_runs,
+from arbiter_core.experiments import (RUNS_FILE, RunWriter, experiment_registry, load_experiment, read_runs,
                                      run_experiment)
 from arbiter_core.registry import registry_from_plugins
-from arbiter_core.report import build_report
+from arbiter_core.views.report import build_report
 
 REQUIRED = {"run_id", "stage", "world", "system", "paratope", "seed", "T", "stalls", "completed",
             "iterations", "mu_rate", "idiotypic_difference_stall", "idiotypic_difference_free"}
@@ -45,7 +45,7 @@ def reference_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("ref")
     exp = exp_of(tmp)
     out = tmp / "out"
-    summary = run_experiment(exp, out, workers=1, progress=False, log=lambda m: None)
+    summary = run_experiment(exp, out, workers=1, progress=False, log=lambda m: None, report=build_report)
     return out, content(out), summary
 
 
@@ -88,17 +88,17 @@ def test_report_rebuilds_the_same_summary(reference_run, tmp_path):
 def test_local_pool_gives_the_same_content(reference_run, tmp_path):
     _, ref, _ = reference_run
     out = tmp_path / "out"
-    run_experiment(exp_of(tmp_path), out, workers=2, progress=False, log=lambda m: None, report=False)
+    run_experiment(exp_of(tmp_path), out, workers=2, progress=False, log=lambda m: None)
     assert content(out) == ref
 
 
 def test_rerun_skips_finished_runs(reference_run, tmp_path):
     out = tmp_path / "out"
     exp = exp_of(tmp_path)
-    run_experiment(exp, out, workers=1, progress=False, log=lambda m: None, report=False)
+    run_experiment(exp, out, workers=1, progress=False, log=lambda m: None)
     before = (out / RUNS_FILE).read_bytes()
     msgs = []
-    run_experiment(exp, out, workers=1, progress=False, log=msgs.append, report=False)
+    run_experiment(exp, out, workers=1, progress=False, log=msgs.append)
     assert (out / RUNS_FILE).read_bytes() == before
     assert "0 runs done" in msgs[0] and "20 already" in msgs[0]
 
@@ -107,12 +107,12 @@ def test_resume_after_a_truncated_last_line(reference_run, tmp_path):
     _, ref, _ = reference_run
     out = tmp_path / "out"
     exp = exp_of(tmp_path)
-    run_experiment(exp, out, workers=1, progress=False, log=lambda m: None, report=False)
+    run_experiment(exp, out, workers=1, progress=False, log=lambda m: None)
     full = lines(out)
     # as if killed while writing the 8th line (stage 2 not even planned yet)
     (out / RUNS_FILE).write_text("\n".join(full[:7]) + "\n" + full[7][: len(full[7]) // 2])
     assert len(read_runs(out / RUNS_FILE)) == 7
-    run_experiment(exp, out, workers=2, progress=False, log=lambda m: None, report=False)
+    run_experiment(exp, out, workers=2, progress=False, log=lambda m: None)
     now = lines(out)
     assert now[:7] == full[:7]
     assert all(json.loads(line) for line in now)
@@ -121,19 +121,19 @@ def test_resume_after_a_truncated_last_line(reference_run, tmp_path):
 
 def test_changed_config_is_refused_unless_forced(tmp_path):
     out = tmp_path / "out"
-    run_experiment(exp_of(tmp_path), out, workers=1, progress=False, log=lambda m: None, report=False)
+    run_experiment(exp_of(tmp_path), out, workers=1, progress=False, log=lambda m: None)
     before = (out / RUNS_FILE).read_bytes()
     changed = exp_of(tmp_path, fakes.CONFIG.replace("time_limit: 30", "time_limit: 20"), "b.yaml")
     with pytest.raises(ArbiterInputError, match=r"different configuration \(time_limit: 30.0 -> 20.0\).*--force"):
-        run_experiment(changed, out, workers=1, progress=False, log=lambda m: None, report=False)
+        run_experiment(changed, out, workers=1, progress=False, log=lambda m: None)
     assert (out / RUNS_FILE).read_bytes() == before
-    run_experiment(changed, out, workers=1, force=True, progress=False, log=lambda m: None, report=False)
+    run_experiment(changed, out, workers=1, force=True, progress=False, log=lambda m: None)
     recs = read_runs(out / RUNS_FILE)
     assert len(recs) == 20 and max(r["T"] for r in recs) <= 20.0
     # the executor and report options are not part of what is compared
     other = exp_of(tmp_path, fakes.CONFIG.replace("time_limit: 30", "time_limit: 20").replace(
         "report: {plots: false}", "report: {plots: false, trajectories: 1}"), "c.yaml")
-    run_experiment(other, out, workers=1, progress=False, log=lambda m: None, report=False)
+    run_experiment(other, out, workers=1, progress=False, log=lambda m: None)
 
 
 def test_a_runs_file_without_metadata_is_refused(tmp_path):
@@ -141,7 +141,7 @@ def test_a_runs_file_without_metadata_is_refused(tmp_path):
     out.mkdir()
     (out / RUNS_FILE).write_text('{"run_id": "x"}\n')
     with pytest.raises(ArbiterInputError, match="no experiment.json"):
-        run_experiment(exp_of(tmp_path), out, workers=1, progress=False, log=lambda m: None)
+        run_experiment(exp_of(tmp_path), out, workers=1, progress=False, log=lambda m: None, report=build_report)
 
 
 def test_writer_writes_each_run_once(tmp_path):
@@ -169,13 +169,13 @@ def test_experiment_hooks_are_called(tmp_path):
 
     reg = registry_from_plugins([fakes, Recorder()], entry_points=True)
     exp = exp_of(tmp_path)
-    run_experiment(exp, tmp_path / "out", workers=1, registry=reg, progress=False, log=lambda m: None)
+    run_experiment(exp, tmp_path / "out", workers=1, registry=reg, progress=False, log=lambda m: None, report=build_report)
     assert seen[0] == ("start", "tiny") and seen[-1] == ("end", 5)
     assert sorted(s[1] for s in seen if s[0] == "episode") == sorted(content(tmp_path / "out"))
 
 
 def test_a_failing_run_stops_the_experiment_and_keeps_what_was_written(tmp_path, monkeypatch):
-    import arbiter_core.experiment as ex
+    import arbiter_core.experiments.experiment as ex
     real = ex.execute_task
     calls = []
 
@@ -187,7 +187,7 @@ def test_a_failing_run_stops_the_experiment_and_keeps_what_was_written(tmp_path,
 
     monkeypatch.setattr(ex, "execute_task", flaky)
     with pytest.raises(RuntimeError, match="boom"):
-        run_experiment(exp_of(tmp_path), tmp_path / "out", workers=1, progress=False, log=lambda m: None)
+        run_experiment(exp_of(tmp_path), tmp_path / "out", workers=1, progress=False, log=lambda m: None, report=build_report)
     assert len(read_runs(tmp_path / "out" / RUNS_FILE)) == 3
 
 
@@ -241,7 +241,7 @@ def test_dask_gives_the_same_content(reference_run, tmp_path):
                       host="127.0.0.1", protocol="tcp://") as cluster:
         out = tmp_path / "out"
         run_experiment(exp_of(tmp_path), out, executor_kind="dask", address=cluster.scheduler_address,
-                       progress=False, log=lambda m: None, report=False)
+                       progress=False, log=lambda m: None)
     assert content(out) == ref
 
 
@@ -261,16 +261,16 @@ def test_dask_worker_killed_mid_run_loses_and_duplicates_nothing(reference_run, 
 
 
 def test_progress_bar_shows_done_and_total(tmp_path, capsys):
-    run_experiment(exp_of(tmp_path), tmp_path / "out", workers=1, progress=True, log=lambda m: None, report=False)
+    run_experiment(exp_of(tmp_path), tmp_path / "out", workers=1, progress=True, log=lambda m: None)
     err = capsys.readouterr().err
     assert "20/20" in err and "run" in err
 
 
 def test_no_progress_bar_off_a_terminal_but_plain_lines(tmp_path, capsys):
-    run_experiment(exp_of(tmp_path), tmp_path / "out", workers=1, log=lambda m: None, report=False)
+    run_experiment(exp_of(tmp_path), tmp_path / "out", workers=1, log=lambda m: None)
     err = capsys.readouterr().err
     assert "\r" not in err and "|" not in err                      # no bar redrawn in a log
     assert err.splitlines()[0] == "runs: 0/20 done" and err.splitlines()[-1].startswith("runs: 20/20 done")
-    run_experiment(exp_of(tmp_path), tmp_path / "quiet", workers=1, log=lambda m: None, report=False,
+    run_experiment(exp_of(tmp_path), tmp_path / "quiet", workers=1, log=lambda m: None,
                    progress=False)
     assert capsys.readouterr().err == ""

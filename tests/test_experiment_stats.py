@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from arbiter_core.stats import analyse, bad_mask, fitness, phi_of, significance, stage_metrics
+from arbiter_core.results.stats import analyse, bad_mask, fitness, phi_of, significance, stage_metrics
 
 
 def rec(i, system, T, stalls, stage="m1", world="M1", mu=0.2, completed=True):
@@ -67,7 +67,7 @@ def test_stage_metrics():
 def test_stage_metrics_without_intervals_has_the_same_means_and_draws_no_bootstrap(monkeypatch):
     rs = [rec(0, "A", 100, 10), rec(1, "A", 200, 20), rec(2, "B", 300, 30), rec(3, "B", 400, 40, completed=False)]
     full = stage_metrics(rs)
-    import arbiter_core.stats as stats_module
+    import arbiter_core.results.stats as stats_module
 
     def no_bootstrap(*args, **kwargs):
         raise AssertionError("a bootstrap was drawn")
@@ -83,15 +83,15 @@ def test_stage_metrics_without_intervals_has_the_same_means_and_draws_no_bootstr
 def test_choosing_the_best_system_and_a_sweeps_rows_draw_no_bootstrap(tmp_path, monkeypatch):
     """experiment.resolve_stage (every planning pass) and sweep_rows need the means only."""
     import experiment_fakes as fakes
-    import arbiter_core.stats as stats_module
-    from arbiter_core.config import parse_experiment
-    from arbiter_core.experiment import resolve_stage, run_experiment
-    from arbiter_core.report import load_output
-    from arbiter_core.sweep_report import sweep_rows
+    import arbiter_core.results.stats as stats_module
+    from arbiter_core.experiments import parse_experiment
+    from arbiter_core.experiments import resolve_stage, run_experiment
+    from arbiter_core.results.reader import load_output
+    from arbiter_core.views.sweep_report import sweep_rows
     text = fakes.CONFIG + "sweep:\n  b: {path: systems.I_D.params.b, values: [10, 80]}\n"
     sw = parse_experiment(text, overrides=["stages.0.runs={D1: 1}", "stages.1.runs={D1: 1}"])
     out = tmp_path / "out"
-    run_experiment(sw, out, workers=1, progress=False, log=lambda m: None, report=False)
+    run_experiment(sw, out, workers=1, progress=False, log=lambda m: None)
     meta, recs = load_output(out)
 
     def no_bootstrap(*args, **kwargs):

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from arbiter_core import cli
-from arbiter_core.config import load_experiment
-from arbiter_core.runs import RUNS_FILE, read_runs
+from arbiter_core.cli import app as cli
+from arbiter_core.experiments import load_experiment
+from arbiter_core.experiments.output import RUNS_FILE, read_runs
 
 FILE = Path(__file__).resolve().parents[1] / "examples" / "future-work.yaml"
 SYSTEMS_M1 = {"I_D", "R8", "MEM", "MEM-no-memory", "MEM-no-weighting", "MEM-no-rates", "MEM-no-similarity"}

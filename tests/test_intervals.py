@@ -1,4 +1,4 @@
-"""Confidence intervals and Holm's correction (arbiter_core.intervals)."""
+"""Confidence intervals and Holm's correction (arbiter_core.results.intervals)."""
 from __future__ import annotations
 
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from arbiter_core.intervals import bootstrap_mean_ci, holm, wilson_ci
+from arbiter_core.results.intervals import bootstrap_mean_ci, holm, wilson_ci
 
 # Newcombe (1998), Stat. Med. 17:857-872, Table I, method 3 (Wilson score, no continuity correction)
 NEWCOMBE = [(81, 263, 0.2553, 0.3662), (15, 148, 0.0624, 0.1605), (0, 20, 0.0, 0.1611), (1, 29, 0.0061, 0.1718)]

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from arbiter_core import ArbiterInputError
-from arbiter_core.plotting import render_world
+from arbiter_core.views.plotting import render_world
 from arbiter_maze import M1, M2, MazeSim, load_yaml_world, world_path
 from arbiter_maze.raycast import RayCaster
 from arbiter_maze.reference import reference_tour

@@ -13,10 +13,11 @@ from hypothesis import Phase, given, settings
 from hypothesis import strategies as st
 
 import arbiter_core as ac
-from arbiter_core.config import ConfigError, load_builtin_paratope
-from arbiter_core.experiment import RUNS_FILE, load_experiment, read_runs, run_experiment, statistics_fields
+from arbiter_core.experiments import ConfigError, load_builtin_paratope
+from arbiter_core.experiments import RUNS_FILE, load_experiment, read_runs, run_experiment, statistics_fields
 from arbiter_core.immune import idiotypic_step
 from arbiter_core.testing import check_arbiter, networks, presentations, scenarios
+from arbiter_core.views.report import build_report
 from arbiter_idiotypic import IdiotypicArbiter
 
 FAST = settings(max_examples=80, deadline=None)
@@ -261,7 +262,7 @@ def test_readings_reach_the_run_records(tmp_path: Path):
     exp = load_experiment(cfg)
     assert exp.p_max == math.inf
     out = tmp_path / "out"
-    run_experiment(exp, out, workers=1, progress=False, log=lambda m: None)
+    run_experiment(exp, out, workers=1, progress=False, log=lambda m: None, report=build_report)
     recs = {r["system"]: r for r in read_runs(out / RUNS_FILE)}
     for line in (out / RUNS_FILE).read_text().splitlines():
         assert "concentration_memory" in json.loads(line)

@@ -8,8 +8,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from arbiter_core import report
+from arbiter_core.views import report
 from arbiter_core.registry import get_registry
+from arbiter_core.views.report import build_report
 
 NAMES = [f"behaviour-{j}" for j in range(16)]
 
@@ -130,10 +131,10 @@ executor: {kind: local, workers: 1}
 @needs_m1
 def test_the_pngs_of_a_real_run(tmp_path):
     from PIL import Image
-    from arbiter_core.experiment import load_experiment, run_experiment
+    from arbiter_core.experiments import load_experiment, run_experiment
     (tmp_path / "tiny.yaml").write_text(TINY)
     out = tmp_path / "out"
-    run_experiment(load_experiment(tmp_path / "tiny.yaml"), out, progress=False, log=lambda m: None)
+    run_experiment(load_experiment(tmp_path / "tiny.yaml"), out, progress=False, log=lambda m: None, report=build_report)
     w, h = Image.open(out / "plots" / "world_m1.png").size
     assert w == 770 and 0.6 < h / w < 1.6                # two panels stacked, 7 in wide at 110 dpi
     w, h = Image.open(out / "plots" / "concentrations.png").size

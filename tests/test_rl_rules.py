@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from arbiter_core import ArbiterInputError, IterationOutcome, Presentation
-from arbiter_core.config import ConfigError
-from arbiter_core.experiment import load_experiment
+from arbiter_core.experiments import ConfigError
+from arbiter_core.experiments import load_experiment
 from arbiter_core.testing import FakeWorld, check_reinforcer
 from arbiter_pioneer import PioneerReinforcer
 from arbiter_pioneer.camera import BlobView

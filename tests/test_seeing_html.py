@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from arbiter_core import cli
-from arbiter_core.html_report import build_html, chosen_runs, write_html_report
-from arbiter_core.report import TABLE5_COLUMNS, TABLE6_COLUMNS
+from arbiter_core.cli import app as cli
+from arbiter_core.views.html_report import build_html, chosen_runs, write_html_report
+from arbiter_core.results.tables import TABLE5_COLUMNS, TABLE6_COLUMNS
 from seeing_run import make_run
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

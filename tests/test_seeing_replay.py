@@ -13,12 +13,12 @@ from hypothesis import strategies as st
 from matplotlib.path import Path
 from PIL import Image
 
-from arbiter_core import cli
+from arbiter_core.cli import app as cli
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.protocols import Door, WorldMap
 from arbiter_core.registry import get_registry
-from arbiter_core.replay import frame_iterations, write_replay
-from arbiter_core.scene import (cast_rays, door_close_iterations, find_run, load_run, sensor_origin,
+from arbiter_core.views.replay import frame_iterations, write_replay
+from arbiter_core.views.scene import (cast_rays, door_close_iterations, find_run, load_run, sensor_origin,
                                 static_segments)
 from seeing_run import make_run
 
@@ -219,7 +219,7 @@ def test_the_default_output_is_run_gif(run_dir, tmp_path, capsys, monkeypatch):
     assert code == 0 and capsys.readouterr().out.startswith("run.gif: ")
     assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]
     help_text = " ".join(cli.build_parser()._subparsers._group_actions[0].choices["replay"].format_help().split())
-    assert "(default: run.gif)" in help_text and "[-o run.gif]" in cli.__doc__
+    assert "(default: run.gif)" in help_text and "-o PATH, --out PATH, --output PATH" in cli.usage()
 
 
 @pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg is not installed")

@@ -10,12 +10,13 @@ import re
 
 import pytest
 
-from arbiter_core import cli
-from arbiter_core.analysis import analyze
-from arbiter_core.experiment import load_experiment, run_experiment
-from arbiter_core.runs import RUNS_FILE, read_runs, run_config
-from arbiter_core.scene import load_run
-from arbiter_core.sweep import cell_id
+from arbiter_core.cli import app as cli
+from arbiter_core.results.analysis import analyze
+from arbiter_core.experiments import load_experiment, run_experiment
+from arbiter_core.experiments.output import RUNS_FILE, read_runs, run_config
+from arbiter_core.views.scene import load_run
+from arbiter_core.experiments.sweep import cell_id
+from arbiter_core.views.report import build_report
 
 SWEEP = """\
 name: seeing-sweep
@@ -41,7 +42,7 @@ def sweep_dir(tmp_path_factory):
     cfg = tmp / "sweep.yaml"
     cfg.write_text(SWEEP, encoding="utf-8")
     out = tmp / "out"
-    run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None)
+    run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None, report=build_report)
     return out
 
 

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from arbiter_core import cli
-from arbiter_core.config import load_experiment
-from arbiter_core.runs import RUNS_FILE, read_runs
-from arbiter_core.sweep import format_value
+from arbiter_core.cli import app as cli
+from arbiter_core.experiments import load_experiment
+from arbiter_core.experiments.output import RUNS_FILE, read_runs
+from arbiter_core.experiments.sweep import format_value
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 QUICK = ["--workers", "1", "--set", "time_limit=20", "--set", "report.plots=false"]

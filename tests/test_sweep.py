@@ -16,14 +16,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import experiment_fakes as fakes
-from arbiter_core import cli
-from arbiter_core.addressing import apply_overrides, parse_override, parse_path, set_value
-from arbiter_core.config import ConfigError, load_experiment
+from arbiter_core.cli import app as cli
+from arbiter_core.experiments.addressing import apply_overrides, parse_override, parse_path, set_value
+from arbiter_core.experiments import ConfigError, load_experiment
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.experiment import derive_seed, plan, run_experiment, run_id
-from arbiter_core.report import build_report
-from arbiter_core.runs import RUNS_FILE, prepare_output, read_runs
-from arbiter_core.sweep import CSV_COLUMNS, Axis, Sweep, cell_id, cells_of
+from arbiter_core.experiments import derive_seed, plan, run_experiment, run_id
+from arbiter_core.views.report import build_report
+from arbiter_core.experiments.output import RUNS_FILE, prepare_output, read_runs
+from arbiter_core.experiments.sweep import CSV_COLUMNS, Axis, Sweep, cell_id, cells_of
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = ROOT / "examples" / "sweep-small.yaml"
@@ -353,13 +353,13 @@ def test_sweep_csv_matches_a_hand_computation(tmp_path):
         "| free (%) | Conc. memory (%) |",
         "|---|---|---|---|" + "---:|" * 10,
         "| 0.1 | s1 | fake-line | I_D | 2 | 100 | 15.0 | 2.00 | 20.0 | 30.0 | 30.0 | 50.0 | 20.0 | 2.0 |"]
-    assert table[3] == "| 0.1 | s1 | fake-line | FR | 2 | 50 | 35.0 | 2.00 | 30.0 | 20.0 |  |  |  |  |"
+    assert table[3] == "| 0.1 | s1 | fake-line | FR | 2 | 50 | 35.0 | 2.00 | 30.0 | 20.0 | n/a | n/a | n/a | n/a |"  # missing values read n/a in every Markdown table
 
 
 def test_a_sweep_runs_every_cell_and_chooses_best_per_cell(tmp_path):
     sw = load_experiment(write(tmp_path, SWEEP), overrides=["stages.0.runs={D1: 2}", "stages.1.runs={D1: 1}"])
     out = tmp_path / "out"
-    summary = run_experiment(sw, out, workers=1, progress=False, log=lambda m: None)
+    summary = run_experiment(sw, out, workers=1, progress=False, log=lambda m: None, report=build_report)
     recs = read_runs(out / RUNS_FILE)
     assert len(recs) == sw.total_runs == 4 * (6 + 2) == summary["n_runs"]
     for cell in sw.cells:
@@ -375,15 +375,15 @@ def test_a_sweep_runs_every_cell_and_chooses_best_per_cell(tmp_path):
 
 def test_sweep_plots_lines_for_one_axis_and_heatmaps_for_two(tmp_path):
     from matplotlib.image import AxesImage
-    from arbiter_core.report import load_output
-    from arbiter_core.sweep_plots import sweep_figures, sweep_plots
-    from arbiter_core.sweep_report import sweep_rows
+    from arbiter_core.results.reader import load_output
+    from arbiter_core.views.sweep_plots import sweep_figures, sweep_plots
+    from arbiter_core.views.sweep_report import sweep_rows
     reduce = ["stages.0.runs={D1: 2}", "stages.1.runs={D1: 1}", "stages.0.systems=[I_D, FR1]"]
     one_axis = "sweep={b: {path: systems.I_D.params.b, values: [10, 40, 80]}}"
     for overrides in (reduce, [*reduce, one_axis]):
         out = tmp_path / str(len(overrides))
         run_experiment(load_experiment(write(tmp_path, SWEEP), overrides=overrides), out, workers=1,
-                       progress=False, log=lambda m: None, report=False)
+                       progress=False, log=lambda m: None)
         meta, recs = load_output(out)
         axes = meta["config"]["sweep"]
         rows, samples = sweep_rows(meta, recs)
@@ -429,10 +429,10 @@ def test_sweep_plots_lines_for_one_axis_and_heatmaps_for_two(tmp_path):
 
 
 def test_sweep_bands_use_the_files_confidence_and_bootstrap_and_a_seed_per_row(tmp_path, monkeypatch):
-    from arbiter_core.intervals import bootstrap_mean_ci, wilson_ci
-    from arbiter_core.stats import ci_seed
-    from arbiter_core.sweep_plots import band
-    from arbiter_core.sweep_report import sweep_rows
+    from arbiter_core.results.intervals import bootstrap_mean_ci, wilson_ci
+    from arbiter_core.results.stats import ci_seed
+    from arbiter_core.views.sweep_plots import band
+    from arbiter_core.views.sweep_report import sweep_rows
     sw = load_experiment(write(tmp_path, HAND + "report: {confidence: 0.8, bootstrap: 300}\n"))
     out = tmp_path / "out"
     prepare_output(sw, out)
@@ -452,7 +452,7 @@ def test_sweep_bands_use_the_files_confidence_and_bootstrap_and_a_seed_per_row(t
     seeds = {ci_seed(*s["seed_key"], m) for s in samples for m in ("T", "F")}
     assert len(seeds) == 2 * len(samples) and 0 not in seeds
     # the report draws the plots with the file's settings, and says so in the title
-    import arbiter_core.sweep_plots as sweep_plots_module
+    import arbiter_core.views.sweep_plots as sweep_plots_module
     drawn = []
     real = sweep_plots_module.sweep_figures
     monkeypatch.setattr(sweep_plots_module, "sweep_figures",
@@ -587,8 +587,8 @@ def test_sweep_plot_axes_choose_the_heat_map_axes_and_lines(tmp_path):
     one per system and value of the other axis."""
     out = _two_axis_sweep(tmp_path, "report: {plots: false}\n")
     recs = [json.loads(line) for line in (out / RUNS_FILE).read_text().splitlines()]
-    from arbiter_core.sweep_plots import sweep_figures
-    from arbiter_core.sweep_report import sweep_rows
+    from arbiter_core.views.sweep_plots import sweep_figures
+    from arbiter_core.views.sweep_report import sweep_rows
     meta = json.loads((out / "experiment.json").read_text())
     rows, samples = sweep_rows(meta, recs)
     axes = meta["config"]["sweep"]
@@ -688,8 +688,8 @@ def test_region_contrast_compares_the_box_with_the_rest(tmp_path):
 
 
 def test_summary_rows_carry_the_plots_bands(tmp_path):
-    from arbiter_core.sweep_plots import band
-    from arbiter_core.sweep_report import sweep_rows
+    from arbiter_core.views.sweep_plots import band
+    from arbiter_core.views.sweep_report import sweep_rows
     out = _two_axis_sweep(tmp_path, "report: {plots: false, confidence: 0.9, bootstrap: 500}\n")
     summary = build_report(out)
     meta = json.loads((out / "experiment.json").read_text())

@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 
 import experiment_fakes as fakes
-from arbiter_core.config import load_experiment
-from arbiter_core.experiment import run_experiment
-from arbiter_core.runs import RUNS_FILE, read_runs
+from arbiter_core.experiments import load_experiment
+from arbiter_core.experiments import run_experiment
+from arbiter_core.experiments.output import RUNS_FILE, read_runs
 
 # 2 cells x (s1: 3 systems x 2 runs, s2: I_D and s1's best x 2 runs) = 20 runs
 SWEEP = fakes.CONFIG.replace("runs: {D1: 2, D2: 2}", "runs: {D1: 2}").replace("runs: {D1: 2, D3: 2}", "runs: {D3: 2}") + """\
@@ -44,7 +44,7 @@ def reference(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("ref")
     out = tmp / "out"
     run_experiment(load_experiment(write(tmp, SWEEP, "sweep.yaml")), out, workers=1, progress=False,
-                   log=lambda m: None, report=False)
+                   log=lambda m: None)
     ref = content(out)
     assert len(ref) == TOTAL
     return ref

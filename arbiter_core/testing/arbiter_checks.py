@@ -11,10 +11,10 @@ from ..errors import ArbiterInputError
 from ..immune import reinforce, strength_of_match
 from ..interfaces import Arbiter
 from ..network import ImmuneNetwork, Presentation, Selection
-from ._components import _call, _resolve
-from ._hypothesis import _need_hypothesis, _settings, assume, given
+from .support import call_checked, resolve_component
+from .hypothesis_support import need_hypothesis, check_settings, assume, given
 from .strategies import scenarios
-from .values import _is_int
+from .values import is_int
 
 
 def _check_concentrations(label: str, network: ImmuneNetwork, when: str) -> None:
@@ -48,12 +48,12 @@ def _run_arbiter(arb: Arbiter, label: str, network: ImmuneNetwork,
         P_before = network.paratope.copy()
         I_before = network.idiotope.copy()
         S1 = strength_of_match(P_before, pres)
-        sel = _call(label, f"select() at step {k} ({pres})", arb.select, network, pres, rng)
+        sel = call_checked(label, f"select() at step {k} ({pres})", arb.select, network, pres, rng)
         where = f"step {k} ({pres})"
         assert isinstance(sel, Selection), f"{label}: {where}: select returned {type(sel).__name__}, expected a Selection"
         for field in ("alpha", "chosen"):
             value = getattr(sel, field)
-            assert _is_int(value), (
+            assert is_int(value), (
                 f"{label}: {where}: Selection.{field} must be a Python int, got {type(value).__name__} "
                 f"{value!r} (wrap it in int())")
             assert 0 <= value < N, f"{label}: {where}: Selection.{field}={value} is out of range 0..{N - 1}"
@@ -68,7 +68,7 @@ def _run_arbiter(arb: Arbiter, label: str, network: ImmuneNetwork,
         _check_concentrations(label, network, f"after select at {where}")
         out.append((sel.alpha, sel.chosen, tuple(network.concentrations.tolist())))
         reinforce(network, sel, pres.dominant, tau)
-    stats = _call(label, "statistics()", arb.statistics)
+    stats = call_checked(label, "statistics()", arb.statistics)
     try:
         check_statistics(arb.name, stats)
     except ArbiterInputError as exc:
@@ -80,11 +80,11 @@ def check_arbiter(arbiter: str | type[Arbiter] | Arbiter, *, registry=None,
                   params: Mapping[str, Any] | None = None, n: int | None = None, l: int | None = None,
                   max_examples: int = 50, settings=None) -> None:
     """Check an arbiter's contract (see the package docstring); raise AssertionError on a violation."""
-    _need_hypothesis()
-    arb, factory, label = _resolve("arbiter", arbiter, Arbiter, registry, params)
+    need_hypothesis()
+    arb, factory, label = resolve_component("arbiter", arbiter, Arbiter, registry, params)
     assert isinstance(type(arb).uses_concentrations, bool), f"{label}: uses_concentrations must be a bool"
 
-    @_settings(max_examples, settings)
+    @check_settings(max_examples, settings)
     @given(scenarios(n, l))
     def prop(scenario):
         net, steps, seed = scenario

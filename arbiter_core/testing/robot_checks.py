@@ -9,11 +9,11 @@ import numpy as np
 
 from ..interfaces import AntigenDetector, Antibody, IterationOutcome, Reinforcer, RobotSpec, Sensor
 from ..network import Presentation
-from ._components import _call, _check_world, _read_all, _registry, _reset_sensors, _resolve, _robot, _sensors
-from ._hypothesis import _need_hypothesis, _settings, given, st
+from .support import call_checked, check_world, read_all, registry_or_default, reset_sensors, resolve_component, robot_spec, make_sensors
+from .hypothesis_support import need_hypothesis, check_settings, given, st
 from .fakeworld import FakeWorld
 from .strategies import MAX_L, MAX_N, poses, presentations
-from .values import _is_int, _is_real, same
+from .values import is_int, is_real, same
 
 
 def _drive(world, seconds: float, v: float, omega: float) -> tuple[bool, float, float]:
@@ -27,34 +27,34 @@ def _drive(world, seconds: float, v: float, omega: float) -> tuple[bool, float, 
 def check_sensor(sensor: str | type[Sensor] | Sensor, world: Any = None, *, registry=None,
                  params: Mapping[str, Any] | None = None, max_examples: int = 30, settings=None) -> None:
     """Check a sensor's contract over ``world`` (default a :class:`FakeWorld`)."""
-    _need_hypothesis()
-    s, factory, label = _resolve("sensor", sensor, Sensor, registry, params)
+    need_hypothesis()
+    s, factory, label = resolve_component("sensor", sensor, Sensor, registry, params)
     world = FakeWorld() if world is None else world
     requires = getattr(type(s), "requires", ())
     assert isinstance(requires, tuple), f"{label}: `requires` must be a tuple of protocols, got {requires!r}"
-    _check_world(world, {s.name: s}, label)
+    check_world(world, {s.name: s}, label)
     movable = isinstance(world, FakeWorld)
     pose_strategy = poses(world) if movable else st.just(None)
 
-    @_settings(max_examples, settings)
+    @check_settings(max_examples, settings)
     @given(pose_strategy, st.integers(0, 2 ** 32 - 1))
     def prop(pose, seed):
         if pose is not None:
             world.set_pose(*pose)
         state = (world.pose, world.time, world.odometer) if movable else None
-        _call(label, "reset()", s.reset, np.random.default_rng(seed))
-        first = _call(label, "read()", s.read, world)
+        call_checked(label, "reset()", s.reset, np.random.default_rng(seed))
+        first = call_checked(label, "read()", s.read, world)
         assert first is not None, f"{label}: read() returned None"
         if movable:
             assert (world.pose, world.time, world.odometer) == state, f"{label}: read() moved the world"
         s.reset(np.random.default_rng(seed))
-        again = _call(label, "read()", s.read, world)
+        again = call_checked(label, "read()", s.read, world)
         assert same(first, again), (
             f"{label}: not deterministic: after reset() with the same seed read() gave {first!r} then {again!r}")
         if factory is not None:
             other = factory()
             other.reset(np.random.default_rng(seed))
-            fresh = _call(label, "read()", other.read, world)
+            fresh = call_checked(label, "read()", other.read, world)
             assert same(first, fresh), f"{label}: a fresh instance read {fresh!r}, a reset one {first!r}"
 
     prop()
@@ -65,36 +65,36 @@ def check_antibody(antibody: str | type[Antibody] | Antibody, robot: RobotSpec |
                    world: FakeWorld | None = None, max_examples: int = 30, steps: int = 5,
                    settings=None) -> None:
     """Check an antibody's contract with readings from the robot's sensors over a FakeWorld."""
-    _need_hypothesis()
-    ab, _factory, label = _resolve("antibody", antibody, Antibody, registry, params)
+    need_hypothesis()
+    ab, _factory, label = resolve_component("antibody", antibody, Antibody, registry, params)
     needs = getattr(type(ab), "needs", ())
     assert isinstance(needs, tuple) and all(isinstance(x, str) for x in needs), (
         f"{label}: `needs` must be a tuple of sensor names, got {needs!r}")
-    spec = _robot(robot, registry)
-    sens = _sensors(sensors, spec, needs, registry)
+    spec = robot_spec(robot, registry)
+    sens = make_sensors(sensors, spec, needs, registry)
     missing = [x for x in needs if x not in sens]
     assert not missing, f"{label}: needs sensors {missing} that the robot does not have (it has {sorted(sens)})"
     world = FakeWorld() if world is None else world
-    _check_world(world, sens, label)
+    check_world(world, sens, label)
 
-    @_settings(max_examples, settings)
+    @check_settings(max_examples, settings)
     @given(poses(world), st.integers(0, 2 ** 32 - 1))
     def prop(pose, seed):
         world.reset()
         world.set_pose(*pose)
-        _reset_sensors(sens, seed)
-        readings = _read_all(sens, world)
-        _call(label, "start()", ab.start, readings)
+        reset_sensors(sens, seed)
+        readings = read_all(sens, world)
+        call_checked(label, "start()", ab.start, readings)
         fresh = dict(readings)
         for k in range(steps):
             if k:
                 for x in needs:
                     fresh[x] = sens[x].read(world)
-            out = _call(label, f"command() at step {k}", ab.command, fresh)
+            out = call_checked(label, f"command() at step {k}", ab.command, fresh)
             assert isinstance(out, (tuple, list)) and len(out) == 2, (
                 f"{label}: command() must return (v, omega), got {out!r}")
             v, omega = out
-            assert _is_real(v) and _is_real(omega), f"{label}: command() must return two real numbers, got {out!r}"
+            assert is_real(v) and is_real(omega), f"{label}: command() must return two real numbers, got {out!r}"
             assert math.isfinite(v) and math.isfinite(omega), f"{label}: command() returned a non-finite {out!r}"
             world.step(float(v), float(omega))
 
@@ -107,8 +107,8 @@ def check_detector(detector: str | type[AntigenDetector] | AntigenDetector,
                    max_examples: int = 30, iterations: int = 6, delta: float = 0.5,
                    settings=None) -> None:
     """Check an antigen detector's contract on readings taken while driving through a FakeWorld."""
-    _need_hypothesis()
-    det, _factory, label = _resolve("detector", detector, AntigenDetector, registry, params)
+    need_hypothesis()
+    det, _factory, label = resolve_component("detector", detector, AntigenDetector, registry, params)
     cls = type(det)
     antigens, priorities, stall = cls.antigens, cls.priorities, cls.stall_antigens
     assert isinstance(antigens, tuple) and antigens and all(isinstance(a, str) for a in antigens), (
@@ -116,25 +116,25 @@ def check_detector(detector: str | type[AntigenDetector] | AntigenDetector,
     L = len(antigens)
     assert isinstance(priorities, tuple) and len(priorities) == L, (
         f"{label}: `priorities` must be a tuple with one priority per antigen ({L}), got {priorities!r}")
-    assert all(_is_int(p) for p in priorities), f"{label}: priorities must be ints, got {priorities!r}"
-    assert all(_is_int(j) and 0 <= j < L for j in stall), (
+    assert all(is_int(p) for p in priorities), f"{label}: priorities must be ints, got {priorities!r}"
+    assert all(is_int(j) and 0 <= j < L for j in stall), (
         f"{label}: stall_antigens {sorted(stall)} must be antigen indices in 0..{L - 1}")
-    spec = _robot(robot, registry)
-    fallback = _registry(registry).names("sensor") if sensors is None and spec is None else ()
-    sens = _sensors(sensors, spec, fallback, registry)
+    spec = robot_spec(robot, registry)
+    fallback = registry_or_default(registry).names("sensor") if sensors is None and spec is None else ()
+    sens = make_sensors(sensors, spec, fallback, registry)
     world = FakeWorld() if world is None else world
-    _check_world(world, sens, label)
+    check_world(world, sens, label)
     motion = st.one_of(st.just((0.0, 0.0)), st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)))
 
-    @_settings(max_examples, settings)
+    @check_settings(max_examples, settings)
     @given(poses(world), st.integers(0, 2 ** 32 - 1), st.lists(motion, min_size=iterations, max_size=iterations))
     def prop(pose, seed, motions):
         world.reset()
         world.set_pose(*pose)
-        _reset_sensors(sens, seed)
-        _call(label, "reset()", det.reset)
+        reset_sensors(sens, seed)
+        call_checked(label, "reset()", det.reset)
         for k, (v, omega) in enumerate(motions):
-            pres = _call(label, f"detect() at iteration {k}", det.detect, _read_all(sens, world))
+            pres = call_checked(label, f"detect() at iteration {k}", det.detect, read_all(sens, world))
             where = f"iteration {k}"
             assert isinstance(pres, Presentation), (
                 f"{label}: {where}: detect() returned {type(pres).__name__}, expected a Presentation")
@@ -156,39 +156,39 @@ def check_reinforcer(reinforcer: str | type[Reinforcer] | Reinforcer, robot: Rob
                      n_antigens: int = MAX_L, n_antibodies: int = MAX_N, max_examples: int = 30,
                      delta: float = 0.5, settings=None) -> None:
     """Check a reinforcer's contract on readings before and after random motions in a FakeWorld."""
-    _need_hypothesis()
-    rf, _factory, label = _resolve("reinforcer", reinforcer, Reinforcer, registry, params)
-    spec = _robot(robot, registry)
+    need_hypothesis()
+    rf, _factory, label = resolve_component("reinforcer", reinforcer, Reinforcer, registry, params)
+    spec = robot_spec(robot, registry)
     if detector is None and spec is not None:
         detector = spec.detector
-    det = _resolve("detector", detector, AntigenDetector, registry, None)[0] if detector is not None else None
-    fallback = _registry(registry).names("sensor") if sensors is None and spec is None else ()
-    sens = _sensors(sensors, spec, fallback, registry)
+    det = resolve_component("detector", detector, AntigenDetector, registry, None)[0] if detector is not None else None
+    fallback = registry_or_default(registry).names("sensor") if sensors is None and spec is None else ()
+    sens = make_sensors(sensors, spec, fallback, registry)
     world = FakeWorld() if world is None else world
-    _check_world(world, sens, label)
+    check_world(world, sens, label)
     if spec is not None:
         n_antibodies = len(spec.antibodies)
     L = len(type(det).antigens) if det is not None else n_antigens
     motion = st.one_of(st.just((0.0, 0.0)), st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)))
 
-    @_settings(max_examples, settings)
+    @check_settings(max_examples, settings)
     @given(poses(world), st.integers(0, 2 ** 32 - 1), st.lists(st.tuples(motion, presentations(L),
            st.integers(0, n_antibodies - 1), st.sampled_from([0, 0, 1])), min_size=1, max_size=4))
     def prop(pose, seed, script):
         world.reset()
         world.set_pose(*pose)
-        _reset_sensors(sens, seed)
-        _call(label, "reset()", rf.reset)
+        reset_sensors(sens, seed)
+        call_checked(label, "reset()", rf.reset)
         if det is not None:
             det.reset()
-        before = _read_all(sens, world)
+        before = read_all(sens, world)
         for (v, omega), drawn, chosen, doors in script:
             pres = det.detect(before) if det is not None else drawn
             hit, dist, dur = _drive(world, delta, v, omega)
-            after = _read_all(sens, world)
+            after = read_all(sens, world)
             outcome = IterationOutcome(chosen, hit, doors, dist, dur)
-            tau = _call(label, f"score() for {pres}, {outcome}", rf.score, before, after, pres, outcome)
-            assert _is_real(tau), f"{label}: score() must return a real number, got {type(tau).__name__} {tau!r}"
+            tau = call_checked(label, f"score() for {pres}, {outcome}", rf.score, before, after, pres, outcome)
+            assert is_real(tau), f"{label}: score() must return a real number, got {type(tau).__name__} {tau!r}"
             assert math.isfinite(tau), f"{label}: score() returned a non-finite tau {tau!r} for {pres}, {outcome}"
             before = after
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import ArbiterInputError
 from ..network import ImmuneNetwork, Presentation
-from ._hypothesis import _need_hypothesis, st
+from .hypothesis_support import need_hypothesis, st
 from .fakeworld import FakeWorld
 
 
@@ -38,14 +38,14 @@ def _size(value: int | None, high: int):
 def paratopes(n: int, l: int, *, p_max: float = 1.0):
     """N x L paratopes with values in [0, p_max] (ties and zeros are frequent; values below
     :data:`TINY` are snapped to 0)."""
-    _need_hypothesis()
+    need_hypothesis()
     return st.lists(_unit_floats(p_max), min_size=n * l, max_size=n * l).map(
         lambda v: np.array(v, dtype=float).reshape(n, l))
 
 
 def idiotopes(n: int, l: int):
     """N x L idiotopes: all zeros, or values in [0, 1] (mostly 0, 0.5 or 1 as in Table 3)."""
-    _need_hypothesis()
+    need_hypothesis()
     cell = st.one_of(st.sampled_from([0.0, 0.0, 0.5, 1.0]), st.floats(0.0, 1.0))
     return st.one_of(st.just(np.zeros((n, l))),
                      st.lists(cell, min_size=n * l, max_size=n * l).map(
@@ -55,7 +55,7 @@ def idiotopes(n: int, l: int):
 def concentrations(n: int):
     """Length-N concentration vectors: all ones (the start), or non-negative values up to 10
     (zeros frequent, values below :data:`TINY` snapped to 0)."""
-    _need_hypothesis()
+    need_hypothesis()
     return st.one_of(st.just(np.ones(n)),
                      st.lists(st.one_of(st.just(0.0), st.floats(0.0, 10.0).map(_snap)), min_size=n, max_size=n).map(
                          lambda v: np.array(v, dtype=float)))
@@ -63,7 +63,7 @@ def concentrations(n: int):
 
 def networks(n: int | None = None, l: int | None = None, *, max_n: int = MAX_N, max_l: int = MAX_L):
     """:class:`ImmuneNetwork` values with random P, I and C (N, L drawn unless given)."""
-    _need_hypothesis()
+    need_hypothesis()
 
     @st.composite
     def build(draw):
@@ -78,7 +78,7 @@ def presentations(l: int, priorities: Sequence[int] | None = None):
     With ``priorities`` the dominant antigen is the presenting one of highest
     priority (:meth:`Presentation.by_priority`); without, any presenting antigen.
     """
-    _need_hypothesis()
+    need_hypothesis()
     if priorities is not None and len(priorities) != l:
         raise ArbiterInputError(f"priorities: expected {l} priorities, got {len(priorities)}")
 
@@ -93,7 +93,7 @@ def presentations(l: int, priorities: Sequence[int] | None = None):
 
 def taus(bound: float = 1.0):
     """RL scores in [-bound, bound], with 0 and the bounds frequent."""
-    _need_hypothesis()
+    need_hypothesis()
     return st.one_of(st.sampled_from([0.0, 0.1, -0.1, bound, -bound]),
                      st.floats(-bound, bound, allow_nan=False))
 
@@ -101,7 +101,7 @@ def taus(bound: float = 1.0):
 def scenarios(n: int | None = None, l: int | None = None, *, max_steps: int = 6,
               priorities: Sequence[int] | None = None):
     """``(network, [(presentation, tau), ...], seed)``: what an arbiter meets in a short episode."""
-    _need_hypothesis()
+    need_hypothesis()
 
     @st.composite
     def build(draw):
@@ -115,7 +115,7 @@ def scenarios(n: int | None = None, l: int | None = None, *, max_steps: int = 6,
 
 def poses(world: FakeWorld):
     """Poses ``(x, y, theta)`` where the robot's footprint fits in a :class:`FakeWorld`."""
-    _need_hypothesis()
+    need_hypothesis()
     reach = max(world.radius - world.robot_radius - 1e-6, 0.0)
     angle = st.floats(-math.pi, math.pi)
     return st.tuples(st.floats(0.0, 1.0), angle, angle).map(

@@ -28,7 +28,7 @@ import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
 from arbiter_core.immune import check_presentation, strength_of_match
-from arbiter_core.stats import standardize
+from arbiter_core.numeric import standardize
 from arbiter_core.validation import check_choice, check_flag, check_number
 
 #: I_D's difference rate in stall iterations in M1 (50 of 144), `arbiter analyze` on examples/paper.yaml.

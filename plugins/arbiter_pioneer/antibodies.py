@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 from arbiter_core import Antibody, ArbiterInputError, Readings
 from arbiter_core.validation import check_number
 
-from ._common import DEG
+from .sensing import DEG
 
 #: Maximum speed permitted, M (m/s).
 MAX_SPEED = 2.0

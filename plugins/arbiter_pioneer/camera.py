@@ -11,7 +11,7 @@ from arbiter_core import Sensor
 from arbiter_core.protocols import MarkerCamera
 from arbiter_core.validation import check_count, check_number
 
-from ._common import _Memo, _offset, _require
+from .sensing import StillMemo, check_offset, require_protocol
 
 
 class Blob:
@@ -99,14 +99,14 @@ class BlobCamera(Sensor):
         self.max_range = check_number("max_range", max_range, low=0.0, strict_low=True)
         self.width = check_count("width", width)
         self.height = check_count("height", height)
-        self.offset = _offset("offset", offset)
+        self.offset = check_offset("offset", offset)
         self.round_pixels = bool(round_pixels)
         self._hfov = math.radians(self.fov)
         self._vfov = self._hfov * self.height / self.width
         self._half = self._hfov / 2
         self._px_h = self.width / self._hfov
         self._px_v = self.height / self._vfov
-        self._memo = _Memo(reuse_when_still)
+        self._memo = StillMemo(reuse_when_still)
         self._checked = None
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -136,7 +136,7 @@ class BlobCamera(Sensor):
 
     def read(self, world: Any) -> BlobView:
         if self._checked is not world:
-            _require(world, MarkerCamera, self.name)
+            require_protocol(world, MarkerCamera, self.name)
             self._checked = world
             self._memo.bind(world)
         key, view = self._memo.lookup(world)

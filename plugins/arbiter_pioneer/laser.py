@@ -11,7 +11,7 @@ from arbiter_core import ArbiterInputError, Sensor
 from arbiter_core.protocols import RangeScanner
 from arbiter_core.validation import check_count, check_number
 
-from ._common import _Memo, _offset, _require
+from .sensing import StillMemo, check_offset, require_protocol
 
 
 class LaserGeometry:
@@ -165,7 +165,7 @@ class LaserSensor(Sensor):
     default True: sectors 1-2 are the left).
     Noisy ranges are clipped to [0, max_range]. ``reuse_when_still`` (True): in a
     Simulation, reuse the last exact scan while the pose and the doors crossed are
-    unchanged (fresh noise is still added); see :class:`_Memo`.
+    unchanged (fresh noise is still added); see :class:`StillMemo`.
     """
 
     name = "laser"
@@ -178,12 +178,12 @@ class LaserSensor(Sensor):
         self.samples = check_count("samples", samples, 1)
         self.max_range = check_number("max_range", max_range, low=0.0, strict_low=True)
         self.noise = check_number("noise", noise, low=0.0)
-        self.offset = _offset("offset", offset)
+        self.offset = check_offset("offset", offset)
         self.noise_on_max = bool(noise_on_max)
         half = math.radians(self.fov) / 2
         bearings = np.linspace(-half, half, self.samples) if self.samples > 1 else np.zeros(1)
         self.geometry = LaserGeometry(bearings, self.max_range, 6, bool(left_first))
-        self._memo = _Memo(reuse_when_still)
+        self._memo = StillMemo(reuse_when_still)
         self._checked = None
         self.reset(np.random.default_rng(0))
 
@@ -210,7 +210,7 @@ class LaserSensor(Sensor):
 
     def read(self, world: Any) -> LaserScan:
         if self._checked is not world:
-            _require(world, RangeScanner, self.name)
+            require_protocol(world, RangeScanner, self.name)
             self._checked = world
             self._memo.bind(world)
         g = self.geometry

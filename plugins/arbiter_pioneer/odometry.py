@@ -6,7 +6,7 @@ from typing import Any
 from arbiter_core import Sensor
 from arbiter_core.protocols import Odometer
 
-from ._common import _require
+from .sensing import require_protocol
 
 
 class Odometry:
@@ -46,6 +46,6 @@ class OdometrySensor(Sensor):
 
     def read(self, world: Any) -> Odometry:
         if self._checked is not world:
-            _require(world, Odometer, self.name)
+            require_protocol(world, Odometer, self.name)
             self._checked = world
         return Odometry(float(world.odometer))

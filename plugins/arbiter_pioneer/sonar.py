@@ -11,7 +11,7 @@ from arbiter_core import ArbiterInputError, Sensor
 from arbiter_core.protocols import RangeScanner
 from arbiter_core.validation import check_count, check_number
 
-from ._common import _Memo, _require
+from .sensing import StillMemo, require_protocol
 
 
 #: The eight rear transducers of Stage's ``p3dx_sonar`` (pioneer.inc, indices 8-15):
@@ -147,7 +147,7 @@ class SonarSensor(Sensor):
         # the whole ring as one ray set, for worlds that take one origin per ray
         self._all_bearings = np.concatenate([b for _, b in self._beams])
         self._all_origins = np.repeat(self.positions, self.rays, axis=0)
-        self._memo = _Memo(reuse_when_still)
+        self._memo = StillMemo(reuse_when_still)
         self._checked = None
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -179,7 +179,7 @@ class SonarSensor(Sensor):
 
     def read(self, world: Any) -> SonarScan:
         if self._checked is not world:
-            _require(world, RangeScanner, self.name)
+            require_protocol(world, RangeScanner, self.name)
             self._checked = world
             self._memo.bind(world)
         if self.lazy:

@@ -310,8 +310,6 @@ def _is_cyan(props: dict[str, _Prop]) -> bool:
 
 def load_stage_world(path: str | os.PathLike) -> MazeWorld:
     """Read a Player/Stage world file (see the module docstring)."""
-    from PIL import Image, UnidentifiedImageError
-
     world_file = Path(path)
     shown = world_file.name
     if not world_file.is_file():
@@ -324,10 +322,8 @@ def load_stage_world(path: str | os.PathLike) -> MazeWorld:
 
     walls, wall_labels = [], []
     obstacles, obstacle_labels = [], []
-    bitmaps = []
-    markers = []
-    start = None
-    start_line = None
+    bitmaps, markers = [], []
+    start = start_line = None
     unknown: dict[str, _Model] = {}
     robots = 0
     for m in state.models:
@@ -345,22 +341,7 @@ def load_stage_world(path: str | os.PathLike) -> MazeWorld:
         pose = _pose(props)
         size = _size(props)
         if "bitmap" in props:
-            bp = props["bitmap"]
-            if not bp.value or not isinstance(bp.value[0], str):
-                raise ArbiterInputError(f"{bp.file}:{bp.line}: bitmap: expected a quoted file name")
-            if size is None:
-                raise ArbiterInputError(f"{where}: model {name!r} has a bitmap but no size")
-            img_path = dirs.get(bp.file, world_file.parent) / bp.value[0]
-            if not img_path.is_file():
-                raise ArbiterInputError(f"{bp.file}:{bp.line}: bitmap {bp.value[0]!r} not found "
-                                        f"(looked for {img_path})")
-            try:
-                with Image.open(img_path) as img:
-                    red = np.asarray(img.convert("RGB"))[:, :, 0]
-            except (UnidentifiedImageError, OSError) as exc:
-                raise ArbiterInputError(f"{bp.file}:{bp.line}: bitmap {bp.value[0]!r} cannot be read: {exc}") from None
-            label = f"{m.type} {name!r} ({where})"
-            bitmaps.append(bitmap_geometry(red <= 127, size[:2], pose, label))
+            bitmaps.append(_bitmap(props["bitmap"], size, pose, name, m, dirs.get(props["bitmap"].file, world_file.parent)))
             if _flag(props, "boundary", 0.0):
                 box = rectangle(pose[:2], size[:2], pose[2])
                 walls.append(polyline_segments(np.vstack([box, box[:1]])))
@@ -377,10 +358,7 @@ def load_stage_world(path: str | os.PathLike) -> MazeWorld:
                 continue
             obstacles.append(rectangle(pose[:2], size[:2], pose[2]))
             obstacle_labels.append(f"{m.type} {name!r} ({where})")
-    for t, m in unknown.items():
-        state.notes.append(f"{m.file}:{m.line}: unknown model type {t!r} without geometry; ignored")
-    if robots > 1:
-        state.notes.append(f"{shown}: {robots} robots; the first one is simulated, the others are ignored")
+    _note_ignored(state, unknown, robots, shown)
 
     wall_arr = np.concatenate(walls) if walls else np.zeros((0, 2, 2))
     draft = MazeWorld(name=world_file.stem, bounds=(0.0, 0.0, 1.0, 1.0), walls=wall_arr,
@@ -390,10 +368,8 @@ def load_stage_world(path: str | os.PathLike) -> MazeWorld:
     caster = RayCaster(edges)
     doors = [_marker_door(caster, *mk, i) for i, mk in enumerate(markers)]
 
-    pts = [wall_arr.reshape(-1, 2), *obstacles]
-    for bm in bitmaps:
-        pts.append(rectangle(bm.pose[:2], bm.size, bm.pose[2]))
-    bounds = bounds_of(pts)
+    bounds = bounds_of([wall_arr.reshape(-1, 2), *obstacles,
+                        *(rectangle(bm.pose[:2], bm.size, bm.pose[2]) for bm in bitmaps)])
     lines = {}
     if start is None:
         start = _free_start(draft, bounds)
@@ -401,12 +377,7 @@ def load_stage_world(path: str | os.PathLike) -> MazeWorld:
                            f"the middle, ({start[0]:.2f}, {start[1]:.2f})")
     elif start_line is not None:
         lines["start"] = start_line
-    dt = None
-    if "interval_sim" in state.top:
-        dt = _numbers(state.top["interval_sim"], 1, 1, "milliseconds")[0] / 1000.0
-        if dt <= 0:
-            p = state.top["interval_sim"]
-            raise ArbiterInputError(f"{p.file}:{p.line}: interval_sim: expected a positive number")
+    dt = _interval(state)
     x0, y0, x1, y1 = bounds
     bounds = (min(x0, start[0]), min(y0, start[1]), max(x1, start[0]), max(y1, start[1]))
     for note in state.notes:
@@ -451,3 +422,43 @@ def _free_start(world: MazeWorld, bounds: tuple[float, float, float, float]) -> 
         if world.blocked_by(x, y, START_CLEARANCE) is None:
             return (x, y, 0.0)
     raise ArbiterInputError(f"{world.source}: no free place for the robot anywhere in the world")
+
+
+def _bitmap(bp: Any, size: Any, pose: Any, name: str, m: Any, folder: Path) -> Any:
+    """A model's ``bitmap`` read as geometry (dark pixels solid), sized and posed as the model."""
+    from PIL import Image, UnidentifiedImageError
+
+    where = f"{m.file}:{m.line}"
+    if not bp.value or not isinstance(bp.value[0], str):
+        raise ArbiterInputError(f"{bp.file}:{bp.line}: bitmap: expected a quoted file name")
+    if size is None:
+        raise ArbiterInputError(f"{where}: model {name!r} has a bitmap but no size")
+    img_path = folder / bp.value[0]
+    if not img_path.is_file():
+        raise ArbiterInputError(f"{bp.file}:{bp.line}: bitmap {bp.value[0]!r} not found "
+                                f"(looked for {img_path})")
+    try:
+        with Image.open(img_path) as img:
+            red = np.asarray(img.convert("RGB"))[:, :, 0]
+    except (UnidentifiedImageError, OSError) as exc:
+        raise ArbiterInputError(f"{bp.file}:{bp.line}: bitmap {bp.value[0]!r} cannot be read: {exc}") from None
+    return bitmap_geometry(red <= 127, size[:2], pose, f"{m.type} {name!r} ({where})")
+
+
+def _interval(state: Any) -> float | None:
+    """The world's ``interval_sim`` (ms) as the step dt in seconds, or None."""
+    if "interval_sim" not in state.top:
+        return None
+    dt = _numbers(state.top["interval_sim"], 1, 1, "milliseconds")[0] / 1000.0
+    if dt <= 0:
+        p = state.top["interval_sim"]
+        raise ArbiterInputError(f"{p.file}:{p.line}: interval_sim: expected a positive number")
+    return dt
+
+
+def _note_ignored(state: Any, unknown: dict, robots: int, shown: str) -> None:
+    """Notes for model types without geometry and for robots after the first."""
+    for kind, m in unknown.items():
+        state.notes.append(f"{m.file}:{m.line}: unknown model type {kind!r} without geometry; ignored")
+    if robots > 1:
+        state.notes.append(f"{shown}: {robots} robots; the first one is simulated, the others are ignored")

@@ -278,70 +278,9 @@ def world_from_dict(data: Any, *, source: str = "<dict>", lines: dict[str, int] 
         raise doc.error(("description",), f"expected a string, got {_kind(description)}")
     sx, sy, sh = _numbers(doc, top["start"], ("start",), 3, "[x, y, heading in degrees]")
 
-    walls, wall_labels = [], []
-    raw_walls = top.get("walls", []) or []
-    if not isinstance(raw_walls, list):
-        raise doc.error(("walls",), f"expected a list of polylines, got {_kind(raw_walls)}")
-    for i, w in enumerate(raw_walls):
-        pts = _points(doc, w, ("walls", i), 2, "a polyline")
-        segs = polyline_segments(pts)
-        for k, seg in enumerate(segs):
-            if np.allclose(seg[0], seg[1], rtol=0, atol=1e-12):
-                raise doc.error(("walls", i, k + 1), f"zero-length wall segment at ({seg[0][0]:g}, {seg[0][1]:g})")
-        walls.append(segs)
-        wall_labels += [f"walls[{i}]"] * len(segs)
-
-    obstacles, obstacle_labels = [], []
-    raw_obs = top.get("obstacles", []) or []
-    if not isinstance(raw_obs, list):
-        raise doc.error(("obstacles",), f"expected a list, got {_kind(raw_obs)}")
-    for i, o in enumerate(raw_obs):
-        path = ("obstacles", i)
-        if isinstance(o, dict) and "polygon" in o:
-            _mapping(doc, o, path, {"polygon"})
-            pts = _points(doc, o["polygon"], path + ("polygon",), 3, "a polygon")
-            poly = _simple_polygon(doc, pts, path + ("polygon",))
-        elif isinstance(o, dict):
-            _mapping(doc, o, path, RECT_KEYS, ("center", "size"))
-            c = _point(doc, o["center"], path + ("center",))
-            size = _numbers(doc, o["size"], path + ("size",), 2, "a size [width, height]")
-            for k, v in enumerate(size):
-                if v <= 0:
-                    raise doc.error(path + ("size", k), f"expected a positive number, got {v:g}")
-            angle = _number(doc, o.get("angle", 0.0), path + ("angle",))
-            poly = rectangle(c, size, angle * DEG)
-        else:
-            raise doc.error(path, "expected a rectangle {center, size, angle} or {polygon: [points]}, "
-                                  f"got {_kind(o)}")
-        obstacles.append(poly)
-        obstacle_labels.append(format_path(path))
-
-    doors = []
-    raw_doors = top.get("doors", []) or []
-    if not isinstance(raw_doors, list):
-        raise doc.error(("doors",), f"expected a list, got {_kind(raw_doors)}")
-    for i, d in enumerate(raw_doors):
-        path = ("doors", i)
-        _mapping(doc, d, path, DOOR_KEYS, ("line", "marker"))
-        line = _points(doc, d["line"], path + ("line",), 2, "a line [[x1, y1], [x2, y2]]")
-        if len(line) != 2:
-            raise doc.error(path + ("line",), f"expected two points, got {len(line)}")
-        width = float(np.hypot(*(line[1] - line[0])))
-        if width <= 1e-12:
-            raise doc.error(path + ("line",), "the door line has zero length")
-        m = _mapping(doc, d["marker"], path + ("marker",), MARKER_KEYS, ("size",))
-        size = _number(doc, m["size"], path + ("marker", "size"), positive=True)
-        height = _number(doc, m.get("height", size), path + ("marker", "height"), positive=True)
-        center = None
-        if "center" in m:
-            center = _point(doc, m["center"], path + ("marker", "center"))
-            off = float(point_segment_distance(center, line[None])[0])
-            if off > 0.5 * size + 1e-9:
-                raise doc.error(path + ("marker", "center"),
-                                f"the marker at ({center[0]:g}, {center[1]:g}) is not in the doorway: "
-                                f"{off:.3g} m from the door line (at most half its size, {0.5 * size:g} m)")
-        doors.append(make_door(line, size, None if center is None else tuple(center), height,
-                               label=format_path(path)))
+    walls, wall_labels = _walls_of(doc, top)
+    obstacles, obstacle_labels = _obstacles_of(doc, top)
+    doors = _doors_of(doc, top)
 
     wall_arr = np.concatenate(walls) if walls else np.zeros((0, 2, 2))
     if "bounds" in top:
@@ -370,6 +309,83 @@ def world_from_dict(data: Any, *, source: str = "<dict>", lines: dict[str, int] 
                      start=(sx, sy, sh * DEG), obstacles=tuple(obstacles), doors=tuple(doors),
                      source=source, description=description, dt=dt, wall_labels=tuple(wall_labels),
                      obstacle_labels=tuple(obstacle_labels), lines=dict(doc.lines))
+
+
+def _walls_of(doc: _Doc, top: dict) -> Any:
+    """The ``walls`` polylines as segments, with a label per segment."""
+    walls, wall_labels = [], []
+    raw_walls = top.get("walls", []) or []
+    if not isinstance(raw_walls, list):
+        raise doc.error(("walls",), f"expected a list of polylines, got {_kind(raw_walls)}")
+    for i, w in enumerate(raw_walls):
+        pts = _points(doc, w, ("walls", i), 2, "a polyline")
+        segs = polyline_segments(pts)
+        for k, seg in enumerate(segs):
+            if np.allclose(seg[0], seg[1], rtol=0, atol=1e-12):
+                raise doc.error(("walls", i, k + 1), f"zero-length wall segment at ({seg[0][0]:g}, {seg[0][1]:g})")
+        walls.append(segs)
+        wall_labels += [f"walls[{i}]"] * len(segs)
+    return walls, wall_labels
+
+
+def _obstacles_of(doc: _Doc, top: dict) -> Any:
+    """The ``obstacles``: rectangles or polygons, with their labels."""
+    obstacles, obstacle_labels = [], []
+    raw_obs = top.get("obstacles", []) or []
+    if not isinstance(raw_obs, list):
+        raise doc.error(("obstacles",), f"expected a list, got {_kind(raw_obs)}")
+    for i, o in enumerate(raw_obs):
+        path = ("obstacles", i)
+        if isinstance(o, dict) and "polygon" in o:
+            _mapping(doc, o, path, {"polygon"})
+            pts = _points(doc, o["polygon"], path + ("polygon",), 3, "a polygon")
+            poly = _simple_polygon(doc, pts, path + ("polygon",))
+        elif isinstance(o, dict):
+            _mapping(doc, o, path, RECT_KEYS, ("center", "size"))
+            c = _point(doc, o["center"], path + ("center",))
+            size = _numbers(doc, o["size"], path + ("size",), 2, "a size [width, height]")
+            for k, v in enumerate(size):
+                if v <= 0:
+                    raise doc.error(path + ("size", k), f"expected a positive number, got {v:g}")
+            angle = _number(doc, o.get("angle", 0.0), path + ("angle",))
+            poly = rectangle(c, size, angle * DEG)
+        else:
+            raise doc.error(path, "expected a rectangle {center, size, angle} or {polygon: [points]}, "
+                                  f"got {_kind(o)}")
+        obstacles.append(poly)
+        obstacle_labels.append(format_path(path))
+    return obstacles, obstacle_labels
+
+
+def _doors_of(doc: _Doc, top: dict) -> Any:
+    """The ``doors``: crossing lines with their marker squares."""
+    doors = []
+    raw_doors = top.get("doors", []) or []
+    if not isinstance(raw_doors, list):
+        raise doc.error(("doors",), f"expected a list, got {_kind(raw_doors)}")
+    for i, d in enumerate(raw_doors):
+        path = ("doors", i)
+        _mapping(doc, d, path, DOOR_KEYS, ("line", "marker"))
+        line = _points(doc, d["line"], path + ("line",), 2, "a line [[x1, y1], [x2, y2]]")
+        if len(line) != 2:
+            raise doc.error(path + ("line",), f"expected two points, got {len(line)}")
+        width = float(np.hypot(*(line[1] - line[0])))
+        if width <= 1e-12:
+            raise doc.error(path + ("line",), "the door line has zero length")
+        m = _mapping(doc, d["marker"], path + ("marker",), MARKER_KEYS, ("size",))
+        size = _number(doc, m["size"], path + ("marker", "size"), positive=True)
+        height = _number(doc, m.get("height", size), path + ("marker", "height"), positive=True)
+        center = None
+        if "center" in m:
+            center = _point(doc, m["center"], path + ("marker", "center"))
+            off = float(point_segment_distance(center, line[None])[0])
+            if off > 0.5 * size + 1e-9:
+                raise doc.error(path + ("marker", "center"),
+                                f"the marker at ({center[0]:g}, {center[1]:g}) is not in the doorway: "
+                                f"{off:.3g} m from the door line (at most half its size, {0.5 * size:g} m)")
+        doors.append(make_door(line, size, None if center is None else tuple(center), height,
+                               label=format_path(path)))
+    return doors
 
 
 def load_yaml_world(path: str | os.PathLike) -> MazeWorld:

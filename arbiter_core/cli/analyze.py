@@ -1,0 +1,30 @@
+"""``arbiter analyze DIR``: how alternatives to alpha rank, succeed, resemble alpha and relate to past use."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from arbiter_core.cli.options import add_no_plots
+from arbiter_core.results.analysis import JSON_FILE, MD_FILE, analyze
+
+NAME = "analyze"
+HELP = ("analyze DIR's traces: how alternatives to alpha rank, succeed, resemble alpha and relate to "
+        "past use (analysis.json, analysis.md, plots)")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("dir", help="an output directory of 'arbiter run'")
+    add_no_plots(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Analyze every group (world, system, cell) of DIR's traces; print each group's difference rates."""
+    result = analyze(args.dir, plots=not args.no_plots)
+    for g in result["groups"]:
+        r = g["difference_rates"]
+        cell = f" [{g['cell']}]" if g.get("cell") else ""
+        print(f"{g['world']} {g['system']}{cell}: {g['runs']} runs, difference rate stall "
+              f"{r['stall']['rate'] if r['stall']['rate'] is not None else float('nan'):.3f}, free "
+              f"{r['free']['rate'] if r['free']['rate'] is not None else float('nan'):.3f}")
+    print(f"analysis in {Path(args.dir) / JSON_FILE} and {Path(args.dir) / MD_FILE}")
+    return 0

@@ -1,0 +1,76 @@
+"""``arbiter run CONFIG``: run an experiment (resuming its output directory), then report it."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from arbiter_core.cli.options import add_no_plots, add_out, add_set, positive_int, positive_seconds, seconds
+from arbiter_core.experiments.experiment import run_experiment
+from arbiter_core.experiments.loading import load_experiment
+from arbiter_core.results.tables import table5_markdown, table6_markdown
+from arbiter_core.views.report import build_report
+from arbiter_core.views.sweep_report import MAX_TABLE_ROWS, sweep_markdown
+
+NAME = "run"
+HELP = "run an experiment (resumes an existing output directory)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("config", help="an experiment file (YAML, docs/experiments.md)")
+    add_set(parser)
+    add_out(parser, "output directory", "results/<the config file's name without .yaml>")
+    parser.add_argument("--executor", default=None,
+                        help="executor kind: local or dask (default: the file's executor.kind, else local)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="dask scheduler address, e.g. tcp://HOST:8786 (implies --executor dask; default: none)")
+    parser.add_argument("--connect-timeout", type=positive_seconds, default=None, metavar="SECONDS",
+                        help="how long to wait for the dask scheduler (default: executor.timeout, else 10)")
+    parser.add_argument("--workers", type=positive_int, default=None,
+                        help="local worker processes (default: all cores; 1 runs in-process)")
+    parser.add_argument("--force", action="store_true",
+                        help="discard results in the output directory recorded with a different configuration")
+    parser.add_argument("--no-report", action="store_true",
+                        help="skip tables and plots (run 'arbiter report' later)")
+    add_no_plots(parser)
+    parser.add_argument("--progress-interval", type=seconds, default=5.0, metavar="SECONDS",
+                        help="when stderr is not a terminal: a progress line at most every SECONDS (default 5; "
+                             "0: one per run)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run every planned run not yet in the output directory, build the report, print Tables 5 and 6."""
+    exp = load_experiment(args.config, overrides=args.overrides or ())
+    out = Path(args.out) if args.out else Path("results") / Path(args.config).stem
+
+    def report(out_dir: Any, **kwargs: Any) -> dict[str, Any]:
+        return build_report(out_dir, plots=False if args.no_plots else None, **kwargs)
+
+    summary = run_experiment(exp, out, executor_kind=args.executor, workers=args.workers,
+                             address=args.scheduler, force=args.force,
+                             report=None if args.no_report else report,
+                             timeout=args.connect_timeout, progress_interval=args.progress_interval)
+    if summary:
+        if summary.get("sweep"):
+            return print_sweep(summary, out)
+        print_tables(summary, f"Table 5 ({out})")
+    print(f"results in {out}")
+    return 0
+
+
+def print_tables(summary: dict[str, Any], title: str = "Table 5") -> None:
+    """Tables 5 and 6 of an experiment's summary, as Markdown."""
+    print(f"{title}\n")
+    print(table5_markdown(summary["table5"]))
+    print(f"Table 6: {summary['ttest']}\n")
+    print(table6_markdown(summary["table6"]))
+
+
+def print_sweep(summary: dict[str, Any], out: Path) -> int:
+    """A sweep's table (when it is short enough) and where its results are."""
+    axes = [a["name"] for a in summary["sweep"]]
+    print(f"Sweep of {len(summary['cells'])} cells ({out / 'sweep.csv'})\n")
+    if len(summary["rows"]) <= MAX_TABLE_ROWS:
+        print(sweep_markdown(axes, summary["rows"]))
+    print(f"results in {out}")
+    return 0

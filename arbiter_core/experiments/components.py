@@ -1,0 +1,152 @@
+"""An experiment checked against the registry: its plugins imported, every component
+created with its parameters, every world opened once, every paratope's shape checked."""
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+from arbiter_core.registry import Registry, get_registry, registry_from_plugins
+from arbiter_core.errors import ArbiterInputError
+from arbiter_core.experiments.executors import check_executor, executor_options
+from arbiter_core.experiments.model import Experiment, StageSpec
+from arbiter_core.experiments.paratopes import draw_generated
+from arbiter_core.experiments.schema import Path_, Source, fail_unknown
+
+_PLUGIN_REGISTRIES: dict[tuple[tuple[str, ...], str | None], Registry] = {}
+
+
+def experiment_registry(plugins: Iterable[str] = (), base_dir: str | os.PathLike | None = None) -> Registry:
+    """The registry an experiment's runs use: the entry points plus its ``plugins``
+    modules. Built once per process and per set of plugin modules.
+
+    A module not importable from ``sys.path`` is looked for in ``base_dir`` (the
+    config file's directory), which is then appended to ``sys.path``.
+    """
+    names = tuple(plugins)
+    if not names:
+        return get_registry()
+    key = (names, None if base_dir is None else str(base_dir))
+    reg = _PLUGIN_REGISTRIES.get(key)
+    if reg is None:
+        mods = [import_plugin(i, name, base_dir) for i, name in enumerate(names)]
+        reg = _PLUGIN_REGISTRIES[key] = registry_from_plugins(mods, entry_points=True)
+    return reg
+
+
+def import_plugin(i: int, name: str, base_dir: str | os.PathLike | None) -> Any:
+    top = name.split(".")[0]
+    beside = Path(base_dir) if base_dir is not None else None
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        found = beside is not None and ((beside / f"{top}.py").is_file() or (beside / top / "__init__.py").is_file())
+        if exc.name != top or not found:
+            where = f" (nor in {beside})" if exc.name == top and beside is not None else ""
+            raise ArbiterInputError(f"plugins[{i}]: cannot import {name!r}{where}: {exc}") from None
+    except ImportError as exc:
+        raise ArbiterInputError(f"plugins[{i}]: cannot import {name!r}: {exc}") from None
+    if str(beside) not in sys.path:
+        sys.path.append(str(beside))
+    importlib.invalidate_caches()
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        raise ArbiterInputError(f"plugins[{i}]: cannot import {name!r}: {exc}") from None
+
+
+def check_components(exp: Experiment, src: Source | None = None,
+                     registry: Registry | None = None) -> Registry:
+    """Check every name and parameter in ``exp`` against the registry: create the
+    robot's components, every arbiter, open every world once, check paratope shapes."""
+    src = src or Source(str(exp.path or "<config>"))
+    if registry is None:
+        try:
+            registry = experiment_registry(exp.plugins, exp.base_dir)
+        except ArbiterInputError as exc:
+            src.fail(("plugins",), str(exc))
+
+    def attempt(path: Path_, fn: Callable[[], Any]) -> Any:
+        try:
+            return fn()
+        except ArbiterInputError as exc:
+            src.fail(path, str(exc))
+        except (TypeError, ValueError) as exc:  # a component rejecting its parameters
+            src.fail(path, f"{type(exc).__name__}: {exc}")
+
+    if exp.robot not in registry.names("robot"):
+        fail_unknown(src, ("robot",), "robot", exp.robot, registry.names("robot"), registry.failure_note())
+    spec = registry.get("robot", exp.robot)
+    kinds = {"sensor": spec.sensors, "detector": (spec.detector,), "antibody": spec.antibodies,
+             "reinforcer": (spec.reinforcer,)}
+    made: dict[str, Any] = {}
+    for kind, names in kinds.items():
+        for cname in names:
+            made[cname] = attempt(("components", cname) if cname in exp.components else ("robot",),
+                                  lambda k=kind, n=cname: registry.create(k, n, **exp.components.get(n, {})))
+    for cname in exp.components:
+        if cname not in made:
+            fail_unknown(src, ("components", cname), f"component of robot {exp.robot!r}", cname, made)
+    detector = made[spec.detector]
+    N, L = len(spec.antibodies), len(detector.antigens)
+    exp.antibodies, exp.antigens = tuple(spec.antibodies), tuple(detector.antigens)
+    draw_generated(exp, (N, L))
+    for pname, mat in exp.paratopes.items():
+        if mat.shape != (N, L):
+            where = ("paratopes", pname) if not exp.config["paratopes"][pname]["source"].startswith("builtin:") \
+                else ("stages",)
+            src.fail(where, f"paratope {pname} ({exp.config['paratopes'][pname]['source']}): expected a "
+                     f"{N} x {L} matrix for robot {exp.robot!r}, got {mat.shape[0]} x {mat.shape[1]}")
+    if exp.idiotope is not None and exp.idiotope.shape != (N, L):
+        src.fail(("idiotope",), f"expected a {N} x {L} matrix for robot {exp.robot!r}, "
+                 f"got {exp.idiotope.shape[0]} x {exp.idiotope.shape[1]}")
+    for label, s in exp.systems.items():
+        path_ = ("systems", label, "arbiter")
+        if s.arbiter not in registry.names("arbiter"):
+            fail_unknown(src, path_, "arbiter", s.arbiter, registry.names("arbiter"), registry.failure_note())
+        attempt(("systems", label, "params") if s.params else path_,
+                lambda s=s: registry.create("arbiter", s.arbiter, **s.params))
+        cls = registry.get("arbiter", s.arbiter)
+        exp.uses_concentrations[label] = bool(getattr(cls, "uses_concentrations", False))
+        if getattr(cls, "baseline", False):
+            exp.baselines = exp.baselines | {label}
+    opened: set[tuple[str, str]] = set()
+    for i, st in enumerate(exp.stages):
+        key = (st.world, json.dumps(st.world_options, sort_keys=True, default=str))
+        if key in opened:
+            continue
+        opts = dict(st.world_options)
+        opts.setdefault("robot_radius", spec.radius)
+        if st.time_limit is not None:
+            opts["time_limit"] = st.time_limit
+        sim = attempt(("stages", i, "world"), lambda w=st.world, o=opts: registry.open_world(w, **o))
+        opened.add(key)
+        check_delta(src, exp.delta if exp.delta is not None else spec.delta, sim, exp.delta is not None, i, st)
+    executor = exp.executor
+    attempt(("executor", "kind") if executor["kind"] not in registry.names("executor") else ("executor",),
+            lambda: check_executor(registry, executor["kind"],
+                                   executor_options(executor["workers"], executor["address"], executor.get("timeout"))))
+    return registry
+
+
+def check_delta(src: Source, delta: float, sim: Any, explicit: bool, i: int, st: StageSpec) -> None:
+    """The iteration length must be a whole number (>= 1) of the world's physics steps,
+    as :class:`~arbiter_core.episode.Episode` requires; located at what set it."""
+    dt = getattr(sim, "dt", None)
+    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not dt > 0:
+        return
+    steps = delta / float(dt)
+    if abs(steps - round(steps)) <= 1e-9 and round(steps) >= 1:
+        return
+    if explicit:
+        path: Path_ = ("delta",)
+    elif "dt" in st.world_options:
+        path = ("stages", i, "world_options", "dt")
+    else:
+        path = ("stages", i, "world")
+    src.fail(path, f"delta {delta:g} s (the iteration length) is not a multiple of the dt={float(dt):g} s "
+             f"of world {st.world!r} in stage {st.name!r}")

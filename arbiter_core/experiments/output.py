@@ -1,0 +1,300 @@
+"""An experiment's output directory: experiment.json, runs.jsonl and traces/.
+
+:func:`prepare_output` creates or reopens it, :class:`RunWriter` appends each run's
+record and trace as it arrives, :func:`read_runs` reads the records back.
+"""
+from __future__ import annotations
+
+import errno
+import fcntl
+import hashlib
+import json
+import os
+import shutil
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from arbiter_core.experiments.model import Experiment
+from arbiter_core.errors import ArbiterInputError
+
+#: Version of the output directory layout (experiment.json, runs.jsonl, traces/).
+FORMAT = 1
+RUNS_FILE = "runs.jsonl"
+META_FILE = "experiment.json"
+TRACE_DIR = "traces"
+LOCK_FILE = ".arbiter.lock"
+
+
+def trace_name(rid: str) -> str:
+    """File name (under ``traces/``) of a run's trace."""
+    return hashlib.sha1(rid.encode()).hexdigest()[:20] + ".npz"
+
+
+def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
+    """A run's trace in compact columns (float32, int8): enough to draw its
+    trajectory, antibody choices and concentration timeline, S1 per antibody (Eq. 6)
+    and the initial paratope (from which Eq. 14 replays P over time)."""
+    t = res.trace
+    n = len(t)
+    out = {
+        "time": np.fromiter((r.time for r in t), np.float32, n),
+        "x": np.fromiter((r.pose[0] for r in t), np.float32, n),
+        "y": np.fromiter((r.pose[1] for r in t), np.float32, n),
+        "theta": np.fromiter((r.pose[2] for r in t), np.float32, n),
+        "dominant": np.fromiter((r.dominant for r in t), np.int8, n),
+        "alpha": np.fromiter((r.alpha for r in t), np.int8, n),
+        "chosen": np.fromiter((r.chosen for r in t), np.int8, n),
+        "tau": np.fromiter((r.tau for r in t), np.float32, n),
+        "stalled": np.fromiter((r.stalled for r in t), bool, n),
+        "collided": np.fromiter((r.collided for r in t), bool, n),
+        "final_paratope": np.asarray(res.final_paratope, dtype=np.float32),
+    }
+    if uses_concentrations and n and t[0].concentrations is not None:
+        out["concentrations"] = np.array([r.concentrations for r in t], dtype=np.float32)
+    if n and t[0].S1 is not None:
+        out["S1"] = np.array([r.S1 for r in t], dtype=np.float32)
+    if getattr(res, "initial_paratope", None) is not None:
+        out["initial_paratope"] = np.asarray(res.initial_paratope, dtype=np.float64)
+    return out
+
+
+# -- the output directory ----------------------------------------------------------------------
+
+def read_runs(path: Path, *, repair: bool = False) -> list[dict[str, Any]]:
+    """The records of a runs.jsonl, first one per run_id kept.
+
+    A last line without its newline (the writer was killed mid-line) is ignored;
+    with ``repair`` it is also cut off the file so appending can go on.
+    """
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        return []
+    end = data.rfind(b"\n") + 1
+    if end < len(data) and repair:
+        with open(path, "r+b") as fh:
+            fh.truncate(end)
+    records: list[dict[str, Any]] = []
+    seen: set[str] = set()
+    for lineno, line in enumerate(data[:end].split(b"\n"), 1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except ValueError:
+            raise ArbiterInputError(f"{path}:{lineno}: not a JSON record") from None
+        if not isinstance(rec, dict) or "run_id" not in rec:
+            raise ArbiterInputError(f"{path}:{lineno}: expected a JSON object with a run_id")
+        if rec["run_id"] in seen:
+            continue
+        seen.add(rec["run_id"])
+        records.append(rec)
+    return records
+
+
+class RunWriter:
+    """Appends results to runs.jsonl, one line per run, flushed as each arrives.
+
+    A run's trace (``traces/<hash>.npz``) is written (atomically, by rename)
+    before its line, so every recorded run has its trace. A run_id already
+    written is ignored: an executor that reran a task cannot duplicate it.
+    """
+
+    def __init__(self, out_dir: Path, seen: Iterable[str] = ()):
+        self.out_dir = out_dir
+        self.seen = set(seen)
+        (out_dir / TRACE_DIR).mkdir(parents=True, exist_ok=True)
+        self._fh = open(out_dir / RUNS_FILE, "a", encoding="utf-8")
+
+    def write(self, result: Mapping[str, Any]) -> bool:
+        rec = result["record"]
+        if rec["run_id"] in self.seen:
+            return False
+        trace = result.get("trace")
+        if trace is not None and rec.get("trace"):
+            target = self.out_dir / rec["trace"]
+            tmp = target.with_suffix(".tmp")
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, **trace)
+            os.replace(tmp, target)
+        self._fh.write(json.dumps(rec, separators=(",", ":")) + "\n")
+        self._fh.flush()
+        self.seen.add(rec["run_id"])
+        return True
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self) -> "RunWriter":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def run_cell(config: Mapping[str, Any], record: Mapping[str, Any]) -> Mapping[str, Any] | None:
+    """The entry of a sweep's ``config["cells"]`` a run belongs to: the one whose ``cell``
+    equals the record's ``cell`` (records written before it was recorded: the one whose
+    id prefixes the run id, the longest such); ``None`` for a run of no sweep cell."""
+    cells = config.get("cells") or []
+    cell = record.get("cell")
+    if cell is not None:
+        return next((c for c in cells if c.get("cell") == cell), None)
+    rid = str(record.get("run_id", ""))
+    hits = [c for c in cells if rid.startswith(str(c.get("id")) + "/")]
+    return max(hits, key=lambda c: len(str(c["id"])), default=None)
+
+
+def run_config(meta: Mapping[str, Any], record: Mapping[str, Any]) -> dict[str, Any]:
+    """The normalized configuration a run ran with: the recorded ``config`` of
+    ``experiment.json``, or for a sweep its shared sections with the run's cell's own
+    configuration (stages, robot, components, delta, plugins, ...) over them."""
+    config = dict(meta.get("config") or {})
+    if "cells" not in config:
+        return config
+    cell = run_cell(config, record)
+    if cell is None:
+        raise ArbiterInputError(f"run {record.get('run_id')!r}: belongs to no cell of the sweep in {META_FILE}")
+    shared = {k: v for k, v in config.items() if k not in ("sweep", "cells")}
+    return {**shared, **dict(cell.get("config") or {})}
+
+
+def _first_difference(a: Any, b: Any, path: str = "") -> str:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(a) + [k for k in b if k not in a]:
+            if k not in a or k not in b or a[k] != b[k]:
+                return _first_difference(a.get(k), b.get(k), f"{path}.{k}" if path else str(k))
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b)):
+            if x != y:
+                return _first_difference(x, y, f"{path}[{i}]")
+    return f"{path}: {json.dumps(a, default=str)} -> {json.dumps(b, default=str)}"
+
+
+class OutputLock:
+    """An exclusive lock on an output directory: ``flock`` on ``DIR/.arbiter.lock``,
+    which holds the pid of the process holding it.
+
+    The lock belongs to the open file, so it ends with the process however the
+    process ends (a killed run never leaves a lock behind); the file itself stays.
+    """
+
+    def __init__(self, out_dir: Path):
+        self.path = Path(out_dir) / LOCK_FILE
+        self._fd: int | None = None
+
+    def acquire(self) -> "OutputLock":
+        """Take the lock, or raise ArbiterInputError naming the holder's pid."""
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise ArbiterInputError(f"{self.path.parent}: cannot write the output directory: "
+                                    f"{exc.strerror or exc}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+            os.close(fd)
+            if exc.errno in (errno.EWOULDBLOCK, errno.EACCES, errno.EAGAIN):
+                raise ArbiterInputError(f"{self.path.parent}: in use by another arbiter run (pid {holder}); "
+                                        f"wait for it to end, or --out another directory") from None
+            raise
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor ends the flock
+            self._fd = None
+
+    def __enter__(self) -> "OutputLock":
+        return self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def check_output(out_dir: Path) -> None:
+    """Refuse, before anything is written, an ``out_dir`` that cannot become a results
+    directory: a file, an unwritable place, or an existing directory holding other
+    things but no ``experiment.json`` (so not ours)."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ArbiterInputError(f"{out_dir}: exists and is not a directory; --out expects a directory")
+    if out_dir.is_dir():
+        if not os.access(out_dir, os.W_OK | os.X_OK):
+            raise ArbiterInputError(f"{out_dir}: cannot write the output directory: permission denied")
+        ours = {META_FILE, RUNS_FILE, TRACE_DIR, LOCK_FILE}
+        if not (out_dir / META_FILE).exists() and not (out_dir / RUNS_FILE).exists():
+            others = sorted(p.name for p in out_dir.iterdir() if p.name not in ours)
+            if others:
+                raise ArbiterInputError(
+                    f"{out_dir}: is not an arbiter results directory (no {META_FILE}, and it holds "
+                    f"{', '.join(others[:3])}{', ...' if len(others) > 3 else ''}); --out expects a new or "
+                    f"empty directory, or one an earlier run wrote")
+        return
+    parent = out_dir.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise ArbiterInputError(f"{out_dir}: cannot create the output directory: {parent} is not writable")
+
+
+def make_output_dir(out_dir: Path) -> None:
+    """``mkdir -p out_dir``, an OSError as one ArbiterInputError line."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ArbiterInputError(f"{out_dir}: cannot create the output directory: {exc.strerror or exc}") from None
+
+
+def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> list[dict[str, Any]]:
+    """Create or reopen ``out_dir``; return the records already there.
+
+    An existing directory whose recorded configuration differs in anything that
+    changes results is refused unless ``force``, which discards its results; one
+    without a finished run is simply taken over by the new configuration.
+    """
+    check_output(out_dir)
+    meta_path = out_dir / META_FILE
+    runs_path = out_dir / RUNS_FILE
+    if meta_path.exists():
+        try:
+            old = json.loads(meta_path.read_text(encoding="utf-8"))
+        except ValueError:
+            old = None
+        if not isinstance(old, dict) or old.get("fingerprint") != exp.fingerprint:
+            if not force and read_runs(runs_path):
+                diff = ""
+                if isinstance(old, dict) and isinstance(old.get("config"), dict):
+                    a = {k: v for k, v in old["config"].items() if k not in ("executor", "report", "name", "description")}
+                    b = {k: v for k, v in exp.config.items() if k not in ("executor", "report", "name", "description")}
+                    diff = f" ({_first_difference(a, b)})"
+                raise ArbiterInputError(
+                    f"{out_dir}: holds results of a different configuration{diff}; "
+                    f"use --force to discard them, or --out another directory")
+            _discard(out_dir)
+    elif runs_path.exists():
+        if not force and read_runs(runs_path):
+            raise ArbiterInputError(f"{out_dir}: has a {RUNS_FILE} but no {META_FILE}; "
+                                    f"use --force to discard it, or --out another directory")
+        _discard(out_dir)
+    make_output_dir(out_dir)
+    meta = {"format": FORMAT, "name": exp.name, "fingerprint": exp.fingerprint,
+            "config_file": str(exp.path) if exp.path else None, "config": exp.config,
+            "antibodies": list(exp.antibodies), "antigens": list(exp.antigens),
+            "uses_concentrations": exp.uses_concentrations}
+    tmp = meta_path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n", encoding="utf-8")
+    os.replace(tmp, meta_path)
+    return read_runs(runs_path, repair=True)
+
+
+def _discard(out_dir: Path) -> None:
+    for name in (RUNS_FILE, META_FILE, "summary.json"):
+        (out_dir / name).unlink(missing_ok=True)
+    shutil.rmtree(out_dir / TRACE_DIR, ignore_errors=True)

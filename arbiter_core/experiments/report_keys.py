@@ -1,0 +1,116 @@
+"""The ``report`` section of an experiment file, and the keys only a sweep may have."""
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from arbiter_core.errors import did_you_mean
+from arbiter_core.experiments.metrics import CONFIDENCE, N_BOOT
+from arbiter_core.experiments.model import StageSpec, SystemSpec
+from arbiter_core.experiments.schema import (Path_, Source, fail_unknown, flag_field, integer_field, mapping_field,
+                                             kind_of, name_field, number_field)
+
+REPORT_KEYS = ("trajectories", "traces", "plots", "confidence", "bootstrap", "sweep_phi", "targets",
+               "sweep_plot_axes", "sweep_region")
+#: The keys of ``report`` that only a file with a ``sweep`` may have.
+SWEEP_REPORT_KEYS = ("sweep_phi", "targets", "sweep_plot_axes", "sweep_region")
+#: How a sweep scores F (Eqs. 16-17): phi from each cell's own stage, or pooled over every cell of the stage.
+SWEEP_PHI = ("cell", "stage")
+#: The metrics of a sweep's rows (sweep.csv), which ``report.targets`` may name.
+SWEEP_METRICS = ("completed_pct", "T", "stalls", "F", "mu_pct", "idiotypic_difference_pct",
+                 "idiotypic_difference_stall_pct", "idiotypic_difference_free_pct", "concentration_memory_pct")
+TARGET_KEYS = ("system", "stage", "values")
+
+
+def no_sweep_report_keys(src: Source, data: Any) -> None:
+    """``report.sweep_phi`` and ``report.targets`` score a sweep's cells: in a file
+    without ``sweep`` they would do nothing, so they are an error there."""
+    rep = data.get("report") if isinstance(data, dict) else None
+    for key in SWEEP_REPORT_KEYS:
+        if isinstance(rep, dict) and key in rep:
+            src.fail(("report", key), "only for a file with a sweep (it scores the sweep's cells); "
+                     "remove it or add a sweep", key=True)
+
+
+
+def plot_axes(src: Source, raw: Any, path: Path_) -> list[str]:
+    """``report.sweep_plot_axes``: one or two axis names, drawn first (checked against
+    the axes by :func:`arbiter_core.experiments.sweep.sweep_from_data`)."""
+    if not isinstance(raw, list) or not 1 <= len(raw) <= 2:
+        src.fail(path, f"expected a list of one or two sweep axis names, got {kind_of(raw)} {raw!r}")
+    names = [name_field(src, v, path + (i,)) for i, v in enumerate(raw)]
+    if len(set(names)) != len(names):
+        src.fail(path, f"expected two different axes, got {names[0]!r} twice")
+    return names
+
+
+def sweep_region(src: Source, raw: Any, path: Path_) -> dict[str, list[float]]:
+    """``report.sweep_region``: axis name -> [low, high], a closed box of the sweep
+    (its names are checked against the axes by :func:`arbiter_core.experiments.sweep.sweep_from_data`)."""
+    if not isinstance(raw, dict) or not raw:
+        src.fail(path, f"expected a mapping of axis name -> [low, high], got {kind_of(raw)}")
+    out: dict[str, list[float]] = {}
+    for name, bounds in raw.items():
+        where = path + (name,)
+        name_field(src, name, where)
+        if not isinstance(bounds, list) or len(bounds) != 2:
+            src.fail(where, f"expected [low, high], got {kind_of(bounds)} {bounds!r}")
+        lo, hi = (number_field(src, b, where + (i,)) for i, b in enumerate(bounds))
+        if lo > hi:
+            src.fail(where, f"expected low <= high, got [{lo:g}, {hi:g}]")
+        out[str(name)] = [lo, hi]
+    return out
+
+
+def targets(src: Source, raw: Any, path: Path_, systems: Mapping[str, SystemSpec],
+             stages: Iterable[StageSpec]) -> dict[str, Any]:
+    """``report.targets``: the system (and stage) whose sweep rows are scored against
+    target values of :data:`SWEEP_METRICS` (see :mod:`arbiter_core.results.sweep_rank`)."""
+    m = mapping_field(src, raw, path, TARGET_KEYS, required=("system", "values"))
+    system = name_field(src, m["system"], path + ("system",))
+    if system not in systems:
+        fail_unknown(src, path + ("system",), "system", system, systems)
+    stage = None
+    if m.get("stage") is not None:
+        stage = name_field(src, m["stage"], path + ("stage",))
+        names = [s.name for s in stages]
+        if stage not in names:
+            fail_unknown(src, path + ("stage",), "stage", stage, names)
+    vals = m["values"]
+    if not isinstance(vals, dict) or not vals:
+        src.fail(path + ("values",), f"expected a non-empty mapping of metric -> target value, got {kind_of(vals)}")
+    values: dict[str, float] = {}
+    for metric, target in vals.items():
+        if metric not in SWEEP_METRICS:
+            src.fail(path + ("values", metric), f"unknown metric {metric!r}{did_you_mean(str(metric), SWEEP_METRICS)} "
+                     f"expected one of: {', '.join(SWEEP_METRICS)}", key=True)
+        values[metric] = number_field(src, target, path + ("values", metric))
+        if values[metric] == 0:
+            src.fail(path + ("values", metric), "expected a target other than 0 (distances are relative to it)")
+    return {"system": system, "stage": stage, "values": values}
+
+
+
+
+def report_section(src: Source, raw: Any, systems: Mapping[str, SystemSpec],
+                   stages: Iterable[StageSpec]) -> dict[str, Any]:
+    """``report``: trajectories, traces, plots, interval level and resamples, and the sweep keys."""
+    rep = mapping_field(src, raw or {}, ("report",), REPORT_KEYS)
+    report = {"trajectories": integer_field(src, rep.get("trajectories", 3), ("report", "trajectories"), minimum=0),
+              "traces": flag_field(src, rep.get("traces", True), ("report", "traces")),
+              "plots": flag_field(src, rep.get("plots", True), ("report", "plots")),
+              "confidence": number_field(src, rep.get("confidence", CONFIDENCE), ("report", "confidence"),
+                                         positive=True),
+              "bootstrap": integer_field(src, rep.get("bootstrap", N_BOOT), ("report", "bootstrap"), minimum=1)}
+    if report["confidence"] >= 1:
+        src.fail(("report", "confidence"), f"expected a number in (0, 1), got {report['confidence']:g}")
+    report["sweep_phi"] = rep.get("sweep_phi", "cell")
+    if report["sweep_phi"] not in SWEEP_PHI:
+        src.fail(("report", "sweep_phi"), f"expected one of: {', '.join(SWEEP_PHI)}, got {report['sweep_phi']!r}")
+    if rep.get("targets") is not None:
+        report["targets"] = targets(src, rep["targets"], ("report", "targets"), systems, stages)
+    if rep.get("sweep_plot_axes") is not None:
+        report["sweep_plot_axes"] = plot_axes(src, rep["sweep_plot_axes"], ("report", "sweep_plot_axes"))
+    if rep.get("sweep_region") is not None:
+        report["sweep_region"] = sweep_region(src, rep["sweep_region"], ("report", "sweep_region"))
+    return report
