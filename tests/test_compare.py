@@ -10,11 +10,12 @@ import pytest
 from scipy import stats
 
 import experiment_fakes as fakes
-from arbiter_core.compare import compare, write_comparison
+from arbiter_core.views.compare import compare, write_comparison
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.experiment import load_experiment, run_experiment
-from arbiter_core.intervals import holm
-from arbiter_core.runs import RUNS_FILE, read_runs
+from arbiter_core.experiments import load_experiment, run_experiment
+from arbiter_core.views.report import build_report
+from arbiter_core.results.intervals import holm
+from arbiter_core.experiments.output import RUNS_FILE, read_runs
 
 SWEEP = fakes.CONFIG + "sweep:\n  p: {path: systems.FR1.params.p, values: [0.2, 0.4]}\n"
 
@@ -22,7 +23,7 @@ SWEEP = fakes.CONFIG + "sweep:\n  p: {path: systems.FR1.params.p, values: [0.2, 
 def _run(tmp, name, text):
     cfg = tmp / f"{name}.yaml"
     cfg.write_text(text, encoding="utf-8")
-    run_experiment(load_experiment(cfg), tmp / name, workers=1, progress=False, log=lambda m: None, report=False)
+    run_experiment(load_experiment(cfg), tmp / name, workers=1, progress=False, log=lambda m: None)
     return tmp / name
 
 
@@ -97,3 +98,25 @@ def test_bad_input_is_one_line(dirs, tmp_path):
             write_comparison(given, tmp_path / "out")
         assert part in str(err.value) and "\n" not in str(err.value)
     assert not (tmp_path / "out").exists()  # nothing half-written
+
+
+def test_the_command_line(dirs, tmp_path, capsys, monkeypatch):
+    from arbiter_core import cli
+    _, a, b, _ = dirs
+    monkeypatch.chdir(tmp_path)
+    code = cli.main(["compare", str(a), str(b)])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert (tmp_path / "compare" / "compare.md").is_file() and (tmp_path / "compare" / "compare.png").is_file()
+    assert "shared by 2 directories" in out
+    code = cli.main(["compare", str(a), str(b), "-o", str(tmp_path / "elsewhere"), "--no-plots"])
+    capsys.readouterr()
+    assert code == 0 and (tmp_path / "elsewhere" / "compare.csv").is_file()
+    assert not (tmp_path / "elsewhere" / "compare.png").exists()
+    (tmp_path / "junk").mkdir()
+    for argv, part in ((["compare", str(a)], "expected at least two results directories, got 1"),
+                       (["compare", str(a), str(tmp_path / "junk")], "no runs.jsonl")):
+        code = cli.main(argv)
+        _, err = capsys.readouterr()
+        assert code == 2 and err.startswith("arbiter compare: error: ") and part in err
+        assert err.count("\n") == 1 and "Traceback" not in err

@@ -14,7 +14,7 @@ import pytest
 
 import experiment_fakes as fakes
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.runs import LOCK_FILE, RUNS_FILE, OutputLock, read_runs
+from arbiter_core.experiments.output import LOCK_FILE, RUNS_FILE, OutputLock, read_runs
 
 
 def _children(pid: int) -> set[int]:

@@ -14,8 +14,8 @@ import scipy
 
 import experiment_fakes as fakes
 from arbiter_core import cli
-from arbiter_core.provenance import differences
-from arbiter_core.runs import META_FILE, RUNS_FILE, read_runs
+from arbiter_core.experiments.provenance import differences
+from arbiter_core.experiments.output import META_FILE, RUNS_FILE, read_runs
 
 
 

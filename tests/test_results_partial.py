@@ -12,10 +12,12 @@ from html.parser import HTMLParser
 import pytest
 
 import experiment_fakes as fakes
-from arbiter_core.experiment import load_experiment, run_experiment
-from arbiter_core.html_report import SORT_JS, write_html_report
-from arbiter_core.report import build_report, table5_markdown
-from arbiter_core.runs import RUNS_FILE
+from arbiter_core.experiments import load_experiment, run_experiment
+from arbiter_core.views.report import build_report
+from arbiter_core.views.html_report import SORT_JS, write_html_report
+from arbiter_core.results.tables import table5_markdown
+from arbiter_core.views.report import build_report
+from arbiter_core.experiments.output import RUNS_FILE
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +26,7 @@ def full_run(tmp_path_factory):
     cfg = tmp / "exp.yaml"
     cfg.write_text(fakes.CONFIG, encoding="utf-8")
     out = tmp / "full"
-    run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None)
+    run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None, report=build_report)
     return out
 
 

@@ -5,9 +5,10 @@ from __future__ import annotations
 import random
 
 import experiment_fakes as fakes
-from arbiter_core.experiment import load_experiment, run_experiment
-from arbiter_core.report import build_report
-from arbiter_core.runs import RUNS_FILE
+from arbiter_core.experiments import load_experiment, run_experiment
+from arbiter_core.views.report import build_report
+from arbiter_core.views.report import build_report
+from arbiter_core.experiments.output import RUNS_FILE
 
 SWEEP = fakes.CONFIG + "sweep:\n  p: {path: systems.FR1.params.p, values: [0.2, 0.4]}\n"
 REPORT_FILES = ("summary.json", "table5.md", "table5.csv", "table6.md", "table6.csv", "report.md")
@@ -22,7 +23,7 @@ def _shuffled_report_is_identical(tmp_path, text, names, seed):
     cfg = tmp_path / "exp.yaml"
     cfg.write_text(text, encoding="utf-8")
     out = tmp_path / "out"
-    run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None, report=False)
+    run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None)
     build_report(out)
     before = _outputs(out, names)
     lines = (out / RUNS_FILE).read_text(encoding="utf-8").splitlines(keepends=True)

@@ -14,12 +14,12 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
-from arbiter_core import cli
+from arbiter_core.cli import app as cli
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.registry import get_registry
-from arbiter_core import scene as scene_module
-from arbiter_core.replay import Renderer, caption, frame_iterations, frame_states, write_replay
-from arbiter_core.scene import find_run, load_run, markers_in_view
+from arbiter_core.views import scene as scene_module
+from arbiter_core.views.replay import Renderer, caption, frame_iterations, frame_states, write_replay
+from arbiter_core.views.scene import find_run, load_run, markers_in_view
 from seeing_run import make_run
 
 
@@ -223,7 +223,7 @@ def test_the_default_output_is_run_gif(run_dir, tmp_path, capsys, monkeypatch):
     assert code == 0 and capsys.readouterr().out.startswith("run.gif: ")
     assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]
     help_text = " ".join(cli.build_parser()._subparsers._group_actions[0].choices["replay"].format_help().split())
-    assert "(default: run.gif)" in help_text and "[-o run.gif]" in cli.__doc__
+    assert "(default: run.gif)" in help_text and "-o PATH, --out PATH, --output PATH" in cli.usage()
 
 
 @pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg is not installed")
