@@ -290,7 +290,7 @@ def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False,
     """Create or reopen ``out_dir``; return the records already there.
 
     An existing directory whose recorded configuration differs in anything that
-    changes results, or whose recorded ``provenance`` (:mod:`arbiter_core.provenance`)
+    changes results, or whose recorded ``provenance`` (:mod:`arbiter_core.experiments.provenance`)
     differs from this one, is refused unless ``force``, which discards its results; one
     without a finished run is simply taken over by the new configuration.
     """
