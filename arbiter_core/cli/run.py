@@ -30,7 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=positive_int, default=None,
                         help="local worker processes (default: all cores; 1 runs in-process)")
     parser.add_argument("--force", action="store_true",
-                        help="discard results in the output directory recorded with a different configuration")
+                        help="discard results in the output directory recorded with a different configuration "
+                             "or other versions (provenance) and rerun")
     parser.add_argument("--no-report", action="store_true",
                         help="skip tables and plots (run 'arbiter report' later)")
     add_no_plots(parser)
