@@ -6,13 +6,13 @@ probabilistic arbiters; :func:`reinforce` is Eq. 14.
 """
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 
 from .errors import ArbiterInputError
 from .network import ImmuneNetwork, Presentation, Selection
+from .validation import check_index, check_number
 
 #: G's value for the dominant antigen where P[i, d] > 0 (Eq. 3).
 DOMINANT_WEIGHT = 2.0
@@ -136,15 +136,11 @@ def reinforce(network: ImmuneNetwork, selection: Selection | int, dominant: int,
     Also records ``tau`` as ``network.last_tau`` so the next selection can see the
     previous iteration's RL outcome.
     """
-    chosen = selection.chosen if isinstance(selection, Selection) else int(selection)
     N, L = network.paratope.shape
-    if not 0 <= chosen < N:
-        raise ArbiterInputError(f"chosen: antibody index {chosen} out of range, expected 0..{N - 1}")
-    if not 0 <= dominant < L:
-        raise ArbiterInputError(f"dominant: antigen index {dominant} out of range, expected 0..{L - 1}")
-    tau = float(tau)
-    if not math.isfinite(tau):
-        raise ArbiterInputError(f"tau: expected a finite number, got {tau}")
+    chosen = check_index("chosen", selection.chosen if isinstance(selection, Selection) else selection, N,
+                         "antibody index")
+    dominant = check_index("dominant", dominant, L, "antigen index")
+    tau = check_number("tau", tau)
     value = min(p_max, max(0.0, network.paratope[chosen, dominant] + tau))
     network.paratope[chosen, dominant] = value
     network.last_tau = tau

@@ -150,6 +150,10 @@ class Presentation:
         pres = sorted(set(int(j) for j in presenting))
         if not pres:
             raise ArbiterInputError("presenting: expected at least one presenting antigen")
+        missing = [j for j in pres if not 0 <= j < len(priorities)]
+        if missing:
+            raise ArbiterInputError(f"presenting: antigen {missing[0]} has no priority (priorities for "
+                                    f"antigens 0..{len(priorities) - 1} only)")
         dominant = max(pres, key=lambda j: (priorities[j], -j))
         return cls(pres, dominant)
 

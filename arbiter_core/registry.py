@@ -40,7 +40,7 @@ CLASS_KINDS: dict[str, type | None] = {
     "reinforcer": Reinforcer,
     "executor": None,
 }
-KINDS = ("arbiter", "antibody", "detector", "sensor", "reinforcer", "robot", "world",
+KINDS = ("arbiter", "antibody", "detector", "sensor", "reinforcer", "robot", "world", "choice_rule",
          "world_format", "executor")
 
 
@@ -144,6 +144,13 @@ class Registry:
         """Register a loader for world files ending in ``suffix`` (e.g. ``".world"``):
         ``loader(path, **options)`` returns a fresh Simulation."""
         self._add("world_format", suffix.lower(), loader, description)
+
+    def add_choice_rule(self, name: str, logits: Callable[..., Any], description: str = "") -> None:
+        """Register an arbiter's rule for choosing an alternative to alpha, so that ``arbiter
+        analyze`` can fit it to another arbiter's choices: ``logits(zS, zM, d, scale, *, w,
+        temperature, recency_sign, similar)`` returns the log-weights of the candidates
+        (the memory arbiter's rule is the built-in one, ``memory``)."""
+        self._add("choice_rule", name, logits, description)
 
     # -- looking up -----------------------------------------------------------
     def names(self, kind: str) -> list[str]:

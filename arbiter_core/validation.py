@@ -1,26 +1,35 @@
-"""Checks of constructor parameters and readings, shared by every plugin.
+"""The one strict validator: checks of parameters, indices and readings, for every layer.
 
-Each raises :class:`~arbiter_core.errors.ArbiterInputError` naming the argument and
-what was expected, so a bad value in a YAML experiment surfaces as a one-line error.
+The YAML schema (:mod:`arbiter_core.experiments.schema`), the constructors behind
+:func:`arbiter_core.create`, the immune maths and the command line's number arguments
+all check values with these. Strict means: a bool is not a number (``True`` is not 1),
+a string is not a number (``"0.5"`` is not 0.5), and a flag is a real bool (``"no"`` is
+not false). Each failure is an :class:`~arbiter_core.errors.ArbiterInputError` naming
+the parameter and what was expected, so it surfaces as one line.
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+import numbers
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from .errors import ArbiterInputError
+from arbiter_core.errors import ArbiterInputError
+
+
+def is_number(value: Any) -> bool:
+    """Whether ``value`` is a real number: an int, float or numpy number, not a bool or a string."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
 def check_number(name: str, value: Any, *, low: float | None = None, high: float | None = None,
                  strict_low: bool = False) -> float:
     """``value`` as a finite float within [low, high] (or (low, high] with ``strict_low``)."""
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ArbiterInputError(f"{name}: expected a number, got {value!r}") from None
+    if not is_number(value):
+        raise ArbiterInputError(f"{name}: expected a number, got {type(value).__name__} {value!r}")
+    out = float(value)
     if not math.isfinite(out):
         raise ArbiterInputError(f"{name}: expected a finite number, got {value!r}")
     if low is not None and (out <= low if strict_low else out < low):
@@ -32,8 +41,15 @@ def check_number(name: str, value: Any, *, low: float | None = None, high: float
 
 def check_count(name: str, value: Any, low: int = 1) -> int:
     """``value`` as an int >= ``low`` (booleans are not counts)."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
         raise ArbiterInputError(f"{name}: expected an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def check_index(name: str, value: Any, size: int, what: str = "index") -> int:
+    """``value`` as an index in 0..size-1 (an integer, not a bool)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not 0 <= value < size:
+        raise ArbiterInputError(f"{name}: {what} {value!r} out of range, expected 0..{size - 1}")
     return int(value)
 
 
@@ -49,6 +65,31 @@ def check_choice(name: str, value: Any, choices: Sequence[str]) -> str:
     if not isinstance(value, str) or value not in choices:
         raise ArbiterInputError(f"{name}: expected one of {', '.join(choices)}, got {value!r}")
     return value
+
+
+def check_antigen_indices(name: str, value: Any, *, allow_empty: bool = True) -> frozenset[int]:
+    """A list of antigen indices (integers >= 0), such as an arbiter's ``stall_antigens``."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, set, frozenset, np.ndarray)) \
+            or (not allow_empty and len(value) == 0):
+        qualifier = "non-empty " if not allow_empty else ""
+        raise ArbiterInputError(f"{name}: expected a {qualifier}list of antigen indices, got {value!r}")
+    out = []
+    for k, j in enumerate(value):
+        if isinstance(j, (bool, np.bool_)) or not isinstance(j, numbers.Integral) or j < 0:
+            raise ArbiterInputError(f"{name}[{k}]: expected an antigen index (integer >= 0), got {j!r}")
+        out.append(int(j))
+    return frozenset(out)
+
+
+def check_indices(name: str, value: Any, what: str = "antibody") -> frozenset[int]:
+    """A collection of ``what`` indices (integers >= 0), e.g. a reinforcer's reverse antibodies."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+        raise ArbiterInputError(f"{name}: expected a list of {what} indices, got {value!r}")
+    items = list(value)
+    for k, j in enumerate(items):
+        if isinstance(j, (bool, np.bool_)) or not isinstance(j, numbers.Integral) or j < 0:
+            raise ArbiterInputError(f"{name}[{k}]: expected {what} index (integer >= 0), got {j!r}")
+    return frozenset(int(j) for j in items)
 
 
 def require_reading(readings: Mapping[str, Any], name: str, component: str) -> Any:

@@ -179,11 +179,8 @@ def test_other_failures_exit_1_and_debug_shows_the_traceback(capsys, tmp_path, m
 
 
 def test_render(capsys, tmp_path):
-    pytest.importorskip("arbiter_core.views.plotting")
     from arbiter_core.registry import get_registry
     worlds = get_registry().names("world")
-    if not worlds:
-        pytest.skip("no world registered yet")
     out = tmp_path / "map.png"
     code, stdout, err = run_cli(capsys, "render", worlds[0], "-o", str(out))
     assert code == 0, err

@@ -8,9 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 
-import arbiter_core as ac
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "embed_minimal.py"
@@ -74,8 +72,6 @@ def test_embed_minimal_alpha_and_reinforcement_replayed_independently():
 
 
 def test_embed_minimal_with_another_arbiter():
-    if "R8" not in ac.get_registry().names("arbiter"):
-        pytest.skip("R8 is not registered")
     rows, summary = parse(run("--arbiter", "R8", "--seed", "3"))
     assert len(rows) == 17 and summary.startswith("17 iterations with R8: ")
 

@@ -8,7 +8,6 @@ through registry_from_plugins: no simulator or Pioneer plugin needed.
 """
 from __future__ import annotations
 
-import importlib.util
 import inspect
 import math
 import re
@@ -285,8 +284,6 @@ def test_observer_hook_that_raises_is_reported_by_name():
 
 
 def test_experiment_hooks(tmp_path):
-    if importlib.util.find_spec("arbiter_core.experiments.experiment") is None:
-        pytest.skip("arbiter_core.experiments.experiment does not exist yet (issue 6)")
     from arbiter_core.executor import Executor
     from arbiter_core.experiments import parse_experiment, run_experiment
 

@@ -17,17 +17,6 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "embed_callback.py"
 
 
-def _have_pioneer() -> bool:
-    try:
-        ac.get_registry().get("robot", "pioneer3dx")
-    except ac.ArbiterInputError:
-        return False
-    return True
-
-
-pytestmark = pytest.mark.skipif(not _have_pioneer(), reason="the pioneer3dx robot is not registered")
-
-
 @pytest.fixture(scope="module")
 def example():
     spec = importlib.util.spec_from_file_location("embed_callback", EXAMPLE)

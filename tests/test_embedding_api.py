@@ -93,8 +93,6 @@ def test_the_docs_yaml_form_of_moved_stall_antigens_validates(tmp_path):
     cfg = tmp_path / "moved.yaml"
     cfg.write_text(f"name: moved\nseed: 1\nsystems:\n  {line}\n"
                    "stages:\n  - {name: m1, world: M1, systems: [R8], runs: {D1: 1}}\n")
-    if "M1" not in ac.get_registry().names("world"):
-        pytest.skip("world M1 is not registered")
     exp = load_experiment(cfg)
     assert exp.total_runs == 1
     cfg.write_text(cfg.read_text().replace("[2]", "[-2]"))

@@ -9,20 +9,9 @@ from pathlib import Path
 import pytest
 
 from arbiter_core.experiments import RUNS_FILE, load_experiment, read_runs, run_experiment
-from arbiter_core.registry import get_registry
 from arbiter_core.views.report import build_report
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _have_real_components() -> bool:
-    reg = get_registry()
-    return {"M1", "M2"} <= set(reg.names("world")) and "pioneer3dx" in reg.names("robot") \
-        and {"idiotypic", "R8"} <= set(reg.names("arbiter"))
-
-
-pytestmark = pytest.mark.skipif(not _have_real_components(),
-                                reason="worlds M1/M2, robot pioneer3dx or arbiters not registered yet")
 
 TINY = """\
 name: tiny-paper

@@ -194,14 +194,6 @@ def test_cli_validate_reports_a_glob_that_matches_nothing(tmp_path):
     assert "Traceback" not in done.stderr
 
 
-def _have_real_components() -> bool:
-    from arbiter_core.registry import get_registry
-    reg = get_registry()
-    return "M1" in reg.names("world") and "pioneer3dx" in reg.names("robot") \
-        and {"idiotypic", "R8"} <= set(reg.names("arbiter"))
-
-
-@pytest.mark.skipif(not _have_real_components(), reason="world M1, robot pioneer3dx or arbiters not registered")
 def test_many_paratopes_example_reduced(tmp_path):
     """examples/paratopes-many.yaml, reduced (2 generated paratopes, 1 run each, 2 systems, 30 s)."""
     from arbiter_core.experiments import RUNS_FILE, read_runs, run_experiment

@@ -10,24 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-gym = pytest.importorskip("gymnasium", reason="gymnasium is not installed (optional extra 'gym')")
+import gymnasium as gym
 
-import arbiter_core as ac  # noqa: E402
-from arbiter_core.protocols import Door, MarkerSighting, WorldMap  # noqa: E402
-from arbiter_core.testing import FakeWorld  # noqa: E402
+import arbiter_core as ac
+from arbiter_core.protocols import Door, MarkerSighting, WorldMap
+from arbiter_core.testing import FakeWorld
 
 ENV_ID = "arbiter_gym:arbiter/Maze-v0"
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _registered(kind: str, name: str) -> bool:
-    return name in ac.get_registry().names(kind)
-
-
-needs_pioneer = pytest.mark.skipif(not _registered("robot", "pioneer3dx"),
-                                   reason="the pioneer3dx robot (plugins/arbiter_pioneer) is not registered")
-needs_m1 = pytest.mark.skipif(not (_registered("robot", "pioneer3dx") and _registered("world", "M1")),
-                              reason="world M1 (sims/arbiter_maze) or robot pioneer3dx is not registered")
 
 
 class OneDoorRoom:
@@ -138,14 +128,12 @@ def test_the_environment_imports_neither_the_simulator_nor_the_robot_plugin():
 
 # -- with a world that needs no simulator plugin ----------------------------------
 
-@needs_pioneer
 def test_check_env_passes_without_warnings():
     env = gym.make(ENV_ID, world=FakeWorld(time_limit=5.0), render_mode="rgb_array")
     _check_env_strict(env)
     env.close()
 
 
-@needs_pioneer
 def test_spaces_of_the_pioneer():
     env = gym.make(ENV_ID, world=FakeWorld(time_limit=5.0))
     assert env.action_space == gym.spaces.Discrete(16)
@@ -162,7 +150,6 @@ def test_spaces_of_the_pioneer():
     env.close()
 
 
-@needs_pioneer
 def test_reaching_the_door_terminates_with_the_documented_reward():
     env = gym.make(ENV_ID, world=OneDoorRoom(), components={"laser": {"noise": 0.0}})
     obs, info = env.reset(seed=1)
@@ -182,7 +169,6 @@ def test_reaching_the_door_terminates_with_the_documented_reward():
     env.close()
 
 
-@needs_pioneer
 def test_a_new_stall_and_collisions_are_penalised():
     env = gym.make(ENV_ID, world=OneDoorRoom(start=(0.3, 2.0, 0.0)), collision_penalty=0.5)
     env.reset(seed=0)
@@ -198,7 +184,6 @@ def test_a_new_stall_and_collisions_are_penalised():
     env.close()
 
 
-@needs_pioneer
 def test_time_limit_truncates():
     env = gym.make(ENV_ID, world=OneDoorRoom(), time_limit=2.0)
     env.reset(seed=0)
@@ -207,7 +192,6 @@ def test_time_limit_truncates():
     env.close()
 
 
-@needs_pioneer
 def test_reset_with_a_seed_is_reproducible():
     def rollout(seed):
         env = gym.make(ENV_ID, world=FakeWorld(time_limit=10.0))
@@ -224,7 +208,6 @@ def test_reset_with_a_seed_is_reproducible():
     assert not all(np.array_equal(x, y) for x, y in zip(a, c))   # another seed, other laser noise
 
 
-@needs_pioneer
 def test_paratope_option_keeps_the_papers_rl_running():
     P = np.full((16, 8), 0.6)
     env = gym.make(ENV_ID, world=OneDoorRoom(), paratope=P)
@@ -237,7 +220,6 @@ def test_paratope_option_keeps_the_papers_rl_running():
     env.close()
 
 
-@needs_pioneer
 def test_render_rgb_array_draws_the_world():
     env = gym.make(ENV_ID, world=OneDoorRoom(), render_mode="rgb_array")
     env.reset(seed=0)
@@ -248,7 +230,6 @@ def test_render_rgb_array_draws_the_world():
     env.close()
 
 
-@needs_pioneer
 def test_bad_input_is_reported():
     env = gym.make(ENV_ID, world=FakeWorld())
     env.reset(seed=0)
@@ -268,14 +249,12 @@ def test_bad_input_is_reported():
 
 # -- the real maze ---------------------------------------------------------------------
 
-@needs_m1
 def test_check_env_in_m1():
     env = gym.make(ENV_ID, world="M1", time_limit=10.0, render_mode="rgb_array")
     _check_env_strict(env)
     env.close()
 
 
-@needs_m1
 def test_make_vec_sync_in_m1():
     envs = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="sync", world="M1", time_limit=3.0)
     obs, infos = envs.reset(seed=[1, 2])
@@ -291,14 +270,10 @@ def test_make_vec_sync_in_m1():
     envs.close()
 
 
-@needs_m1
 def test_world_by_file_path():
-    if ".yaml" not in ac.get_registry().names("world_format"):
-        pytest.skip("no '.yaml' world format is registered")
     spec = importlib.util.find_spec("arbiter_maze")
-    files = sorted(Path(spec.origin).parent.glob("worlds/*.yaml")) if spec and spec.origin else []
-    if not files:
-        pytest.skip("the maze plugin ships no world files")
+    files = sorted(Path(spec.origin).parent.glob("worlds/*.yaml"))
+    assert files, "the maze plugin ships its world files"
     env = gym.make(ENV_ID, world=str(files[0]), time_limit=2.0)
     obs, _ = env.reset(seed=0)
     assert obs in env.observation_space

@@ -9,16 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-gym = pytest.importorskip("gymnasium")
-
-from arbiter_core.registry import get_registry  # noqa: E402
+import gymnasium as gym
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "gym.md"
 ROW = re.compile(r"^\| `(\w+)` \| `Box\((.*)\)` \|", re.M)
-
-
-def _registered(kind: str, name: str) -> bool:
-    return name in get_registry().names(kind)
 
 
 def documented_boxes() -> dict[str, tuple[np.ndarray, np.ndarray, tuple[int, ...]]]:
@@ -30,8 +24,6 @@ def documented_boxes() -> dict[str, tuple[np.ndarray, np.ndarray, tuple[int, ...
     return boxes
 
 
-@pytest.mark.skipif(not (_registered("robot", "pioneer3dx") and _registered("world", "M1")),
-                    reason="world M1 or robot pioneer3dx is not registered")
 def test_documented_box_bounds_match_the_spaces():
     boxes = documented_boxes()
     assert set(boxes) == {"laser", "sonar", "camera"}

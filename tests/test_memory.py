@@ -164,3 +164,32 @@ def test_similarity_prefers_alternatives_with_close_idiotope_rows():
 def test_bad_parameters_name_the_parameter(params, message):
     with pytest.raises(ac.ArbiterInputError, match=message):
         MemoryArbiter(**params)
+
+
+def test_analyze_fits_the_plugins_own_choice_rule_through_the_registry():
+    """One home for the choice rule: the memory plugin registers it, analyze's fit takes it
+    from the registry, and the arbiter's draws follow the same function."""
+    import arbiter_memory
+    from arbiter_core.numeric import standardize
+    from arbiter_core.results.analysis import choice_fit
+
+    rule = ac.get_registry().get("choice_rule", "memory")
+    assert rule is arbiter_memory.arbiter.choice_logits
+    rng = np.random.default_rng(3)
+    net = ac.ImmuneNetwork(rng.uniform(0.5, 0.75, (16, 8)))
+    arb = ac.create_arbiter("memory", w=0.7, temperature=0.5, similar=0.5)
+    arb.reset(net, rng)
+    arb.m[:] = rng.uniform(0, 3, 16)
+    pres = ac.Presentation({3, 7}, 7)
+    S1 = ac.strength_of_match(net.paratope, pres)
+    alpha = int(np.argmax(S1))
+    others = np.delete(np.arange(16), alpha)
+    d = np.linalg.norm(net.idiotope[others] - net.idiotope[alpha], axis=1)
+    logit = rule(standardize(S1[others]), standardize(arb.m[others]), d, d.mean(), w=0.7, temperature=0.5,
+                 recency_sign=1.0, similar=0.5)
+    p = np.exp(logit - logit.max())
+    assert np.allclose(arb.alternative_probabilities(net, S1, alpha)[others], p / p.sum(), rtol=0, atol=1e-15)
+    seen = []
+    fit = choice_fit(np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.array([0, 1]),
+                     logits=lambda *a, **k: seen.append(k) or np.zeros((2, 3)))
+    assert fit["loglik"] == pytest.approx(-np.log(3)) and {"w", "temperature", "recency_sign", "similar"} <= set(seen[0])

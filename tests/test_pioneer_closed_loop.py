@@ -21,13 +21,6 @@ ONE_DOOR = FIXTURES / "one_door.yaml"
 P = np.random.default_rng(7).uniform(0.5, 0.75, (16, 8))
 
 
-def yaml_worlds() -> bool:
-    return ".yaml" in get_registry().names("world_format")
-
-
-needs_sim = pytest.mark.skipif(not yaml_worlds(), reason="the maze simulator cannot load YAML worlds yet")
-
-
 def fake(**kw):
     kw.setdefault("radius", 4.0)
     kw.setdefault("time_limit", 60.0)
@@ -59,7 +52,7 @@ def test_fake_world_episodes_are_deterministic_by_seed():
 
 def test_reusing_queries_while_still_changes_nothing():
     off = {n: {"reuse_when_still": False} for n in ("laser", "sonar", "camera")}
-    for world in ([fake(time_limit=30.0)] + ([str(ONE_DOOR)] if yaml_worlds() else [])):
+    for world in (fake(time_limit=30.0), str(ONE_DOOR)):
         a = run_episode(world, "idiotypic", P, 4, robot="pioneer3dx", time_limit=30.0)
         if not isinstance(world, str):
             world.reset()
@@ -146,7 +139,6 @@ def test_bad_dt(dt):
 
 # -- the maze simulator ------------------------------------------------------------------
 
-@needs_sim
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_one_door_world_completes_for_idiotypic(seed):
     res = run_episode(ONE_DOOR, "idiotypic", P, seed, robot="pioneer3dx", time_limit=300.0)
@@ -155,7 +147,6 @@ def test_one_door_world_completes_for_idiotypic(seed):
     assert res.T < 300.0
 
 
-@needs_sim
 def test_one_door_world_is_deterministic_by_seed():
     a = run_episode(ONE_DOOR, "idiotypic", P, 5, robot="pioneer3dx", time_limit=120.0)
     b = run_episode(ONE_DOOR, "idiotypic", P, 5, robot="pioneer3dx", time_limit=120.0)
@@ -164,7 +155,6 @@ def test_one_door_world_is_deterministic_by_seed():
     assert np.array_equal(a.final_paratope, b.final_paratope)
 
 
-@needs_sim
 def test_rear_sonars_see_a_wall_behind_and_not_one_in_front(tmp_path):
     """The rear sonars read the west wall when it is behind the robot, and read exactly the
     same as in a world without that wall when the robot faces it (the laser sees it then)."""

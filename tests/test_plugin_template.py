@@ -142,11 +142,6 @@ def test_the_softmax_arbiter_meets_the_arbiter_contract():
             del sys.modules[name]
 
 
-needs_m1 = pytest.mark.skipif(not (_registered("world", "M1") and _registered("robot", "pioneer3dx")),
-                              reason="the shipped experiment needs world M1 (sims/arbiter_maze) and robot pioneer3dx")
-
-
-@needs_m1
 def test_the_shipped_experiment_validates(venv):
     out = _run(venv, "-c", ARBITER, "validate", str(CONFIG))
     assert out.returncode == 0, out.stderr
@@ -164,7 +159,6 @@ def arbiter_register(register):
 """
 
 
-@pytest.mark.skipif(not _registered("robot", "pioneer3dx"), reason="the pioneer3dx robot is not registered")
 def test_an_experiment_runs_the_softmax_arbiter(venv, tmp_path):
     # the world is the conformance kit's round room, added through the config's `plugins:`
     # so that this test needs no maze; the arbiter comes from the installed template

@@ -40,6 +40,7 @@ from arbiter_core.results.files import write_text
 from arbiter_core.results.reader import load_output
 from arbiter_core.experiments.output import RUNS_FILE, run_cell, run_config
 from arbiter_core.numeric import standardize
+from arbiter_core.registry import get_registry
 
 #: Output files, relative to the results directory.
 JSON_FILE = "analysis.json"
@@ -95,16 +96,24 @@ def iterations_since_run(chosen: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def choice_fit(zS: np.ndarray, zM: np.ndarray, D: np.ndarray, y: np.ndarray) -> dict[str, Any] | None:
+def choice_fit(zS: np.ndarray, zM: np.ndarray, D: np.ndarray, y: np.ndarray,
+               logits: Any = None) -> dict[str, Any] | None:
     """Grid maximum likelihood of the choice rule on K alternatives: zS, zM, D are K x (N-1)
     (standardised S1, standardised use-memory, idiotope distance over its mean) and y the
-    index of the chosen one among them; returns the best parameters and mean log-likelihoods."""
+    index of the chosen one among them; returns the best parameters and mean log-likelihoods.
+    The rule is the registered ``memory`` choice rule (``register.add_choice_rule``), or
+    ``logits`` with its signature; None when neither exists."""
+    if logits is None:
+        registry = get_registry()
+        if "memory" not in registry.names("choice_rule"):
+            return None
+        logits = registry.get("choice_rule", "memory")
     if not len(y):
         return None
     rows = np.arange(len(y))
 
     def loglik(w: float, T: float, sign: int, sim: float) -> float:
-        L = (w * zS + (1 - w) * sign * zM) / T - sim * D
+        L = logits(zS, zM, D, 1.0, w=w, temperature=T, recency_sign=sign, similar=sim)
         L -= L.max(axis=1, keepdims=True)
         return float((L[rows, y] - np.log(np.exp(L).sum(axis=1))).mean())
 

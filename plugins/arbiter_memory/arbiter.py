@@ -21,15 +21,14 @@ docs/assumptions.md. With every feature off (and ``mu`` 0) it runs alpha always.
 """
 from __future__ import annotations
 
-import numbers
 from collections.abc import Sequence
 
 import numpy as np
 
-from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
+from arbiter_core import Arbiter, ImmuneNetwork, Presentation, Selection
 from arbiter_core.immune import check_presentation, strength_of_match
 from arbiter_core.numeric import standardize
-from arbiter_core.validation import check_choice, check_flag, check_number
+from arbiter_core.validation import check_antigen_indices, check_choice, check_flag, check_number
 
 #: I_D's difference rate in stall iterations in M1 (50 of 144), `arbiter analyze` on examples/paper.yaml.
 MU_STALL = 0.347
@@ -46,6 +45,14 @@ SIMILAR = 0.5
 RECENCY = ("prefer", "avoid")
 SIMILARITY = ("idiotope", "paratope")
 DEFAULT_STALL_ANTIGENS = (5, 6)
+
+
+def choice_logits(zS: np.ndarray, zM: np.ndarray, d: np.ndarray, scale: float, *, w: float,
+                  temperature: float, recency_sign: float, similar: float) -> np.ndarray:
+    """Features 2 and 4: the log-weight of each candidate alternative,
+    (w z(S1) + (1 - w) s z(m)) / temperature - similar d / scale (scale: mean d).
+    The arbiter draws by it; ``arbiter analyze`` fits its parameters to a system's choices."""
+    return (w * zS + (1.0 - w) * recency_sign * zM) / temperature - similar * d / scale
 
 
 class MemoryArbiter(Arbiter):
@@ -77,12 +84,7 @@ class MemoryArbiter(Arbiter):
         self.mu_free = check_number("mu_free", mu_free, low=0.0, high=1.0)
         self.mu = check_number("mu", mu, low=0.0, high=1.0)
         self.similarity = check_choice("similarity", similarity, SIMILARITY)
-        if isinstance(stall_antigens, (str, bytes)) or not isinstance(stall_antigens, Sequence):
-            raise ArbiterInputError(f"stall_antigens: expected a list of antigen indices, got {stall_antigens!r}")
-        for k, j in enumerate(stall_antigens):
-            if isinstance(j, bool) or not isinstance(j, numbers.Integral) or j < 0:
-                raise ArbiterInputError(f"stall_antigens[{k}]: expected an antigen index (integer >= 0), got {j!r}")
-        self.stall_antigens = frozenset(int(j) for j in stall_antigens)
+        self.stall_antigens = check_antigen_indices("stall_antigens", stall_antigens)
         self.m = np.zeros(0)
 
     def reset(self, network: ImmuneNetwork, rng: np.random.Generator) -> None:
@@ -104,19 +106,18 @@ class MemoryArbiter(Arbiter):
         return out
 
     def _weights(self, network: ImmuneNetwork, S1: np.ndarray, alpha: int, others: np.ndarray) -> np.ndarray:
-        logit = np.zeros(len(others))
-        if self.weighted:
-            score = standardize(S1[others])
-            if self.memory:
-                sign = 1.0 if self.recency == "prefer" else -1.0
-                score = self.w * score + (1.0 - self.w) * sign * standardize(self.m[others])
-            logit += score / self.temperature
+        none = np.zeros(len(others))
+        zS = standardize(S1[others]) if self.weighted else none
+        zM = standardize(self.m[others]) if self.weighted and self.memory else none
+        d, scale, similar = none, 1.0, 0.0
         if self.similar > 0:
             rows = network.idiotope if self.similarity == "idiotope" else network.paratope
-            d = np.linalg.norm(rows[others] - rows[alpha], axis=1)
-            scale = d.mean()
-            if scale > 0:
-                logit -= self.similar * d / scale
+            dist = np.linalg.norm(rows[others] - rows[alpha], axis=1)
+            if dist.mean() > 0:
+                d, scale, similar = dist, dist.mean(), self.similar
+        logit = choice_logits(zS, zM, d, scale, w=self.w if self.memory else 1.0,
+                              temperature=self.temperature if self.weighted else 1.0,
+                              recency_sign=1.0 if self.recency == "prefer" else -1.0, similar=similar)
         p = np.exp(logit - logit.max())
         return p / p.sum()
 

@@ -5,7 +5,7 @@ from collections.abc import Iterable
 from typing import Any
 
 from arbiter_core import ArbiterInputError, IterationOutcome, Presentation, Readings, Reinforcer
-from arbiter_core.validation import check_choice, check_number, require_reading
+from arbiter_core.validation import check_choice, check_flag, check_indices, check_number, require_reading
 
 from .antibodies import REVERSE_ANTIBODIES
 from .detector import (BLOCKED_BEHIND, CLOSE, MARKER, OBJECT_CENTRE, OBJECT_LEFT, OBJECT_RIGHT, OPEN,
@@ -70,7 +70,7 @@ class PioneerReinforcer(Reinforcer):
         self.success = check_number("success", success)
         self.failure = check_number("failure", failure)
         self.collision_factor = check_number("collision_factor", collision_factor, low=0.0)
-        self.collision_fails = bool(collision_fails)
+        self.collision_fails = check_flag("collision_fails", collision_fails)
         self.forward_distance = check_number("forward_distance", forward_distance, low=0.0)
         self.stall_distance = check_number("stall_distance", stall_distance, low=0.0)
         self.min_growth = check_number("min_growth", min_growth, low=0.0)
@@ -78,11 +78,7 @@ class PioneerReinforcer(Reinforcer):
         self.object_distance = check_number("object_distance", object_distance, low=0.0)
         self.object_rule = check_choice("object_rule", object_rule, OBJECT_RULES)
         self.open_rule = check_choice("open_rule", open_rule, OPEN_RULES)
-        try:
-            self.reverse_antibodies = frozenset(int(i) for i in reverse_antibodies)
-        except (TypeError, ValueError):
-            raise ArbiterInputError(
-                f"reverse_antibodies: expected antibody indices, got {reverse_antibodies!r}") from None
+        self.reverse_antibodies = check_indices("reverse_antibodies", reverse_antibodies)
         self.laser, self.odometry, self.camera = laser, odometry, camera
 
     def _get(self, readings: Readings, name: str) -> Any:

@@ -40,6 +40,7 @@ import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
 from arbiter_core.immune import check_presentation, ranked, strength_of_match
+from arbiter_core.validation import check_antigen_indices
 
 #: Cases of each condition, in the order the arbiter indexes them.
 CONDITIONS: dict[str, tuple[str, ...]] = {
@@ -216,17 +217,10 @@ class ProbabilisticArbiter(Arbiter):
         stall: frozenset[int] = frozenset()
         if condition == "stall":
             raw = DEFAULT_STALL_ANTIGENS if stall_antigens is None else stall_antigens
-            if not _is_list(raw) or len(raw) == 0:
-                raise ArbiterInputError(
-                    f"stall_antigens: expected a non-empty list of antigen indices, got {raw!r}")
-            idx = []
-            for k, j in enumerate(raw):
-                if isinstance(j, bool) or not isinstance(j, numbers.Integral) or j < 0:
-                    raise ArbiterInputError(
-                        f"stall_antigens[{k}]: expected an antigen index (integer >= 0), got {j!r}")
-                idx.append(int(j))
-            stall = frozenset(idx)
-            config["stall_antigens"] = idx
+            if not _is_list(raw):
+                raise ArbiterInputError(f"stall_antigens: expected a non-empty list of antigen indices, got {raw!r}")
+            stall = check_antigen_indices("stall_antigens", raw, allow_empty=False)
+            config["stall_antigens"] = [int(j) for j in raw]
         elif stall_antigens is not None:
             raise ArbiterInputError(
                 f"stall_antigens: only used with condition 'stall', not {condition!r}; remove it")
