@@ -111,7 +111,7 @@ def test_calibration_targets_are_the_papers_i_d_numbers():
     assert sw.cells[0].report["targets"] == {
         "system": "I_D", "stage": "m1",
         "values": {"idiotypic_difference_pct": 21.0, "idiotypic_difference_stall_pct": 31.0, "T": 218.0,
-                   "stalls": 21.0}}
+                   "stalls": 21.0}, "scale": "relative", "require": {}}
     assert set(sw.cells[0].systems) == {"I_D"}          # no probabilistic system informs the calibration
 
 

@@ -11,6 +11,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -577,7 +578,7 @@ def test_targets_rank_the_cells_by_relative_distance(tmp_path):
     got = [(d["p"], d["rank"], d["distance"]) for d in summary["target_distances"]]
     assert got == [(0.1, 1, pytest.approx(0.45)), (0.9, 2, pytest.approx(1.5))]
     rows = list(csv.reader(io.StringIO((out / "sweep_targets.csv").read_text())))
-    assert rows[0] == ["p", "rank", "stage", "system", "distance", "T", "idiotypic_difference_pct"]
+    assert rows[0] == ["p", "rank", "stage", "system", "feasible", "distance", "T", "idiotypic_difference_pct"]
     assert rows[1][:2] == ["0.1", "1"]
     assert "Closest to the targets" in (out / "report.md").read_text()
 
@@ -716,3 +717,22 @@ def test_summary_rows_carry_the_plots_bands(tmp_path):
 def test_bad_sweep_report_keys_are_one_line_errors(tmp_path, report, words):
     with pytest.raises(ConfigError, match=re.escape(words)):
         load_experiment(write(tmp_path, HAND + f"report: {report}\n"))
+
+
+def test_targets_scaled_by_spread_with_a_required_range():
+    """scale: spread divides each term by the metric's spread over the cells (floored at a
+    cell mean's standard error); require ranks infeasible cells last."""
+    from arbiter_core.results.sweep_rank import target_distances
+    rows = [{"b": b, "stage": "s", "system": "I", "T": T, "stalls": S, "completed_pct": c}
+            for b, T, S, c in ((1, 200.0, 10.0, 100.0), (2, 400.0, 30.0, 100.0), (3, 220.0, 20.0, 50.0))]
+    samples = [{"T": [T - 1, T + 1], "stalls": [S, S]} for T, S in ((200, 10), (400, 30), (220, 20))]
+    targets = {"system": "I", "values": {"T": 218.0, "stalls": 21.0}, "scale": "spread",
+               "require": {"completed_pct": [90, 100]}}
+    out = target_distances(["b"], rows, targets, samples)
+    sT, sS = np.std([200, 400, 220], ddof=1), np.std([10, 30, 20], ddof=1)
+    assert [r["b"] for r in out] == [1, 2, 3] and [r["feasible"] for r in out] == [True, True, False]
+    assert out[0]["distance"] == pytest.approx(18 / sT + 11 / sS)
+    assert out[2]["distance"] == pytest.approx(2 / sT + 1 / sS)   # closest, but infeasible
+    flat = [{**r, "T": 300.0} for r in rows]                          # T does not vary: the floor holds
+    out = target_distances(["b"], flat, {**targets, "require": {}}, samples)
+    assert out[0]["distance"] - abs(21 - flat[out[0]["b"] - 1]["stalls"]) / sS == pytest.approx(82.0)

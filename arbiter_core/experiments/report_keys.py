@@ -19,7 +19,9 @@ SWEEP_PHI = ("cell", "stage")
 #: The metrics of a sweep's rows (sweep.csv), which ``report.targets`` may name.
 SWEEP_METRICS = ("completed_pct", "T", "stalls", "F", "mu_pct", "idiotypic_difference_pct",
                  "idiotypic_difference_stall_pct", "idiotypic_difference_free_pct", "concentration_memory_pct")
-TARGET_KEYS = ("system", "stage", "values")
+TARGET_KEYS = ("system", "stage", "values", "scale", "require")
+#: How a target's term is scaled: by the target itself, or by the metric's spread over the cells.
+TARGET_SCALES = ("relative", "spread")
 
 
 def no_sweep_report_keys(src: Source, data: Any) -> None:
@@ -85,9 +87,37 @@ def targets(src: Source, raw: Any, path: Path_, systems: Mapping[str, SystemSpec
             src.fail(path + ("values", metric), f"unknown metric {metric!r}{did_you_mean(str(metric), SWEEP_METRICS)} "
                      f"expected one of: {', '.join(SWEEP_METRICS)}", key=True)
         values[metric] = number_field(src, target, path + ("values", metric))
-        if values[metric] == 0:
-            src.fail(path + ("values", metric), "expected a target other than 0 (distances are relative to it)")
-    return {"system": system, "stage": stage, "values": values}
+    scale = m.get("scale", "relative")
+    if scale not in TARGET_SCALES:
+        src.fail(path + ("scale",), f"expected one of: {', '.join(TARGET_SCALES)}, got {kind_of(scale)} {scale!r}")
+    if scale == "relative":
+        for metric, target in values.items():
+            if target == 0:
+                src.fail(path + ("values", metric), "expected a target other than 0 (distances are relative "
+                         "to it; scale: spread allows 0)")
+    return {"system": system, "stage": stage, "values": values, "scale": scale,
+            "require": require_section(src, m.get("require"), path + ("require",))}
+
+
+def require_section(src: Source, raw: Any, path: Path_) -> dict[str, list[float]]:
+    """``report.targets.require``: metric -> [low, high]; a cell outside any range is infeasible."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        src.fail(path, f"expected a mapping of metric -> [low, high], got {kind_of(raw)}")
+    out: dict[str, list[float]] = {}
+    for metric, bounds in raw.items():
+        where = path + (metric,)
+        if metric not in SWEEP_METRICS:
+            src.fail(where, f"unknown metric {metric!r}{did_you_mean(str(metric), SWEEP_METRICS)} "
+                     f"expected one of: {', '.join(SWEEP_METRICS)}", key=True)
+        if not isinstance(bounds, list) or len(bounds) != 2:
+            src.fail(where, f"expected [low, high], got {kind_of(bounds)} {bounds!r}")
+        low, high = (number_field(src, b, where + (i,)) for i, b in enumerate(bounds))
+        if low > high:
+            src.fail(where, f"expected low <= high, got [{low:g}, {high:g}]")
+        out[str(metric)] = [low, high]
+    return out
 
 
 

@@ -18,13 +18,15 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 from arbiter_core.experiments.sweep import format_value
 from arbiter_core.results.tables import axes_markdown, csv_text
 
 RANK_COLUMNS = ("stage", "world", "reference", "rank", "systems", "reference_F", "reference_completed_pct",
                 "best", "best_F")
 #: The columns of sweep_targets.csv before the target metrics.
-TARGET_COLUMNS = ("rank", "stage", "system", "distance")
+TARGET_COLUMNS = ("rank", "stage", "system", "feasible", "distance")
 
 
 def reference_ranks(axes: Sequence[str], rows: Sequence[Mapping[str, Any]],
@@ -50,24 +52,53 @@ def reference_ranks(axes: Sequence[str], rows: Sequence[Mapping[str, Any]],
     return out
 
 
-def target_distances(axes: Sequence[str], rows: Sequence[Mapping[str, Any]],
-                     targets: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """The target system's rows, closest first: ``distance`` = sum over the target
-    metrics of |value - target| / |target| (inf where a metric is missing)."""
+def target_distances(axes: Sequence[str], rows: Sequence[Mapping[str, Any]], targets: Mapping[str, Any],
+                     samples: Sequence[Mapping[str, Any]] | None = None) -> list[dict[str, Any]]:
+    """The target system's rows, feasible first, closest first: ``distance`` = sum over the
+    target metrics of |value - target| / scale (inf where a metric is missing); ``feasible``:
+    every metric of ``targets["require"]`` within its [low, high].
+
+    ``scale`` is |target| (``targets["scale"]`` ``relative``) or, for ``spread``, the standard
+    deviation of the metric's values over the target rows, floored at the standard error
+    of one row's mean (the pooled within-row standard deviation of ``samples`` over the
+    square root of the median runs per row), so that no metric dominates the distance by
+    its unit and one the cells barely move cannot dominate by noise."""
     system, stage, values = targets["system"], targets.get("stage"), targets["values"]
+    picked = [(r, None if samples is None else samples[i]) for i, r in enumerate(rows)
+              if r["system"] == system and (stage is None or r["stage"] == stage)]
+    scales = target_scales(picked, values, targets.get("scale", "relative"))
+    require = targets.get("require") or {}
     out = []
-    for r in rows:
-        if r["system"] != system or (stage is not None and r["stage"] != stage):
-            continue
+    for r, _ in picked:
         d = 0.0
         for metric, target in values.items():
             v = r.get(metric)
-            d += math.inf if v is None else abs(float(v) - target) / abs(target)
-        out.append({**{a: r[a] for a in axes}, "stage": r["stage"], "system": system, "distance": d,
-                    **{m: r.get(m) for m in values}})
-    out.sort(key=lambda x: x["distance"])
+            d += math.inf if v is None else (abs(float(v) - target) / scales[metric] if scales[metric] > 0
+                                             else (0.0 if float(v) == target else math.inf))
+        feasible = all(r.get(m) is not None and lo <= float(r[m]) <= hi for m, (lo, hi) in require.items())
+        out.append({**{a: r[a] for a in axes}, "stage": r["stage"], "system": system, "feasible": feasible,
+                    "distance": d, **{m: r.get(m) for m in values}})
+    out.sort(key=lambda x: (not x["feasible"], x["distance"]))
     for i, x in enumerate(out, 1):
         x["rank"] = i
+    return out
+
+
+def target_scales(picked: Sequence[tuple[Mapping[str, Any], Mapping[str, Any] | None]],
+                  values: Mapping[str, float], how: str) -> dict[str, float]:
+    """Each target metric's scale (see :func:`target_distances`)."""
+    if how == "relative":
+        return {m: abs(t) for m, t in values.items()}
+    out = {}
+    for metric in values:
+        means = np.array([float(r[metric]) for r, _ in picked if r.get(metric) is not None])
+        spread = float(means.std(ddof=1)) if len(means) > 1 else 0.0
+        runs = [np.asarray(s[metric], float) for _, s in picked if s is not None and len(s.get(metric) or []) > 1]
+        floor = 0.0
+        if runs:
+            pooled = math.sqrt(float(np.mean([x.var(ddof=1) for x in runs])))
+            floor = pooled / math.sqrt(float(np.median([len(x) for x in runs])))
+        out[metric] = max(spread, floor)
     return out
 
 

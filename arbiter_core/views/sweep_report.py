@@ -170,7 +170,7 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
     targets = rep.get("targets")
     if targets:
         summary["targets"] = targets
-        summary["target_distances"] = target_distances(axes, rows, targets)
+        summary["target_distances"] = target_distances(axes, rows, targets, samples)
         write_text(out / "sweep_targets.csv", table_csv(axes, summary["target_distances"],
                                                     (*TARGET_COLUMNS, *targets["values"])))
     write_text(out / "summary.json", json.dumps(summary, indent=2, default=json_default) + "\n")
@@ -252,7 +252,8 @@ def sweep_report_markdown(summary: Mapping[str, Any], axes: Sequence[str], rows:
         goal = ", ".join(f"{k} = {v:g}" for k, v in t["values"].items())
         lines += ["", "## Closest to the targets", "",
                   f"System {t['system']}{' in stage ' + t['stage'] if t.get('stage') else ''}, targets {goal}; "
-                  "distance = sum of |value - target| / |target|. The 10 closest cells "
+                  f"distance = sum of |value - target| / {'|target|' if t.get('scale', 'relative') == 'relative' else 'the metric spread over the cells (floored at one cell mean standard error)'}"
+                  f"{'; feasible: ' + ', '.join(f'{m} in [{lo:g}, {hi:g}]' for m, (lo, hi) in t['require'].items()) if t.get('require') else ''}. The 10 closest cells "
                   "(all: [sweep_targets.csv](sweep_targets.csv)):", ""]
         lines.append(table_markdown(axes, summary["target_distances"][:10],
                                     (*TARGET_COLUMNS, *t["values"])))
