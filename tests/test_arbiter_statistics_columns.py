@@ -75,3 +75,6 @@ def test_statistics_reach_sweep_csv_and_the_heading_names_no_idiotypic_differenc
     assert all(float(r["selections"]) > 0 for r in rows if r["system"] == "FR1")
     md = (out / "report.md").read_text()
     assert "Idiotypic diff." not in md and "Conc. diff. (%)" in md and "selections" in md
+    from arbiter_core.views.sweep_report import difference_labels
+    meta = __import__("json").loads((out / "experiment.json").read_text())
+    assert difference_labels(meta["config"])["idiotypic_difference_pct"].startswith("chosen ≠ alpha")

@@ -54,17 +54,18 @@ def band(metric: str, sample: Mapping[str, Any], *, confidence: float = CONFIDEN
 def sweep_figures(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
                   samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS), *,
                   confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
-                  plot_axes: Sequence[str] | None = None) -> dict[str, Any]:
+                  plot_axes: Sequence[str] | None = None, labels: Mapping[str, str] | None = None) -> dict[str, Any]:
     """A figure per metric of ``metrics`` (default: all) that applies to some row, by
     its file name (``plots/sweep_<metric>.png``); ``confidence`` and ``n_boot`` set
-    the bands of the lines; ``plot_axes`` names the axes drawn first (one: lines)."""
+    the bands of the lines; ``plot_axes`` names the axes drawn first (one: lines);
+    ``labels`` override metrics' labels."""
     chosen = list(plot_axes or ())
     lines_only = len(chosen) == 1
     axes = sorted(axes, key=lambda a: chosen.index(a["name"]) if a["name"] in chosen else len(chosen))
     systems = list(dict.fromkeys(r["system"] for r in rows))
     figures = {}
     for metric in metrics:
-        label = METRIC_LABELS[metric]
+        label = (labels or {}).get(metric, METRIC_LABELS[metric])
         if all(r[metric] is None for r in rows):
             continue
         if len(axes) == 1 or lines_only:
@@ -78,11 +79,11 @@ def sweep_figures(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str,
 def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
                 samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS), *,
                 confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
-                plot_axes: Sequence[str] | None = None) -> list[str]:
+                plot_axes: Sequence[str] | None = None, labels: Mapping[str, str] | None = None) -> list[str]:
     """Write :func:`sweep_figures` under ``out``; return their paths relative to ``out``."""
     (out / "plots").mkdir(exist_ok=True)
     figures = sweep_figures(axes, rows, samples, metrics, confidence=confidence, n_boot=n_boot,
-                            plot_axes=plot_axes)
+                            plot_axes=plot_axes, labels=labels)
     for name, fig in figures.items():
         fig.savefig(out / name)
     return list(figures)

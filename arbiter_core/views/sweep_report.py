@@ -134,6 +134,16 @@ def sweep_markdown(axes: Sequence[str], rows: Sequence[Mapping[str, Any]],
                           digits={**SWEEP_DIGITS, **dict.fromkeys(extra, 3)})
 
 
+def difference_labels(config: Mapping[str, Any]) -> dict[str, str]:
+    """The sweep plots' labels of the difference rates where an arbiter other than the
+    idiotypic one has concentrations (see :func:`difference_heading`); none otherwise."""
+    if difference_heading(config).startswith("Idiotypic"):
+        return {}
+    return {"idiotypic_difference_pct": "chosen ≠ alpha, with concentrations (%)",
+            "idiotypic_difference_stall_pct": "chosen ≠ alpha in stalls, with concentrations (%)",
+            "idiotypic_difference_free_pct": "chosen ≠ alpha out of stalls, with concentrations (%)"}
+
+
 def difference_heading(config: Mapping[str, Any]) -> str:
     """The heading of ``idiotypic_difference_pct`` (chosen != alpha, for the systems with
     concentrations): "Idiotypic diff." when every such system is the idiotypic arbiter,
@@ -164,7 +174,8 @@ def build_sweep_report(out: Path, meta: Mapping[str, Any], records: Sequence[Map
     if want_plots and rows:
         from arbiter_core.views.sweep_plots import sweep_plots
         images = sweep_plots(out, config["sweep"], rows, samples, confidence=rep.get("confidence", CONFIDENCE),
-                             n_boot=rep.get("bootstrap", N_BOOT), plot_axes=rep.get("sweep_plot_axes"))
+                             n_boot=rep.get("bootstrap", N_BOOT), plot_axes=rep.get("sweep_plot_axes"),
+                             labels=difference_labels(config))
     planned = sum(_planned_runs(c["config"]) for c in config["cells"])
     summary: dict[str, Any] = {
         "experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),
