@@ -47,7 +47,7 @@ def test_a_complete_run_is_not_marked(full_run):
     assert " of " not in table5_markdown(summary["table5"])
 
 
-def test_a_partial_run_says_what_is_missing_everywhere(full_run, tmp_path):
+def test_a_partial_run_says_what_is_missing_everywhere(full_run, tmp_path, capsys):
     # s1's FR2 keeps one run of four, and s2 (which waits for s1) none
     seen = {"n": 0}
 
@@ -73,6 +73,11 @@ def test_a_partial_run_says_what_is_missing_everywhere(full_run, tmp_path):
     fr2 = next(line for line in t5.splitlines() if "| FR2 |" in line)
     assert "| 1 of 4 |" in fr2
     assert "4 of 4" not in t5
+    from arbiter_core import cli
+    assert cli.main(["report", str(out), "--no-plots"]) == 0  # the terminal's tables
+    printed = capsys.readouterr().out
+    assert printed.index("**Partial results: 9 of 20 planned runs finished.**") < printed.index("Table 5")
+    assert "| 1 of 4 |" in printed
     page = write_html_report(out, summary).read_text()
     assert "Partial results: 9 of 20 planned runs finished." in page
     assert 'id="partial"' in page
