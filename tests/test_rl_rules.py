@@ -150,7 +150,7 @@ def test_a_collision_fails_under_every_rule(object_rule, open_rule):
 def test_unknown_rules_list_the_choices():
     with pytest.raises(ArbiterInputError,
                        match=r"^object_rule: expected one of grew, grew_not_reversing, grew_by_margin, "
-                             r"cleared, got 'shrank'$"):
+                             r"cleared, grew_reverse_centre_only, got 'shrank'$"):
         PioneerReinforcer(object_rule="shrank")
     with pytest.raises(ArbiterInputError,
                        match=r"^open_rule: expected one of distance, distance_no_object, distance_zav, got 3$"):
@@ -186,4 +186,5 @@ def test_rules_are_chosen_in_the_experiment_file(tmp_path: Path):
         load_experiment(cfg)
     message = str(info.value)
     assert "\n" not in message and message.startswith(f"{cfg}:2:")
-    assert "object_rule: expected one of grew, grew_not_reversing, grew_by_margin, cleared, got 'grown'" in message
+    assert ("object_rule: expected one of grew, grew_not_reversing, grew_by_margin, cleared, "
+            "grew_reverse_centre_only, got 'grown'; did you mean 'grew'?") in message

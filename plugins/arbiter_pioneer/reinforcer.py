@@ -5,27 +5,37 @@ from collections.abc import Iterable
 from typing import Any
 
 from arbiter_core import ArbiterInputError, IterationOutcome, Presentation, Readings, Reinforcer
-from arbiter_core.validation import check_choice, check_number, require_reading
+from arbiter_core.errors import did_you_mean
+from arbiter_core.validation import check_choice, check_flag, check_number, require_reading
 
 from .antibodies import REVERSE_ANTIBODIES
-from .detector import (BLOCKED_BEHIND, CLOSE, MARKER, OBJECT_CENTRE, OBJECT_LEFT, OBJECT_RIGHT, OPEN,
-                       STALLED)
+from .detector import ANTIGENS
+from .rules import OBJECT_RULES, OPEN_RULES, OPTIONS, Step, resolve_rules
 
 
-#: The success rules of antigens 0-2 (objects), the first being today's default.
-OBJECT_RULES = ("grew", "grew_not_reversing", "grew_by_margin", "cleared")
-#: The success rules of antigen 3 (open space), the first being today's default.
-OPEN_RULES = ("distance", "distance_no_object", "distance_zav")
+def _shorthand(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    """``value`` if it names one of ``choices``, else a one-line error with a did-you-mean."""
+    try:
+        return check_choice(name, value, choices)
+    except ArbiterInputError as exc:
+        raise ArbiterInputError(f"{exc}{did_you_mean(value, choices) if isinstance(value, str) else ''}") from None
 
 
 class PioneerReinforcer(Reinforcer):
     """Success or failure of an iteration's action, judged by its dominant antigen.
 
-    Success: 0-2 (object left/centre/right) by ``object_rule``; 3 (open space) by
-    ``open_rule``; 4 (Z_av low) Z_av grew; 5, 6 (stalled, blocked behind) the robot is
-    no longer stalled: it travelled at least ``stall_distance`` (0.01 m); 7 (marker) a
-    door was crossed, or the same marker is still in view and its apparent size grew
-    or its bearing moved toward the centre.
+    Success is judged by the rule of the dominant antigen (:mod:`.rules`). ``rules``
+    maps an antigen (index 0-7, short name ``object_left`` .. ``marker`` or Table 1's
+    name) to a rule name or ``{rule: NAME, option: value}``; an entry without ``rule``
+    keeps the antigen's default rule with other options. ``object_rule`` and
+    ``open_rule`` set the default rule of antigens 0-2 and 3 (shorthands). Defaults:
+    0-2 (object left/centre/right) by ``object_rule``; 3 (open space) by
+    ``open_rule``; 4 (Z_av low) ``zav_grew``: Z_av grew; 5, 6 (stalled, blocked behind)
+    ``moved``: the robot is no longer stalled, it travelled at least ``stall_distance``
+    (0.01 m); 7 (marker) ``marker_progress``: a door was crossed, or the same marker is
+    still in view and its apparent size grew or its bearing moved toward the centre.
+    The parameters ``min_growth``, ``margin``, ``object_distance``, ``forward_distance``
+    and ``stall_distance`` are the defaults of the rules' options of the same names.
 
     ``object_rule`` (the paper defers its RL scheme to its ref. [3], so each is a reading):
 
@@ -37,6 +47,10 @@ class PioneerReinforcer(Reinforcer):
     - ``grew_by_margin``: Z_min grew by more than ``margin`` (0.05 m, five times the
       laser's noise sigma). Under ``grew`` a robot standing still succeeds half the
       time on noise alone; a margin asks for a real move away.
+    - ``grew_reverse_centre_only`` (reading B): Z_min grew, and a reversing antibody
+      counts only for an object in the centre: for objects left and right it is
+      ``grew_not_reversing``, for the centre ``grew`` (Table 3 half-disallows the
+      reverse antibodies for objects left and right, not for the centre).
     - ``cleared``: Z_min >= ``object_distance`` (0.55 m, Table 1's object threshold)
       afterwards: the object no longer presents. Only an action that ends the
       situation counts, however far it started from.
@@ -65,30 +79,40 @@ class PioneerReinforcer(Reinforcer):
                  stall_distance: float = 0.01, min_growth: float = 0.0,
                  reverse_antibodies: Iterable[int] = REVERSE_ANTIBODIES,
                  object_rule: str = "grew", open_rule: str = "distance", margin: float = 0.05,
-                 object_distance: float = 0.55,
+                 object_distance: float = 0.55, rules: Any = None,
                  laser: str = "laser", odometry: str = "odometry", camera: str = "camera"):
         self.success = check_number("success", success)
         self.failure = check_number("failure", failure)
         self.collision_factor = check_number("collision_factor", collision_factor, low=0.0)
-        self.collision_fails = bool(collision_fails)
+        self.collision_fails = check_flag("collision_fails", collision_fails)
         self.forward_distance = check_number("forward_distance", forward_distance, low=0.0)
         self.stall_distance = check_number("stall_distance", stall_distance, low=0.0)
         self.min_growth = check_number("min_growth", min_growth, low=0.0)
         self.margin = check_number("margin", margin, low=0.0)
         self.object_distance = check_number("object_distance", object_distance, low=0.0)
-        self.object_rule = check_choice("object_rule", object_rule, OBJECT_RULES)
-        self.open_rule = check_choice("open_rule", open_rule, OPEN_RULES)
+        self.object_rule = _shorthand("object_rule", object_rule, OBJECT_RULES)
+        self.open_rule = _shorthand("open_rule", open_rule, OPEN_RULES)
         try:
             self.reverse_antibodies = frozenset(int(i) for i in reverse_antibodies)
         except (TypeError, ValueError):
             raise ArbiterInputError(
                 f"reverse_antibodies: expected antibody indices, got {reverse_antibodies!r}") from None
         self.laser, self.odometry, self.camera = laser, odometry, camera
+        defaults = {k: getattr(self, k) for k in OPTIONS}
+        self.rules = resolve_rules(rules, {"object": self.object_rule, "open": self.open_rule, "close": "zav_grew",
+                                           "stall": "moved", "marker": "marker_progress"}, defaults)
 
-    def _get(self, readings: Readings, name: str) -> Any:
+    def rule_of(self, antigen: int) -> tuple[str, dict[str, float]]:
+        """The name and options of the rule that judges ``antigen``."""
+        rule, opts = self.rules[antigen]
+        return rule.name, dict(opts)
+
+    def reading(self, readings: Readings, name: str) -> Any:
+        """The reading of sensor ``name`` (an input error naming this reinforcer if absent)."""
         return require_reading(readings, name, f"reinforcer {self.name!r}")
 
-    def _distance(self, before: Readings, after: Readings, outcome: IterationOutcome) -> float:
+    def travelled(self, before: Readings, after: Readings, outcome: IterationOutcome) -> float:
+        """Path length over the iteration: the odometer if read, else the outcome's distance."""
         b, a = before.get(self.odometry), after.get(self.odometry)
         if a is not None and b is not None:
             return a.total - b.total
@@ -98,50 +122,10 @@ class PioneerReinforcer(Reinforcer):
                   outcome: IterationOutcome) -> bool:
         """Whether the action succeeded by the rule of the dominant antigen (collisions aside)."""
         d = presentation.dominant
-        g = self.min_growth
-        if d in (OBJECT_LEFT, OBJECT_CENTRE, OBJECT_RIGHT):
-            return self._object_succeeded(before, after, outcome)
-        if d == OPEN:
-            return self._open_succeeded(before, after, outcome)
-        if d == CLOSE:
-            return self._get(after, self.laser).z_av > self._get(before, self.laser).z_av + g
-        if d in (STALLED, BLOCKED_BEHIND):
-            return self._distance(before, after, outcome) >= self.stall_distance
-        if d == MARKER:
-            if outcome.doors_crossed > 0:
-                return True
-            was = self._get(before, self.camera).primary
-            if was is None:
-                return False
-            now = self._get(after, self.camera).find(was.marker)
-            return now is not None and (now.area > was.area + g or abs(now.bearing) < abs(was.bearing))
-        raise ArbiterInputError(f"presentation: dominant antigen {d} out of range, expected 0..7")
-
-    def _object_succeeded(self, before: Readings, after: Readings, outcome: IterationOutcome) -> bool:
-        """Antigens 0-2 by ``object_rule`` (see the class docstring)."""
-        rule = self.object_rule
-        z_after = self._get(after, self.laser).z_min
-        if rule == "cleared":
-            return z_after >= self.object_distance
-        z_before = self._get(before, self.laser).z_min
-        if rule == "grew_by_margin":
-            return z_after > z_before + self.margin
-        grew = z_after > z_before + self.min_growth
-        if rule == "grew_not_reversing":
-            return grew and outcome.chosen not in self.reverse_antibodies
-        return grew
-
-    def _open_succeeded(self, before: Readings, after: Readings, outcome: IterationOutcome) -> bool:
-        """Antigen 3 by ``open_rule`` (see the class docstring)."""
-        if (outcome.chosen in self.reverse_antibodies
-                or self._distance(before, after, outcome) < self.forward_distance):
-            return False
-        rule = self.open_rule
-        if rule == "distance_no_object":
-            return self._get(after, self.laser).z_min >= self.object_distance
-        if rule == "distance_zav":
-            return self._get(after, self.laser).z_av >= self._get(before, self.laser).z_av
-        return True
+        if not 0 <= d < len(self.rules):
+            raise ArbiterInputError(f"presentation: dominant antigen {d} out of range, expected 0..{len(ANTIGENS) - 1}")
+        rule, opts = self.rules[d]
+        return rule.judge(Step(self, before, after, outcome), opts, d)
 
     def score(self, before: Readings, after: Readings, presentation: Presentation,
               outcome: IterationOutcome) -> float:
