@@ -33,6 +33,7 @@ import os
 import re
 import sys
 from collections.abc import Callable, Iterable, Mapping
+import dataclasses
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -78,6 +79,7 @@ class BestOf:
     among: tuple[str, ...]
     stage: str
     by: str = "F"
+    everyone: bool = False      # written as ``best: all`` (baseline arbiters are then left out)
 
 
 @dataclass(frozen=True)
@@ -821,7 +823,7 @@ def _best_of(src: _Source, entry: dict, path: Path_, stages: list[StageSpec],
     if by not in METRICS:
         src.fail(path + ("by",), f"unknown metric {by!r}{did_you_mean(str(by), METRICS)} "
                  f"expected one of: {', '.join(METRICS)}")
-    return BestOf(tuple(dict.fromkeys(among)), ref.name, by)
+    return BestOf(tuple(dict.fromkeys(among)), ref.name, by, among_raw == "all")
 
 
 def fingerprint(config: Mapping[str, Any]) -> str:
@@ -946,6 +948,7 @@ def check_components(exp: Experiment, src: _Source | None = None,
                 lambda s=s: registry.create("arbiter", s.arbiter, **s.params))
         exp.uses_concentrations[label] = bool(getattr(registry.get("arbiter", s.arbiter),
                                                       "uses_concentrations", False))
+    _drop_baselines(exp, src, registry)
     opened: set[tuple[str, str]] = set()
     for i, st in enumerate(exp.stages):
         key = (st.world, json.dumps(st.world_options, sort_keys=True, default=str))
@@ -968,6 +971,26 @@ def check_components(exp: Experiment, src: _Source | None = None,
     if check is not None:
         attempt(("executor",), lambda: check(**options))
     return registry
+
+
+def _drop_baselines(exp: Experiment, src: _Source, registry: Registry) -> None:
+    """``best: all`` chooses among competitors only: systems whose arbiter is a baseline
+    (``Arbiter.baseline``, e.g. the fixed ``table`` policy) are left out unless named."""
+    base = {label for label, s in exp.systems.items()
+            if getattr(registry.get("arbiter", s.arbiter), "baseline", False)}
+    if not base:
+        return
+    for i, st in enumerate(exp.stages):
+        entries = tuple(BestOf(tuple(a for a in e.among if a not in base), e.stage, e.by, True)
+                        if isinstance(e, BestOf) and e.everyone else e for e in st.systems)
+        for j, e in enumerate(entries):
+            if isinstance(e, BestOf) and not e.among:
+                src.fail(("stages", i, "systems", j, "best"), f"no system to choose from in stage {e.stage!r} "
+                         f"(baseline systems are left out of 'best: all'; name them to include them)")
+        exp.stages[i] = dataclasses.replace(st, systems=entries)
+        exp.config["stages"][i]["systems"] = [e if isinstance(e, str) else {"best": list(e.among), "in": e.stage,
+                                                                          "by": e.by} for e in entries]
+    exp.fingerprint = fingerprint(exp.config)
 
 
 def _check_delta(src: _Source, delta: float, sim: Any, explicit: bool, i: int, st: StageSpec) -> None:

@@ -103,11 +103,13 @@ class Arbiter(ABC):
 
     ``uses_concentrations`` says whether the arbiter maintains the network's
     concentrations (the idiotypic one does), so that reports know whether the
-    concentration trace means anything.
+    concentration trace means anything. ``baseline`` marks a reference point that is
+    not a competitor (a fixed policy): ``best: all`` leaves it out and the tables label it.
     """
 
     name: ClassVar[str] = ""
     uses_concentrations: ClassVar[bool] = False
+    baseline: ClassVar[bool] = False
 
     def reset(self, network: ImmuneNetwork, rng: np.random.Generator | None = None) -> None:
         """Called at the start of every episode; forget any per-episode state."""

@@ -1,0 +1,91 @@
+"""A fixed antigen -> antibody policy with no learning: a baseline, not a competitor.
+
+Each iteration runs the antibody the table names for the dominant antigen; an entry
+that is a list alternates by the iteration: at iteration k (from 0 at reset) it runs
+``antibodies[k mod len]``, so consecutive stalled iterations alternate reverse 1 and 2,
+exactly as ``benchmarks/hand_policy.py`` does. The paratope is never
+read for the choice, so reinforcement (Eq. 14) changes nothing: what the robot does
+is what the robot, its antibodies and the maze allow a sensible fixed rule to do.
+Alpha is still the antibody of best match S1 (Eq. 6), so ``mu_rate`` says how often
+the table overrode it. An antigen the table does not name runs alpha; with no
+``policy`` at all the table is empty (alpha always, robot-agnostic, which is what the
+conformance kit checks on networks of any size). :data:`HAND_POLICY` is the Pioneer's.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
+from arbiter_core.immune import check_presentation, strength_of_match
+
+#: The Pioneer hand policy (``benchmarks/hand_policy.py``): object left -> slow right 35 (6),
+#: centre -> reverse spin 1 (0), right -> slow left 35 (7), open -> wander max (11),
+#: close -> wander min (12), stalled -> reverse 1 / reverse 2 alternating (14, 15),
+#: blocked behind -> fast centre (3), marker -> track blobs (13).
+HAND_POLICY: dict[int, Any] = {0: 6, 1: 0, 2: 7, 3: 11, 4: 12, 5: [14, 15], 6: 3, 7: 13}
+
+
+def _index(where: str, value: Any) -> int:
+    if isinstance(value, str) and value.isdigit():
+        value = int(value)
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ArbiterInputError(f"{where}: expected an index >= 0, got {value!r}")
+    return int(value)
+
+
+def parse_policy(policy: Any) -> dict[int, tuple[int, ...]]:
+    """``{antigen: antibody or [antibody, ...]}`` -> antigen -> the antibodies it cycles through."""
+    if not isinstance(policy, Mapping):
+        raise ArbiterInputError(f"policy: expected a mapping of antigen -> antibody (or a list to alternate), "
+                                f"got {policy!r}")
+    out: dict[int, tuple[int, ...]] = {}
+    for key, value in policy.items():
+        antigen = _index("policy: antigen", key)
+        if antigen in out:
+            raise ArbiterInputError(f"policy: antigen {antigen} is given twice")
+        values = value if isinstance(value, (list, tuple)) else [value]
+        if not values:
+            raise ArbiterInputError(f"policy.{antigen}: expected an antibody or a non-empty list of antibodies")
+        out[antigen] = tuple(_index(f"policy.{antigen}", v) for v in values)
+    return out
+
+
+class TableArbiter(Arbiter):
+    """The antibody ``policy`` names for the dominant antigen (see the module docstring).
+
+    ``policy``: antigen index -> antibody index, or a list of antibody indices run in turn
+    (default: empty; :data:`HAND_POLICY` is the Pioneer hand policy). An index beyond the
+    network is an input error at reset.
+    """
+
+    name = "table"
+    baseline = True
+
+    def __init__(self, policy: Any = None):
+        self.policy = parse_policy({} if policy is None else policy)
+        self._iteration = 0
+
+    def reset(self, network: ImmuneNetwork, rng: np.random.Generator | None = None) -> None:
+        N, L = network.paratope.shape
+        for antigen, antibodies in self.policy.items():
+            if antigen >= L:
+                raise ArbiterInputError(f"policy: antigen {antigen} out of range, the network has {L} (0..{L - 1})")
+            for i in antibodies:
+                if i >= N:
+                    raise ArbiterInputError(f"policy.{antigen}: antibody {i} out of range, the network has "
+                                            f"{N} (0..{N - 1})")
+        self._iteration = 0
+
+    def select(self, network: ImmuneNetwork, presentation: Presentation,
+               rng: np.random.Generator | None = None) -> Selection:
+        check_presentation(network, presentation)
+        alpha = int(np.argmax(strength_of_match(network.paratope, presentation)))
+        k = self._iteration
+        self._iteration += 1
+        antibodies = self.policy.get(presentation.dominant)
+        if antibodies is None:
+            return Selection(alpha, alpha)
+        return Selection(alpha, antibodies[k % len(antibodies)])

@@ -1,0 +1,116 @@
+"""The ``table`` arbiter: a fixed antigen -> antibody policy, registered, conformant, a baseline."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from arbiter_core import ArbiterInputError, ImmuneNetwork, Presentation, create_arbiter
+from arbiter_core.config import BestOf
+from arbiter_core.episode import Episode
+from arbiter_core.experiment import load_builtin_paratope, load_experiment
+from arbiter_core.immune import strength_of_match
+from arbiter_core.testing import check_arbiter
+from arbiter_table import HAND_POLICY, TableArbiter
+
+
+def network(n=16, l=8, seed=0):
+    rng = np.random.default_rng(seed)
+    return ImmuneNetwork(rng.uniform(0.5, 0.75, (n, l)), rng.uniform(0, 1, (n, l)))
+
+
+def test_registered_and_conformant_with_the_hand_policy():
+    arb = create_arbiter("table", policy=HAND_POLICY)
+    assert isinstance(arb, TableArbiter) and type(arb).baseline is True
+    check_arbiter("table", params={"policy": HAND_POLICY}, n=16, l=8, max_examples=10)
+
+
+def test_the_table_decides_and_alternates_by_the_iteration():
+    arb = TableArbiter(policy={"0": 6, 5: [14, 15], 3: 11})
+    net = network()
+    arb.reset(net)
+    chosen = [arb.select(net, Presentation({d}, d)).chosen for d in (0, 5, 3, 5, 5, 0, 5)]
+    assert chosen == [6, 15, 11, 15, 14, 6, 14]      # iteration k runs [14, 15][k % 2]
+    arb.reset(net)                                   # the alternation starts over
+    assert [arb.select(net, Presentation({5}, 5)).chosen for _ in range(3)] == [14, 15, 14]
+
+
+def test_alpha_is_the_best_match_and_an_unlisted_antigen_runs_it():
+    arb = TableArbiter(policy={0: 6})
+    net = network(seed=3)
+    arb.reset(net)
+    sel = arb.select(net, Presentation({2, 3}, 2))
+    assert sel.alpha == sel.chosen == int(np.argmax(strength_of_match(net.paratope, Presentation({2, 3}, 2))))
+    sel = arb.select(net, Presentation({0}, 0))
+    assert sel.chosen == 6 and sel.alpha == int(np.argmax(net.paratope[:, 0]))
+
+
+def test_no_learning_the_choices_ignore_the_paratope():
+    arb = TableArbiter(policy=HAND_POLICY)
+    a, b = network(seed=1), network(seed=2)
+    arb.reset(a)
+    first = [arb.select(a, Presentation({d}, d)).chosen for d in range(8)]
+    arb.reset(b)
+    assert [arb.select(b, Presentation({d}, d)).chosen for d in range(8)] == first == [6, 0, 7, 11, 12, 15, 3, 13]
+
+
+@pytest.mark.parametrize("policy, message", [
+    ("hand", r"^policy: expected a mapping of antigen -> antibody"),
+    ({-1: 3}, r"^policy: antigen: expected an index >= 0, got -1$"),
+    ({0: "fast"}, r"^policy.0: expected an index >= 0, got 'fast'$"),
+    ({0: []}, r"^policy.0: expected an antibody or a non-empty list"),
+    ({0: True}, r"^policy.0: expected an index >= 0, got True$"),
+    ({0: 1, "0": 2}, r"^policy: antigen 0 is given twice$"),
+])
+def test_bad_policies_are_one_line_errors(policy, message):
+    with pytest.raises(ArbiterInputError, match=message):
+        TableArbiter(policy=policy)
+
+
+def test_an_index_beyond_the_network_is_refused_at_reset():
+    with pytest.raises(ArbiterInputError, match=r"^policy.0: antibody 16 out of range, the network has 16"):
+        TableArbiter(policy={0: 16}).reset(network())
+    with pytest.raises(ArbiterInputError, match=r"^policy: antigen 8 out of range"):
+        TableArbiter(policy={8: 1}).reset(network())
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_table_is_the_benchmarks_hand_policy(seed):
+    # the same choices as benchmarks/hand_policy.py stepping the episode by hand, so the same run
+    ep = Episode("M1", "table", load_builtin_paratope("D1"), seed, time_limit=300, record_trace=False,
+                 arbiter_params={"policy": HAND_POLICY})
+    by_table = ep.run()
+    hand = Episode("M1", None, None, seed, time_limit=300, record_trace=False)
+    while not hand.done:
+        d = hand.presentation.dominant
+        hand.step(15 if d == 5 and hand.iterations % 2 else {5: 14}.get(d, HAND_POLICY[d]))
+    assert by_table.completed and (by_table.T, by_table.iterations) == (hand.result().T, hand.result().iterations)
+
+
+CONFIG = """\
+time_limit: 30
+systems:
+  I_D: {arbiter: idiotypic}
+  R8: {arbiter: R8}
+  HAND: {arbiter: table, params: {policy: {0: 6, 1: 0, 2: 7, 3: 11, 4: 12, 5: [14, 15], 6: 3, 7: 13}}}
+reference: I_D
+stages:
+  - {name: m1, world: M1, systems: [I_D, R8, HAND], runs: {D1: 1}}
+  - name: m2
+    world: M2
+    systems: [I_D, BEST]
+    runs: {D1: 1}
+"""
+
+
+def test_best_all_leaves_the_baseline_out_unless_named(tmp_path: Path):
+    cfg = tmp_path / "hand.yaml"
+    cfg.write_text(CONFIG.replace("BEST", "{best: all, in: m1}"), encoding="utf-8")
+    exp = load_experiment(cfg)
+    assert exp.stages[1].systems[1] == BestOf(("R8",), "m1", "F", True)
+    assert exp.config["stages"][1]["systems"][1] == {"best": ["R8"], "in": "m1", "by": "F"}
+    cfg.write_text(CONFIG.replace("BEST", "{best: [R8, HAND], in: m1}"), encoding="utf-8")
+    assert load_experiment(cfg).stages[1].systems[1].among == ("R8", "HAND")
+    json.dumps(load_experiment(cfg).config)
