@@ -35,6 +35,8 @@ import numpy as np
 
 from .errors import ArbiterInputError
 from .intervals import wilson_ci
+from .learning import LearningGroup, learning_markdown, world_map_of
+from .learning_plots import landscape_name, landscape_plots
 from .network import TABLE3_IDIOTOPE
 from .report import _write, load_output
 from .runs import RUNS_FILE, run_cell, run_config
@@ -299,6 +301,7 @@ def analyze(out_dir: str | os.PathLike, *, plots: bool = True, registry: Any = N
     registries: dict[tuple[str, ...], Any] = {}
     settings: dict[str, tuple[np.ndarray | None, float, Any]] = {}    # per cell id: actions, p_max, config
     groups: dict[tuple[str, str, str], _Group] = {}
+    learning: dict[tuple[str, str, str], LearningGroup] = {}
     idiotopes: dict[str, np.ndarray] = {}
     for rec in records:
         config = run_config(meta, rec)
@@ -308,8 +311,8 @@ def analyze(out_dir: str | os.PathLike, *, plots: bool = True, registry: Any = N
             if registry is None and plugins not in registries:
                 registries[plugins] = experiment_registry(plugins)
             reg = registry or registries[plugins]
-            settings[cell] = (_action_rows(meta, config, reg), float(config.get("p_max", 1.0)), config)
-        actions, p_max, config = settings[cell]
+            settings[cell] = (_action_rows(meta, config, reg), float(config.get("p_max", 1.0)), config, reg)
+        actions, p_max, config, reg = settings[cell]
         path = out / rec["trace"]
         try:
             with np.load(path) as npz:
@@ -327,12 +330,16 @@ def analyze(out_dir: str | os.PathLike, *, plots: bool = True, registry: Any = N
         key = (cell, rec["world"], rec["system"])
         if key not in groups:
             groups[key] = _Group(rec["world"], rec["system"], rec.get("arbiter", rec["system"]), n, cell or None)
+            learning[key] = LearningGroup(n, tr["final_paratope"].shape[1], p_max,
+                                          world_map_of(reg, config, rec.get("stage"), rec["world"]))
         groups[key].add(tr, actions, idiotopes[cell], p_max)
+        learning[key].add(tr, float(rec["T"]), int(rec.get("doors_crossed", 0)))
     result = {"source": str(out), "experiment": meta.get("name"),
-              "antibodies": meta.get("antibodies", []),
-              "groups": [g.result() for _, g in sorted(groups.items(),
-                                                       key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
-    images = _plot(out, result["groups"]) if plots else []
+              "antibodies": meta.get("antibodies", []), "antigens": meta.get("antigens", []),
+              "groups": [{**g.result(), **learning[k].result()}
+                         for k, g in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
+    images = (_plot(out, result["groups"]) + landscape_plots(out, result["groups"], result["antigens"],
+                                                             result["antibodies"])) if plots else []
     _write(out / JSON_FILE, json.dumps(result, indent=2) + "\n")
     _write(out / MD_FILE, markdown(result, images))
     return result
@@ -408,7 +415,9 @@ def markdown(result: Mapping[str, Any], images: list[str] = ()) -> str:
                       f"{fit['recency']} and similar = {fit['similar']:g} (mean log-likelihood "
                       f"{fit['loglik']:.3f}; {fit['loglik_without_similar']:.3f} with similar = 0; "
                       f"{fit['loglik_uniform']:.3f} for a uniform draw).", ""]
-        lines += [f"![{Path(p).stem}]({p})" for p in images if p == _plot_name(g)] + [""]
+        if "learned_policy" in g:
+            lines += learning_markdown(g, result.get("antigens", []), result.get("antibodies", []))
+        lines += [f"![{Path(p).stem}]({p})" for p in images if p in (_plot_name(g), landscape_name(g))] + [""]
     return "\n".join(lines)
 
 

@@ -37,6 +37,7 @@ def write_results(out: Path, traces: dict[str, dict[str, np.ndarray]], *, system
         for rid, tr in traces.items():
             np.savez(out / "traces" / f"{rid}.npz", **tr)
             fh.write(json.dumps({"run_id": rid, "world": world, "system": system, "arbiter": "x",
+                                 "T": 0.5 * len(tr["chosen"]), "doors_crossed": 0,
                                  "trace": f"traces/{rid}.npz"}) + "\n")
     return out
 
@@ -49,7 +50,9 @@ def trace(alpha, chosen, stalled, tau, S1=None, dominant=None, P0=None, concentr
         S1 = np.tile(-np.arange(N, dtype=np.float32), (n, 1))   # rank of i = i + 1
     tr = {"alpha": np.asarray(alpha, np.int8), "chosen": np.asarray(chosen, np.int8),
           "stalled": np.asarray(stalled, bool), "tau": np.asarray(tau, np.float32),
-          "dominant": dominant, "S1": np.asarray(S1, np.float32), "initial_paratope": P0}
+          "dominant": dominant, "S1": np.asarray(S1, np.float32), "initial_paratope": P0,
+          "time": np.arange(n, dtype=np.float32) * 0.5, "x": np.zeros(n, np.float32), "y": np.zeros(n, np.float32),
+          "theta": np.zeros(n, np.float32)}
     tr["final_paratope"] = replay_paratope(P0, tr["chosen"].astype(int), dominant.astype(int),
                                            tr["tau"].astype(float))[-1].astype(np.float32)
     c, d = int(chosen[-1]), int(dominant[-1])
@@ -176,8 +179,8 @@ def test_each_group_links_its_own_plot_only(tmp_path):
     write_results(out, {"a": trace([0, 0], [0, 1], [False, False], [0.1, 0.1])}, system="R1")
     with open(out / RUNS_FILE, "a") as fh:
         np.savez(out / "traces" / "b.npz", **trace([0, 0], [1, 1], [False, False], [0.1, 0.1]))
-        fh.write(json.dumps({"run_id": "b", "world": "W", "system": "R10", "arbiter": "x",
-                             "trace": "traces/b.npz"}) + "\n")
+        fh.write(json.dumps({"run_id": "b", "world": "W", "system": "R10", "arbiter": "x", "T": 1.0,
+                             "doors_crossed": 0, "trace": "traces/b.npz"}) + "\n")
     analyze(out, plots=True)
     md = (out / "analysis.md").read_text()
     r1, r10 = md.split("## R10 in W")
