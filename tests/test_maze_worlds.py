@@ -146,3 +146,21 @@ def test_render_world_writes_a_picture(tmp_path):
     assert cyan.sum() > 50
     with pytest.raises(ArbiterInputError, match="trajectory 'bad'"):
         render_world(sim.world_map(), tmp_path / "x.png", trajectories=[("bad", np.zeros(3))])
+
+
+def test_m1_mirror_is_m1_reflected_left_to_right():
+    from arbiter_core.registry import get_registry
+    a, b = (get_registry().open_world(w).world_map() for w in ("M1", "M1-mirror"))
+    flip = np.array([-1.0, 1.0])
+
+    def reflect(p):
+        return np.asarray(p, float) * flip + np.array([21.0, 0.0])
+    assert b.bounds == a.bounds and len(b.walls) == len(a.walls) and len(b.doors) == len(a.doors) == 5
+    def segments(walls):
+        return sorted(tuple(sorted(tuple(np.round(p, 9)) for p in w)) for w in walls)
+    assert segments(reflect(w) for w in a.walls) == segments(b.walls)
+    for da, db in zip(a.doors, b.doors):
+        assert np.allclose(sorted(map(tuple, reflect(da.line))), sorted(map(tuple, db.line)))
+    for oa, ob in zip(a.obstacles, b.obstacles):
+        assert np.allclose(sorted(map(tuple, np.round(reflect(oa), 9))), sorted(map(tuple, np.round(ob, 9))))
+    assert b.start[:2] == (21.0 - a.start[0], a.start[1])
