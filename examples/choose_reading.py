@@ -123,7 +123,7 @@ def main(argv: list[str]) -> None:
     cols = axes + ["n", "completed_pct", *TARGETS, "distance"]
     print("| " + " | ".join(cols) + " |\n|" + "---|" * len(cols))
     for r in rows[:10]:
-        print("| " + " | ".join(f"{r[c]:.1f}" if isinstance(r[c], float) else str(r[c]) for c in cols) + " |")
+        print("| " + " | ".join(f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + " |")
     print("scales: " + ", ".join(f"{m} {v['scale']:.2f} (spread {v['spread']:.2f}, se {v['se_floor']:.2f})"
                                  for m, v in sc.items()))
     print("chosen: " + (", ".join(f"{a}={chosen[a]}" for a in axes) if chosen else
