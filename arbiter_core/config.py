@@ -124,6 +124,8 @@ class Experiment:
     antibodies: tuple[str, ...] = ()
     antigens: tuple[str, ...] = ()
     uses_concentrations: dict[str, bool] = field(default_factory=dict)
+    #: Labels of the systems whose arbiter is a baseline (``Arbiter.baseline``), set by check_components.
+    baselines: frozenset[str] = frozenset()
     #: The config file's directory: ``plugins`` modules not found on sys.path are looked for there.
     base_dir: Path | None = None
 
@@ -978,6 +980,7 @@ def _drop_baselines(exp: Experiment, src: _Source, registry: Registry) -> None:
     (``Arbiter.baseline``, e.g. the fixed ``table`` policy) are left out unless named."""
     base = {label for label, s in exp.systems.items()
             if getattr(registry.get("arbiter", s.arbiter), "baseline", False)}
+    exp.baselines = frozenset(base)
     if not base:
         return
     for i, st in enumerate(exp.stages):

@@ -72,7 +72,7 @@ def resolve_stage(exp: Experiment, stage: StageSpec,
         got = [r for r in records if r.get("run_id") in expected]
         if len({r["run_id"] for r in got}) < len(expected):
             return None
-        per_system = stage_metrics(got, intervals=False)["systems"]
+        per_system = stage_metrics(got, intervals=False, baselines=exp.baselines)["systems"]
         key = {"F": "F", "T": "T", "stalls": "stalls"}[entry.by]
         best = min(entry.among, key=lambda s: (per_system[s][key], entry.among.index(s)))
         labels.append(best)

@@ -81,7 +81,7 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
     rep_cfg = config.get("report") or {}
     summary = analyse(records, stages=stage_list, reference=config.get("reference"), order=order,
                       seed=int(config.get("seed") or 0), confidence=rep_cfg.get("confidence", CONFIDENCE),
-                      n_boot=rep_cfg.get("bootstrap", N_BOOT))
+                      n_boot=rep_cfg.get("bootstrap", N_BOOT), baselines=meta.get("baselines", ()))
     summary = {"experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),
                "n_runs": len(records), **summary}
     if run_wall_time is not None:
@@ -169,13 +169,15 @@ def _md_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, st
 def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Table 5: means of T, sigma, F, mu (%) and good/bad run percentages per system and
     stage, each as ``mean [low, high]`` with its interval."""
-    return _md_table(rows, TABLE5_COLUMNS, _DIGITS, INTERVAL_KEYS)
+    return _md_table([{**r, "system": f"{r['system']} (baseline)"} if r.get("baseline") else r for r in rows],
+                     TABLE5_COLUMNS, _DIGITS, INTERVAL_KEYS)
 
 
 def table6_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Table 6: significance levels 100 (1 - p) of each system against the reference,
     raw and Holm-corrected across the systems of the stage."""
-    return _md_table(rows, TABLE6_COLUMNS, TABLE6_DIGITS)
+    return _md_table([{**r, "system": f"{r['system']} (baseline)"} if r.get("baseline") else r for r in rows],
+                     TABLE6_COLUMNS, TABLE6_DIGITS)
 
 
 def table5_csv_keys() -> list[str]:

@@ -287,7 +287,7 @@ def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> li
     meta = {"format": FORMAT, "name": exp.name, "fingerprint": exp.fingerprint,
             "config_file": str(exp.path) if exp.path else None, "config": exp.config,
             "antibodies": list(exp.antibodies), "antigens": list(exp.antigens),
-            "uses_concentrations": exp.uses_concentrations}
+            "uses_concentrations": exp.uses_concentrations, "baselines": sorted(getattr(exp, "baselines", ()))}
     tmp = meta_path.with_suffix(".tmp")
     tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n", encoding="utf-8")
     os.replace(tmp, meta_path)

@@ -109,22 +109,29 @@ def _pair(ci: tuple[float, float] | None, scale: float = 1.0) -> list[float] | N
 
 def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | None = None, *,
                   seed: int = 0, confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
-                  phi: float | None = None, intervals: bool = True) -> dict[str, Any]:
+                  phi: float | None = None, intervals: bool = True,
+                  baselines: Iterable[str] = ()) -> dict[str, Any]:
     """phi, F per run, good/bad runs and the per-system means of one stage's records,
     each mean and share with its interval (``<key>_ci``: ``[low, high]`` or None);
     without ``intervals`` no ``_ci`` key (and no bootstrap) for callers that need the means only.
 
     ``phi`` (Eq. 17) defaults to the one of these records; a sweep pooling its cells
-    passes the stage's phi over all cells instead, so that F compares across cells."""
+    passes the stage's phi over all cells instead, so that F compares across cells.
+    Runs of ``baselines`` (fixed policies, not competitors) are scored with the others'
+    phi, mean F and bad threshold and do not enter them."""
     records = list(records)
     T = np.array([float(r["T"]) for r in records])
     S = np.array([float(r["stalls"]) for r in records])
+    pool = np.array([r["system"] not in set(baselines) for r in records], dtype=bool)
     if phi is None:
-        phi = phi_of(T, S)
+        phi = phi_of(T[pool], S[pool])
     F = fitness(T, S, phi)
-    mean_F = float(F.mean()) if F.size else float("nan")
+    mean_F = float(F[pool].mean()) if pool.any() else float("nan")
     good = F < mean_F
-    bad = bad_mask(F)
+    if pool.all():
+        bad = bad_mask(F)
+    else:
+        bad = F >= float(F[pool][bad_mask(F[pool])].min()) if pool.any() else np.zeros(len(F), bool)
     labels = list(order) if order else []
     for r in records:
         if r["system"] not in labels:
@@ -210,8 +217,9 @@ def _column(runs: Sequence[Mapping[str, Any]], key: str, F_of: Mapping[str, floa
 
 def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str, str]] | None = None,
             reference: str | None = None, order: Sequence[str] | None = None, seed: int = 0,
-            confidence: float = CONFIDENCE, n_boot: int = N_BOOT) -> dict[str, Any]:
-    """Metrics of every stage, and Tables 5 and 6 as lists of rows.
+            confidence: float = CONFIDENCE, n_boot: int = N_BOOT, baselines: Iterable[str] = ()) -> dict[str, Any]:
+    """Metrics of every stage, and Tables 5 and 6 as lists of rows (``baselines``: systems
+    marked ``baseline`` in both tables, out of phi, mean F and Table 6's Holm family).
 
     ``stages`` is ``[(stage, world), ...]`` in order (default: as first seen in the
     records); ``reference`` the system Table 6 compares against (default: the
@@ -231,13 +239,14 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
         rs = [r for r in records if r["stage"] == stage]
         if not rs:
             continue
-        m = stage_metrics(rs, order, seed=seed, confidence=confidence, n_boot=n_boot)
+        base = set(baselines)
+        m = stage_metrics(rs, order, seed=seed, confidence=confidence, n_boot=n_boot, baselines=base)
         if reference is None:
             reference = next(iter(m["systems"]))
         m.update(stage=stage, world=world)
         out_stages.append(m)
         for label, s in m["systems"].items():
-            row5 = {"stage": stage, "world": world, "system": label, "n": s["n"]}
+            row5 = {"stage": stage, "world": world, "system": label, "n": s["n"], "baseline": label in base}
             for key in (*MEAN_KEYS, *SHARE_KEYS):
                 row5[key], row5[f"{key}_ci"] = s[key], s[f"{key}_ci"]
             table5.append(row5)
@@ -252,14 +261,17 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
                 continue
             sys_rs = [r for r in rs if r["system"] == label]
             row = {"stage": stage, "world": world, "system": label, "reference": reference,
-                   "n": len(sys_rs), "n_reference": len(ref_rs)}
+                   "n": len(sys_rs), "n_reference": len(ref_rs), "baseline": label in base}
             for key in METRICS6:
                 p = welch_p(_column(sys_rs, key, F_of), _column(ref_rs, key, F_of))
                 row[key] = _level(p)
-                pvalues[key].append(p)
+                if label in base:
+                    row[f"{key}_holm"] = None
+                else:
+                    pvalues[key].append(p)
             rows6.append(row)
-        for key in METRICS6:  # Holm across this stage's systems, one family per metric
-            for row, p in zip(rows6, holm(pvalues[key])):
+        for key in METRICS6:  # Holm across this stage's competitors, one family per metric
+            for row, p in zip([r for r in rows6 if not r["baseline"]], holm(pvalues[key])):
                 row[f"{key}_holm"] = _level(p)
         table6.extend(rows6)
     return {"reference": reference, "ttest": TTEST_VARIANT, "multiple_tests": HOLM_VARIANT,

@@ -114,3 +114,26 @@ def test_best_all_leaves_the_baseline_out_unless_named(tmp_path: Path):
     cfg.write_text(CONFIG.replace("BEST", "{best: [R8, HAND], in: m1}"), encoding="utf-8")
     assert load_experiment(cfg).stages[1].systems[1].among == ("R8", "HAND")
     json.dumps(load_experiment(cfg).config)
+
+
+def test_a_baseline_is_labelled_and_out_of_phi_and_the_holm_family():
+    from arbiter_core.stats import analyse
+
+    def rec(system, i, T, stalls):
+        return {"run_id": f"{system}{i}", "stage": "m1", "world": "M1", "system": system, "T": T,
+                "stalls": stalls, "completed": True, "mu_rate": 0.1}
+    runs = [rec("I_D", i, 300 + 10 * i, 20 + i) for i in range(4)] + \
+           [rec("R8", i, 400 + 10 * i, 30 + i) for i in range(4)]
+    hand = [rec("HAND", i, 80 + i, 1) for i in range(4)]
+    plain, withhand = analyse(runs, reference="I_D"), analyse(runs + hand, reference="I_D", baselines={"HAND"})
+    a, b = plain["stages"][0], withhand["stages"][0]
+    assert b["phi"] == a["phi"] and b["mean_F"] == a["mean_F"]           # the baseline changes no one's F
+    assert b["systems"]["R8"]["F"] == a["systems"]["R8"]["F"]
+    row6 = {r["system"]: r for r in withhand["table6"]}
+    assert row6["R8"]["F_holm"] == {r["system"]: r for r in plain["table6"]}["R8"]["F_holm"]
+    assert row6["HAND"]["baseline"] and row6["HAND"]["F_holm"] is None
+    assert [r["system"] for r in withhand["table5"] if r["baseline"]] == ["HAND"]
+    assert b["systems"]["HAND"]["good_pct"] == 100.0
+    from arbiter_core.report import table5_markdown, table6_markdown
+    assert "| HAND (baseline) |" in table5_markdown(withhand["table5"])
+    assert "| HAND (baseline) |" in table6_markdown(withhand["table6"])
