@@ -79,7 +79,7 @@ class BestOf:
     among: tuple[str, ...]
     stage: str
     by: str = "F"
-    everyone: bool = False      # written as ``best: all`` (baseline arbiters are then left out)
+    everyone: bool = field(default=False, compare=False)   # ``best: all`` (baselines are then left out)
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ robot: pioneer3dx
 time_limit: 1500
 
 components:
-  pioneer-rl: {object_rule: grew, open_rule: distance_no_object, collision_fails: true}
+  pioneer-rl: {object_rule: grew, open_rule: distance_no_object, forward_distance: 0.25, collision_fails: true}
 
 paratopes:
   G: {random: {count: 10, low: 0.50, high: 0.75, seed: 1}}

@@ -13,7 +13,7 @@ robot: pioneer3dx
 time_limit: 1500                # s (the simulator default); T of a run that does not finish
 
 components:
-  pioneer-rl: {object_rule: grew, open_rule: distance_no_object, collision_fails: true}
+  pioneer-rl: {object_rule: grew, open_rule: distance_no_object, forward_distance: 0.25, collision_fails: true}
 
 systems:
   I_D: {arbiter: idiotypic, params: {b: 80, k1: 0.65, k2: 0.05, step: 0.1}}

@@ -1,4 +1,4 @@
-# A sensitivity variant of examples/paper.yaml: the same protocol, seeds and systems, with
+# A sensitivity variant of examples/paper-first-rules.yaml (the first RL reading): the same protocol, seeds and systems, with
 # the RL scores' collision rule read literally (docs/assumptions.md, "RL scores"). The
 # README compares its outcome with paper.yaml's. Run it with:
 #   arbiter run examples/paper-literal-collisions.yaml
@@ -8,7 +8,7 @@ seed: 2010                      # base seed; every run's seed is derived from it
 robot: pioneer3dx
 # the only change from paper.yaml: a colliding iteration whose antigen rule says "success"
 # scores +0.1 (issue 5 read literally: a collision only doubles a failure's penalty)
-components: {pioneer-rl: {collision_fails: false}}
+components: {pioneer-rl: {collision_fails: false, object_rule: grew, forward_distance: 0.25}}   # the first reading, collisions literal
 time_limit: 1500                # s (the simulator default); T of a run that does not finish
 
 systems:

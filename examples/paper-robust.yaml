@@ -6,6 +6,7 @@
 # G0..G9 are 16 x 8, uniform in [0.50, 0.75] (the paper's range for D1-D3). Table 5
 # carries 95 % intervals, Table 6 the Welch levels and their Holm-corrected ones.
 #   arbiter run examples/paper-robust.yaml    # results/paper-robust/
+# Under the RL reading chosen by examples/rl-readings.yaml (issue 17), as examples/paper.yaml.
 # About 2 minutes on 2 cores.
 name: paper-robust
 description: Idiotypic vs probabilistic arbitration, Tables 5 and 6 from 10 generated paratopes x 3 runs
@@ -13,11 +14,17 @@ seed: 2010
 robot: pioneer3dx
 time_limit: 1500
 
+components:
+  pioneer-rl:
+    object_rule: grew_reverse_centre_only       # reading B
+    rules: {open: {rule: distance, forward_distance: 0.75}}   # reading A
+    collision_fails: true
+
 paratopes:
   G: {random: {count: 10, low: 0.50, high: 0.75, seed: 1}}
 
 systems:
-  I_D: {arbiter: idiotypic, params: {b: 80, k1: 0.65, k2: 0.05}}
+  I_D: {arbiter: idiotypic, params: {b: 80, k1: 0.65, k2: 0.05, step: 1.0}}
   R1: {arbiter: R1}
   R2: {arbiter: R2}
   R3: {arbiter: R3}

@@ -16,7 +16,7 @@ robot: pioneer3dx
 time_limit: 1500
 
 components:
-  pioneer-rl: {object_rule: grew, open_rule: distance, collision_fails: true}
+  pioneer-rl: {object_rule: grew, open_rule: distance, forward_distance: 0.25, collision_fails: true}   # the first reading
 
 paratopes:
   G: {random: {count: 6, low: 0.50, high: 0.75, seed: 28}}

@@ -239,14 +239,25 @@ def test_unknown_builtin_paratope():
 
 def test_paper_yaml_states_the_protocol():
     """examples/paper.yaml: stage 1 in M1 (I_D + R1..R9, 6 from D1 + 6 from D2), stage 2 in
-    M2 (I_D + the best of R1..R9 by mean F in stage 1, 6 from D1 + 6 from D3)."""
+    M2 (I_D + the best of R1..R9 by mean F in stage 1, 6 from D1 + 6 from D3), each with the
+    HAND baseline, under the chosen RL reading; paper-first-rules.yaml is the same protocol
+    without HAND under the first reading."""
     exp = parse_experiment((ROOT / "examples" / "paper.yaml").read_text(), check=False)
     s1, s2 = exp.stages
     rs = tuple(f"R{i}" for i in range(1, 10))
-    assert s1.world == "M1" and s1.systems == ("I_D",) + rs and s1.runs == {"D1": 6, "D2": 6}
-    assert s2.world == "M2" and s2.systems == ("I_D", BestOf(rs, s1.name, "F")) and s2.runs == {"D1": 6, "D3": 6}
-    assert exp.systems["I_D"].arbiter == "idiotypic"
-    assert exp.systems["I_D"].params == {"b": 80, "k1": 0.65, "k2": 0.05}
+    assert s1.world == "M1" and s1.systems == ("I_D",) + rs + ("HAND",) and s1.runs == {"D1": 6, "D2": 6}
+    assert s2.world == "M2" and s2.systems == ("I_D", BestOf(rs, s1.name, "F"), "HAND")
+    assert s2.runs == {"D1": 6, "D3": 6}
+    assert exp.systems["I_D"].arbiter == "idiotypic" and exp.systems["HAND"].arbiter == "table"
+    assert exp.systems["I_D"].params == {"b": 80, "k1": 0.65, "k2": 0.05, "step": 1.0}
+    assert exp.components["pioneer-rl"] == {"object_rule": "grew_reverse_centre_only", "collision_fails": True,
+                                            "rules": {"open": {"rule": "distance", "forward_distance": 0.75}}}
     assert all(exp.systems[r].arbiter == r for r in rs)
     assert exp.reference == "I_D" and exp.robot == "pioneer3dx"
-    assert exp.total_runs == 144
+    assert exp.total_runs == 168
+    first = parse_experiment((ROOT / "examples" / "paper-first-rules.yaml").read_text(), check=False)
+    assert first.components["pioneer-rl"] == {"object_rule": "grew", "open_rule": "distance",
+                                              "forward_distance": 0.25, "collision_fails": True}
+    assert [(s.world, s.systems, s.runs) for s in first.stages] == [
+        ("M1", ("I_D",) + rs, {"D1": 6, "D2": 6}), ("M2", ("I_D", BestOf(rs, "m1", "F")), {"D1": 6, "D3": 6})]
+    assert first.total_runs == 144

@@ -50,7 +50,7 @@ def content(out: Path) -> dict:
 
 def test_paper_yaml_validates_against_the_real_registry():
     exp = load_experiment(ROOT / "examples" / "paper.yaml")
-    assert exp.total_runs == 144
+    assert exp.total_runs == 168 and exp.baselines == frozenset({"HAND"})
     assert len(exp.antibodies) == 16 and len(exp.antigens) == 8
     assert exp.uses_concentrations["I_D"] and not exp.uses_concentrations["R8"]
 

@@ -37,12 +37,16 @@ def test_objects_succeed_when_z_min_grew(d):
     assert score(d, rd(zmin=0.4), rd(zmin=0.4)) == -0.1
 
 
-def test_open_space_succeeds_when_moved_forward_a_quarter_metre():
-    assert score(3, rd(odo=1.0), rd(odo=1.3), out(chosen=3)) == 0.1
-    assert score(3, rd(odo=1.0), rd(odo=1.2), out(chosen=3)) == -0.1
+def test_open_space_succeeds_when_moved_forward_three_quarters_of_a_metre():
+    # reading A, the default since issue 17 (the first reading asked for 0.25 m)
+    assert score(3, rd(odo=1.0), rd(odo=1.8), out(chosen=3)) == 0.1
+    assert score(3, rd(odo=1.0), rd(odo=1.7), out(chosen=3)) == -0.1
+    assert score(3, rd(odo=1.0), rd(odo=1.3), out(chosen=3)) == -0.1
+    first = PioneerReinforcer(forward_distance=0.25)
+    assert score(3, rd(odo=1.0), rd(odo=1.3), out(chosen=3), rf=first) == 0.1
     # the same distance backwards is no success
     for reverse in (0, 10, 14, 15):
-        assert score(3, rd(odo=1.0), rd(odo=1.3), out(chosen=reverse)) == -0.1
+        assert score(3, rd(odo=1.0), rd(odo=1.8), out(chosen=reverse)) == -0.1
 
 
 def test_close_space_succeeds_when_z_av_grew():

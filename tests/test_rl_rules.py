@@ -36,17 +36,25 @@ def score(rf, dominant, before, after, outcome=None):
     return rf.score(before, after, Presentation({dominant}, dominant), outcome or out())
 
 
-def test_the_defaults_are_the_original_rules():
+def first_reading(**params):
+    """pioneer-rl at the first reading's open-space threshold (0.25 m), which these rule tests
+    were written for; each test sets the rule it checks."""
+    return PioneerReinforcer(**{"forward_distance": 0.25, "object_rule": "grew", **params})
+
+
+def test_the_defaults_are_the_chosen_reading():
+    # issue 17's readings study: reading B for objects, reading A (0.75 m) for open space
     rf = PioneerReinforcer()
-    assert (rf.object_rule, rf.open_rule, rf.collision_fails) == ("grew", "distance", True)
-    assert OBJECT_RULES[0] == rf.object_rule and OPEN_RULES[0] == rf.open_rule
+    assert (rf.object_rule, rf.open_rule, rf.collision_fails) == ("grew_reverse_centre_only", "distance", True)
+    assert rf.rule_of(3) == ("distance", {"forward_distance": 0.75})
+    assert OBJECT_RULES[0] == "grew" and OPEN_RULES[0] == rf.open_rule
 
 
 # -- object_rule (antigens 0-2) ---------------------------------------------------------------------
 
 @pytest.mark.parametrize("d", [0, 1, 2])
 def test_grew(d):
-    rf = PioneerReinforcer(object_rule="grew")
+    rf = first_reading(object_rule="grew")
     assert score(rf, d, rd(zmin=0.30), rd(zmin=0.31)) == SUCCESS
     assert score(rf, d, rd(zmin=0.30), rd(zmin=0.30)) == FAILURE
     assert score(rf, d, rd(zmin=0.30), rd(zmin=0.29)) == FAILURE
@@ -55,46 +63,46 @@ def test_grew(d):
 
 @pytest.mark.parametrize("d", [0, 1, 2])
 def test_grew_not_reversing(d):
-    rf = PioneerReinforcer(object_rule="grew_not_reversing")
+    rf = first_reading(object_rule="grew_not_reversing")
     assert score(rf, d, rd(zmin=0.30), rd(zmin=0.40), out(chosen=5)) == SUCCESS
     assert score(rf, d, rd(zmin=0.30), rd(zmin=0.25), out(chosen=5)) == FAILURE
     for reverse in (0, 10, 14, 15):
         assert score(rf, d, rd(zmin=0.30), rd(zmin=0.40), out(chosen=reverse)) == FAILURE
     # the reverse antibodies are a parameter
-    custom = PioneerReinforcer(object_rule="grew_not_reversing", reverse_antibodies=[5])
+    custom = first_reading(object_rule="grew_not_reversing", reverse_antibodies=[5])
     assert score(custom, d, rd(zmin=0.30), rd(zmin=0.40), out(chosen=0)) == SUCCESS
     assert score(custom, d, rd(zmin=0.30), rd(zmin=0.40), out(chosen=5)) == FAILURE
 
 
 @pytest.mark.parametrize("d", [0, 1, 2])
 def test_grew_by_margin(d):
-    rf = PioneerReinforcer(object_rule="grew_by_margin")           # margin 0.05 m
+    rf = first_reading(object_rule="grew_by_margin")           # margin 0.05 m
     assert score(rf, d, rd(zmin=0.30), rd(zmin=0.36)) == SUCCESS
     assert score(rf, d, rd(zmin=0.30), rd(zmin=0.34)) == FAILURE   # grew, by less than the margin
     assert score(rf, d, rd(zmin=0.25), rd(zmin=0.30)) == FAILURE   # exactly the margin is not more
-    wide = PioneerReinforcer(object_rule="grew_by_margin", margin=0.2)
+    wide = first_reading(object_rule="grew_by_margin", margin=0.2)
     assert score(wide, d, rd(zmin=0.30), rd(zmin=0.45)) == FAILURE
     assert score(wide, d, rd(zmin=0.30), rd(zmin=0.55)) == SUCCESS
     # min_growth belongs to the other rules: the margin alone decides here
-    mixed = PioneerReinforcer(object_rule="grew_by_margin", margin=0.0, min_growth=1.0)
+    mixed = first_reading(object_rule="grew_by_margin", margin=0.0, min_growth=1.0)
     assert score(mixed, d, rd(zmin=0.30), rd(zmin=0.31)) == SUCCESS
 
 
 @pytest.mark.parametrize("d", [0, 1, 2])
 def test_cleared(d):
-    rf = PioneerReinforcer(object_rule="cleared")
+    rf = first_reading(object_rule="cleared")
     assert score(rf, d, rd(zmin=0.50), rd(zmin=0.55)) == SUCCESS   # Table 1: an object is < 0.55 m
     assert score(rf, d, rd(zmin=0.20), rd(zmin=0.54)) == FAILURE   # grew a lot, still an object
     assert score(rf, d, rd(zmin=0.54), rd(zmin=0.60)) == SUCCESS
     assert score(rf, d, rd(zmin=0.80), rd(zmin=0.70)) == SUCCESS   # shrank, but no object any more
-    near = PioneerReinforcer(object_rule="cleared", object_distance=1.0)
+    near = first_reading(object_rule="cleared", object_distance=1.0)
     assert score(near, d, rd(zmin=0.50), rd(zmin=0.90)) == FAILURE
 
 
 # -- open_rule (antigen 3) -------------------------------------------------------------------------
 
 def test_distance():
-    rf = PioneerReinforcer(open_rule="distance")
+    rf = first_reading(open_rule="distance")
     assert score(rf, 3, rd(odo=1.0), rd(odo=1.25)) == SUCCESS
     assert score(rf, 3, rd(odo=1.0), rd(odo=1.2)) == FAILURE
     assert score(rf, 3, rd(odo=1.0), rd(odo=1.5), out(chosen=14)) == FAILURE       # backwards
@@ -102,7 +110,7 @@ def test_distance():
 
 
 def test_distance_no_object():
-    rf = PioneerReinforcer(open_rule="distance_no_object")
+    rf = first_reading(open_rule="distance_no_object")
     assert score(rf, 3, rd(odo=1.0), rd(zmin=0.55, odo=1.5)) == SUCCESS
     assert score(rf, 3, rd(odo=1.0), rd(zmin=0.54, odo=1.5)) == FAILURE            # an object ahead now
     assert score(rf, 3, rd(odo=1.0), rd(zmin=2.0, odo=1.1)) == FAILURE             # too short
@@ -110,7 +118,7 @@ def test_distance_no_object():
 
 
 def test_distance_zav():
-    rf = PioneerReinforcer(open_rule="distance_zav")
+    rf = first_reading(open_rule="distance_zav")
     assert score(rf, 3, rd(zav=2.0, odo=0.0), rd(zav=2.5, odo=0.5)) == SUCCESS
     assert score(rf, 3, rd(zav=2.0, odo=0.0), rd(zav=2.0, odo=0.5)) == SUCCESS     # did not shrink
     assert score(rf, 3, rd(zav=2.0, odo=0.0), rd(zav=1.9, odo=0.5)) == FAILURE     # heading into a narrowing
@@ -120,14 +128,14 @@ def test_distance_zav():
 @pytest.mark.parametrize("rule", OPEN_RULES)
 def test_open_rules_leave_the_object_antigens_alone(rule):
     # an open rule changes only antigen 3: objects still go by Z_min grew
-    rf = PioneerReinforcer(open_rule=rule)
+    rf = first_reading(open_rule=rule)
     assert score(rf, 0, rd(zmin=0.30), rd(zmin=0.31)) == SUCCESS
     assert score(rf, 0, rd(zmin=0.30), rd(zmin=0.29)) == FAILURE
 
 
 @pytest.mark.parametrize("rule", OBJECT_RULES)
 def test_object_rules_leave_open_space_alone(rule):
-    rf = PioneerReinforcer(object_rule=rule)
+    rf = first_reading(object_rule=rule)
     assert score(rf, 3, rd(zmin=0.2, odo=0.0), rd(zmin=0.1, odo=0.5)) == SUCCESS
     assert score(rf, 4, rd(zav=0.3), rd(zav=0.35)) == SUCCESS
 
@@ -135,13 +143,13 @@ def test_object_rules_leave_open_space_alone(rule):
 @pytest.mark.parametrize("object_rule", OBJECT_RULES)
 @pytest.mark.parametrize("open_rule", OPEN_RULES)
 def test_a_collision_fails_under_every_rule(object_rule, open_rule):
-    rf = PioneerReinforcer(object_rule=object_rule, open_rule=open_rule)
+    rf = first_reading(object_rule=object_rule, open_rule=open_rule)
     good_object = (rd(zmin=0.30), rd(zmin=1.0))
     good_open = (rd(zav=2.0, odo=0.0), rd(zav=2.5, odo=0.5))
     assert score(rf, 0, *good_object) == SUCCESS and score(rf, 3, *good_open) == SUCCESS
     assert score(rf, 0, *good_object, out(collided=True)) == pytest.approx(-0.2)
     assert score(rf, 3, *good_open, out(collided=True)) == pytest.approx(-0.2)
-    lenient = PioneerReinforcer(object_rule=object_rule, open_rule=open_rule, collision_fails=False)
+    lenient = first_reading(object_rule=object_rule, open_rule=open_rule, collision_fails=False)
     assert score(lenient, 0, *good_object, out(collided=True)) == SUCCESS
 
 
@@ -151,12 +159,12 @@ def test_unknown_rules_list_the_choices():
     with pytest.raises(ArbiterInputError,
                        match=r"^object_rule: expected one of grew, grew_not_reversing, grew_by_margin, "
                              r"cleared, grew_reverse_centre_only, got 'shrank'$"):
-        PioneerReinforcer(object_rule="shrank")
+        first_reading(object_rule="shrank")
     with pytest.raises(ArbiterInputError,
                        match=r"^open_rule: expected one of distance, distance_no_object, distance_zav, got 3$"):
-        PioneerReinforcer(open_rule=3)
+        first_reading(open_rule=3)
     with pytest.raises(ArbiterInputError, match="^margin: expected a number >= 0"):
-        PioneerReinforcer(margin=-0.1)
+        first_reading(margin=-0.1)
 
 
 @pytest.mark.parametrize("object_rule, open_rule", [("grew_not_reversing", "distance_no_object"),

@@ -142,13 +142,13 @@ def test_protocol_files_reduced_run_both_stages(tmp_path, capsys, name):
 
 
 def test_calibrated_files_differ_from_the_paper_only_in_the_calibrated_readings():
-    """paper-calibrated(-robust).yaml: the paper's protocol with step 0.1 and the open rule
-    distance_no_object (docs/assumptions.md, "Calibration"), and nothing else changed."""
-    for calibrated, base in (("paper-calibrated", "paper"), ("paper-calibrated-robust", "paper-robust")):
+    """paper-calibrated(-robust).yaml: the paper's protocol under the first RL reading with step 0.1
+    and the open rule distance_no_object (docs/assumptions.md, "Calibration"), nothing else changed."""
+    for calibrated, base in (("paper-calibrated", "paper-first-rules"), ("paper-calibrated-robust", "paper-robust")):
         cal, ref = load_experiment(EXAMPLES / f"{calibrated}.yaml"), load_experiment(EXAMPLES / f"{base}.yaml")
         assert cal.systems["I_D"].params == {**ref.systems["I_D"].params, "step": 0.1}
         assert cal.components == {"pioneer-rl": {"object_rule": "grew", "open_rule": "distance_no_object",
-                                                 "collision_fails": True}}
+                                                 "forward_distance": 0.25, "collision_fails": True}}
         assert {k: v for k, v in cal.systems.items() if k != "I_D"} == \
             {k: v for k, v in ref.systems.items() if k != "I_D"}
         assert [(s.world, s.runs, s.systems) for s in cal.stages] == [(s.world, s.runs, s.systems) for s in ref.stages]

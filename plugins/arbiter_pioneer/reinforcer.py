@@ -37,9 +37,14 @@ class PioneerReinforcer(Reinforcer):
     The parameters ``min_growth``, ``margin``, ``object_distance``, ``forward_distance``
     and ``stall_distance`` are the defaults of the rules' options of the same names.
 
+    The defaults are the reading chosen by the readings study (issue 17, docs/assumptions.md):
+    ``object_rule: grew_reverse_centre_only`` (reading B) and ``forward_distance: 0.75``
+    (reading A); the project's first reading was ``grew`` and 0.25 m
+    (``examples/paper-first-rules.yaml``).
+
     ``object_rule`` (the paper defers its RL scheme to its ref. [3], so each is a reading):
 
-    - ``grew`` (default): Z_min grew. Moving away from the object is what avoiding it means.
+    - ``grew``: Z_min grew. Moving away from the object is what avoiding it means.
     - ``grew_not_reversing``: Z_min grew and the antibody does not drive backwards
       (``reverse_antibodies``). Backing off grows Z_min almost always, so ``grew``
       rewards reversing for every object and the robot learns to retreat rather than
@@ -47,7 +52,7 @@ class PioneerReinforcer(Reinforcer):
     - ``grew_by_margin``: Z_min grew by more than ``margin`` (0.05 m, five times the
       laser's noise sigma). Under ``grew`` a robot standing still succeeds half the
       time on noise alone; a margin asks for a real move away.
-    - ``grew_reverse_centre_only`` (reading B): Z_min grew, and a reversing antibody
+    - ``grew_reverse_centre_only`` (reading B, default): Z_min grew, and a reversing antibody
       counts only for an object in the centre: for objects left and right it is
       ``grew_not_reversing``, for the centre ``grew`` (Table 3 half-disallows the
       reverse antibodies for objects left and right, not for the centre).
@@ -56,7 +61,7 @@ class PioneerReinforcer(Reinforcer):
       situation counts, however far it started from.
 
     ``open_rule``: all rules first ask that the robot moved forward at least
-    ``forward_distance`` (0.25 m) with an antibody that does not drive backwards.
+    ``forward_distance`` (0.75 m) with an antibody that does not drive backwards.
 
     - ``distance`` (default): that alone. Open space is for making progress.
     - ``distance_no_object``: also no object afterwards (Z_min >= ``object_distance``):
@@ -75,10 +80,10 @@ class PioneerReinforcer(Reinforcer):
     name = "pioneer-rl"
 
     def __init__(self, success: float = 0.1, failure: float = -0.1, collision_factor: float = 2.0,
-                 collision_fails: bool = True, forward_distance: float = 0.25,
+                 collision_fails: bool = True, forward_distance: float = 0.75,
                  stall_distance: float = 0.01, min_growth: float = 0.0,
                  reverse_antibodies: Iterable[int] = REVERSE_ANTIBODIES,
-                 object_rule: str = "grew", open_rule: str = "distance", margin: float = 0.05,
+                 object_rule: str = "grew_reverse_centre_only", open_rule: str = "distance", margin: float = 0.05,
                  object_distance: float = 0.55, rules: Any = None,
                  laser: str = "laser", odometry: str = "odometry", camera: str = "camera"):
         self.success = check_number("success", success)

@@ -113,7 +113,7 @@ RULES: dict[str, Rule] = {r.name: r for r in (
          "a door crossed, or the same marker grew or moved toward the centre"),
 )}
 
-#: The rule names of each group, the first being the group's default.
+#: The rule names of each group (antigens 4-7 have one rule each).
 GROUP_RULES = {g: tuple(n for n, r in RULES.items() if r.group == g) for g in GROUPS}
 OBJECT_RULES = GROUP_RULES["object"]
 OPEN_RULES = GROUP_RULES["open"]
