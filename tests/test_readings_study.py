@@ -71,3 +71,30 @@ def test_the_procedure_on_hand_made_cells():
     rows, scales = mod.score_cells(["fd"], cells)
     assert [r["fd"] for r in rows] == [0.75, 1.0, 0.25]                   # infeasible last, however close
     assert rows[-1]["feasible"] is False and rows[0]["feasible"] and math.isfinite(rows[0]["distance"])
+
+
+def run_reduced(tmp_path, name, *overrides):
+    out = tmp_path / name
+    args = ["run", str(EXAMPLES / f"{name}.yaml"), "--out", str(out), "--workers", "1",
+            "--set", "time_limit=20", "--set", "report.plots=false"]
+    for o in overrides:
+        args += ["--set", o]
+    assert cli.main(args) == 0
+    return json.loads((out / "summary.json").read_text())
+
+
+def test_the_paper_file_reduced_keeps_hand_a_labelled_baseline(tmp_path, capsys):
+    summary = run_reduced(tmp_path, "paper", "stages.0.runs={D1: 1}", "stages.1.runs={D1: 1}")
+    m1 = [(r["system"], r["baseline"]) for r in summary["table5"] if r["world"] == "M1"]
+    m2 = [r["system"] for r in summary["table5"] if r["world"] == "M2"]
+    assert m1 == [(f"R{i}" if i else "I_D", False) for i in range(10)] + [("HAND", True)]
+    assert len(m2) == 3 and m2[0] == "I_D" and m2[1] in {f"R{i}" for i in range(1, 10)} and m2[2] == "HAND"
+    assert "HAND (baseline)" in (tmp_path / "paper" / "table5.md").read_text()
+    capsys.readouterr()
+
+
+def test_the_generalisation_file_reduced_runs_in_the_mirror(tmp_path, capsys):
+    summary = run_reduced(tmp_path, "generalisation", "stages.0.runs={D1: 1}")
+    assert {r["world"] for r in summary["table5"]} == {"M1-mirror"}
+    assert [r["system"] for r in summary["table5"]][-1] == "HAND"
+    capsys.readouterr()
