@@ -1,4 +1,4 @@
-"""Learning diagnostics (arbiter_core.learning) on hand-built traces: the numbers add up."""
+"""Learning diagnostics (arbiter_core.results.learning) on hand-built traces: the numbers add up."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from arbiter_core.learning import (LearningGroup, argmax_changes, door_crossings, durations, landscape_counts,
+from arbiter_core.results.learning import (LearningGroup, argmax_changes, door_crossings, durations, landscape_counts,
                                    room_grid, turns)
 from arbiter_core.protocols import Door, WorldMap
 
@@ -137,12 +137,12 @@ report: {trajectories: 0, traces: true, plots: false}
 def test_arbiter_analyze_writes_the_five_sections_and_they_add_up(tmp_path):
     import json
 
-    from arbiter_core.analysis import analyze
-    from arbiter_core.experiment import load_experiment, run_experiment
+    from arbiter_core.experiments import load_experiment, run_experiment
+    from arbiter_core.results.analysis import analyze
     cfg = tmp_path / "small.yaml"
     cfg.write_text(SMALL)
     out = tmp_path / "out"
-    run_experiment(load_experiment(cfg), out, report=False)
+    run_experiment(load_experiment(cfg), out, report=None)
     res = analyze(out, plots=True)
     runs = {json.loads(x)["system"]: json.loads(x) for x in (out / "runs.jsonl").read_text().splitlines()}
     for g in res["groups"]:

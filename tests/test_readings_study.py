@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from arbiter_core import cli
-from arbiter_core.config import load_experiment
+from arbiter_core.cli import app as cli
+from arbiter_core.experiments import load_experiment
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -8,8 +8,7 @@ from pathlib import Path
 import pytest
 
 from arbiter_core import ArbiterInputError
-from arbiter_core.config import ConfigError
-from arbiter_core.experiment import load_experiment
+from arbiter_core.experiments import ConfigError, load_experiment
 from arbiter_core.testing import FakeWorld, check_reinforcer
 from arbiter_pioneer import ANTIGENS, PioneerReinforcer
 from arbiter_pioneer.rules import ANTIGEN_KEYS, GROUP_RULES

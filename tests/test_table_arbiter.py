@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from arbiter_core import ArbiterInputError, ImmuneNetwork, Presentation, create_arbiter
-from arbiter_core.config import BestOf
 from arbiter_core.episode import Episode
-from arbiter_core.experiment import load_builtin_paratope, load_experiment
+from arbiter_core.experiments import BestOf, load_builtin_paratope, load_experiment, plan, resolve_stage
 from arbiter_core.immune import strength_of_match
 from arbiter_core.testing import check_arbiter
 from arbiter_table import HAND_POLICY, TableArbiter
@@ -109,15 +108,20 @@ def test_best_all_leaves_the_baseline_out_unless_named(tmp_path: Path):
     cfg = tmp_path / "hand.yaml"
     cfg.write_text(CONFIG.replace("BEST", "{best: all, in: m1}"), encoding="utf-8")
     exp = load_experiment(cfg)
-    assert exp.stages[1].systems[1] == BestOf(("R8",), "m1", "F", True)
-    assert exp.config["stages"][1]["systems"][1] == {"best": ["R8"], "in": "m1", "by": "F"}
+    assert exp.baselines == frozenset({"HAND"}) and exp.stages[1].systems[1].named is False
+    # HAND finishes M1's 30 s far ahead of R8, yet best: all picks R8
+    records = [{"run_id": t["run_id"], "stage": "m1", "system": t["system"], "T": 30.0 if t["system"] != "HAND" else 5.0,
+                "stalls": 1} for t in plan(exp, [])[0]]
+    assert resolve_stage(exp, exp.stages[1], records) == ["I_D", "R8"]
     cfg.write_text(CONFIG.replace("BEST", "{best: [R8, HAND], in: m1}"), encoding="utf-8")
-    assert load_experiment(cfg).stages[1].systems[1].among == ("R8", "HAND")
-    json.dumps(load_experiment(cfg).config)
+    named = load_experiment(cfg)
+    assert named.stages[1].systems[1] == BestOf(("R8", "HAND"), "m1", "F")
+    assert resolve_stage(named, named.stages[1], records) == ["I_D", "HAND"]
+    json.dumps(named.config)
 
 
 def test_a_baseline_is_labelled_and_out_of_phi_and_the_holm_family():
-    from arbiter_core.stats import analyse
+    from arbiter_core.results.stats import analyse
 
     def rec(system, i, T, stalls):
         return {"run_id": f"{system}{i}", "stage": "m1", "world": "M1", "system": system, "T": T,
@@ -134,6 +138,6 @@ def test_a_baseline_is_labelled_and_out_of_phi_and_the_holm_family():
     assert row6["HAND"]["baseline"] and row6["HAND"]["F_holm"] is None
     assert [r["system"] for r in withhand["table5"] if r["baseline"]] == ["HAND"]
     assert b["systems"]["HAND"]["good_pct"] == 100.0
-    from arbiter_core.report import table5_markdown, table6_markdown
+    from arbiter_core.results.tables import table5_markdown, table6_markdown
     assert "| HAND (baseline) |" in table5_markdown(withhand["table5"])
     assert "| HAND (baseline) |" in table6_markdown(withhand["table6"])

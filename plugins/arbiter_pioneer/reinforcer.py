@@ -6,7 +6,7 @@ from typing import Any
 
 from arbiter_core import ArbiterInputError, IterationOutcome, Presentation, Readings, Reinforcer
 from arbiter_core.errors import did_you_mean
-from arbiter_core.validation import check_choice, check_flag, check_number, require_reading
+from arbiter_core.validation import check_choice, check_flag, check_indices, check_number, require_reading
 
 from .antibodies import REVERSE_ANTIBODIES
 from .detector import ANTIGENS
@@ -97,11 +97,7 @@ class PioneerReinforcer(Reinforcer):
         self.object_distance = check_number("object_distance", object_distance, low=0.0)
         self.object_rule = _shorthand("object_rule", object_rule, OBJECT_RULES)
         self.open_rule = _shorthand("open_rule", open_rule, OPEN_RULES)
-        try:
-            self.reverse_antibodies = frozenset(int(i) for i in reverse_antibodies)
-        except (TypeError, ValueError):
-            raise ArbiterInputError(
-                f"reverse_antibodies: expected antibody indices, got {reverse_antibodies!r}") from None
+        self.reverse_antibodies = check_indices("reverse_antibodies", reverse_antibodies)
         self.laser, self.odometry, self.camera = laser, odometry, camera
         defaults = {k: getattr(self, k) for k in OPTIONS}
         self.rules = resolve_rules(rules, {"object": self.object_rule, "open": self.open_rule, "close": "zav_grew",
