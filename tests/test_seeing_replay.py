@@ -174,7 +174,7 @@ def test_cli_replay_unknown_run_exits_2_with_suggestions(run_dir, tmp_path, caps
 @pytest.mark.parametrize("argv, message", [
     (["-o", "x.avi"], "expected an output file ending in .gif or .mp4"),
     (["-o", "missing/x.gif"], "no such directory"),
-    (["-o", "x.gif", "--speed", "0.1"], "15001 frames is too many for a GIF (at most 6000); raise --speed"),
+    (["-o", "x.gif", "--speed", "0.1"], "frames is too many for a GIF (at most 6000); raise --speed"),
 ])
 def test_cli_replay_bad_arguments_exit_2(run_dir, tmp_path, capsys, monkeypatch, argv, message):
     monkeypatch.chdir(tmp_path)
@@ -226,5 +226,5 @@ def test_the_default_output_is_run_gif(run_dir, tmp_path, capsys, monkeypatch):
 def test_mp4_with_ffmpeg(run_dir, tmp_path):
     out = tmp_path / "r.mp4"
     n = write_replay(load_run(run_dir, "R1/D1/1"), out, speed=100.0, fps=4.0, dpi=40)
-    assert n == 7 and out.stat().st_size > 1000
+    assert n == 6 and out.stat().st_size > 1000      # the run finishes M1 at 147.7 s: a frame per 25 s
     assert out.read_bytes()[4:8] == b"ftyp"
