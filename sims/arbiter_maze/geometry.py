@@ -112,12 +112,14 @@ def side_of(p: tuple[float, float], a: tuple[float, float], b: tuple[float, floa
 
 
 def dist_point_segment(px: float, py: float, a: tuple[float, float], b: tuple[float, float]) -> float:
-    """Scalar point-to-segment distance."""
+    """Scalar point-to-segment distance (a square root, correctly rounded everywhere,
+    rather than ``math.hypot``, whose algorithm differs between Python and numba)."""
     ex, ey = b[0] - a[0], b[1] - a[1]
     dx, dy = px - a[0], py - a[1]
     l2 = ex * ex + ey * ey
     t = 0.0 if l2 == 0.0 else min(1.0, max(0.0, (dx * ex + dy * ey) / l2))
-    return math.hypot(dx - t * ex, dy - t * ey)
+    qx, qy = dx - t * ex, dy - t * ey
+    return math.sqrt(qx * qx + qy * qy)
 
 
 class SegmentGrid:
@@ -156,6 +158,26 @@ class SegmentGrid:
                 if dist_point_segment(cx, cy, a, b) <= pad + half_diag:
                     self.cells.setdefault((i, j), []).append(entry)
         self.count += 1
+
+    def packed(self) -> tuple[tuple[float, int, int, int, int], np.ndarray, np.ndarray]:
+        """The grid as arrays for a compiled query: ((1 / cell, first i, first j, cells
+        along i, cells along j), cell c = i * nj + j's entries at starts[c]:starts[c + 1]
+        of ``entries`` (rows x1, y1, ex, ey, 1 / |e|^2), entries)."""
+        if not self.cells:
+            return (self.inv, 0, 0, 0, 0), np.zeros(1, dtype=np.int64), np.zeros((0, 5))
+        i0 = min(i for i, _ in self.cells)
+        j0 = min(j for _, j in self.cells)
+        ni = max(i for i, _ in self.cells) - i0 + 1
+        nj = max(j for _, j in self.cells) - j0 + 1
+        counts = np.zeros(ni * nj, dtype=np.int64)
+        for (i, j), bucket in self.cells.items():
+            counts[(i - i0) * nj + (j - j0)] = len(bucket)
+        starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        entries = np.zeros((int(starts[-1]), 5))
+        for (i, j), bucket in self.cells.items():
+            c = (i - i0) * nj + (j - j0)
+            entries[starts[c]:starts[c + 1]] = bucket
+        return (self.inv, i0, j0, ni, nj), starts, entries
 
     def overlaps(self, x: float, y: float, r: float) -> bool:
         """Whether a disc of radius ``r`` (<= reach) at (x, y) comes closer than r to a segment."""

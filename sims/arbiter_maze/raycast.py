@@ -14,10 +14,15 @@ per *edge*, not per ray:
 3. For a pair, the hit distance along unit ray u is ``s / -(u . n)``; the nearest per
    beam wins (``np.minimum.at``).
 
-Everything is a handful of numpy calls on arrays of a few hundred elements; points and
-directions are complex numbers so that a rotation or a dot product is one call.
-Bearings that are not evenly spaced, wider than 180 degrees or few (a sonar's cone, a
-line of sight) use the dense exact ray-segment test instead.
+Everything is a handful of numpy calls on arrays of a few hundred elements, in real
+arithmetic written out (numpy's complex multiply may fuse a multiply and an add, which
+no compiled kernel can match everywhere). Bearings that are not evenly spaced, wider
+than 180 degrees or few (a sonar's cone, a line of sight) use the dense exact
+ray-segment test instead.
+
+With compiled kernels (:mod:`arbiter_core.kernels`) each method runs the matching
+kernel of :mod:`arbiter_maze.kernels`, which does the same arithmetic in the same
+order one edge at a time; the numpy code here is its oracle.
 """
 from __future__ import annotations
 
@@ -25,9 +30,13 @@ import math
 
 import numpy as np
 
+from arbiter_core.kernels import COMPILED
+
+from . import kernels
+
 #: Smallest line distance for which an edge is considered (the origin on an edge's
 #: line sees it edge-on: zero width).
-S_MIN = 1e-12
+S_MIN = kernels.S_MIN
 #: Widening of each edge's bearing interval, in beam spacings, so that a beam through a
 #: shared vertex is tested against both edges despite rounding (1e-9 of 1 degree is
 #: 1.7e-11 rad: a hit at most 1.4e-10 m beyond a vertex at 8 m).
@@ -39,7 +48,7 @@ CULL_ABOVE = 400
 class _UniformPlan:
     """Precomputed data for evenly spaced bearings over at most 180 degrees."""
 
-    __slots__ = ("n", "inv_step", "offsets", "centre", "m_dirs", "reverse", "_template")
+    __slots__ = ("n", "inv_step", "offsets", "centre", "m_x", "m_y", "reverse", "_template")
 
     def __init__(self, b: np.ndarray, step: float):
         self.reverse = step < 0
@@ -52,8 +61,9 @@ class _UniformPlan:
         # row 0 (the interval's top) is widened up, row 1 (its bottom) down
         self.offsets = np.array([[half + EPS_BEAM], [half - EPS_BEAM]])
         self.centre = 0.5 * (float(b[0]) + float(b[-1]))
-        m = -np.exp(1j * b)                      # minus the robot-frame ray directions
-        self.m_dirs = np.concatenate([m, m])     # per slot (see _scan_uniform)
+        # minus the robot-frame ray directions, per slot (see _scan_uniform)
+        self.m_x = np.concatenate([-np.cos(b), -np.cos(b)])
+        self.m_y = np.concatenate([-np.sin(b), -np.sin(b)])
         self._template = np.zeros(2 * n)
 
     def full(self, value: float) -> np.ndarray:
@@ -87,12 +97,12 @@ class RayCaster:
         keep = length > 0
         edges, e, length = edges[keep], e[keep], length[keep]
         self.edges = edges
-        nx, ny = e[:, 1] / length, -e[:, 0] / length       # right-hand normal: the free side
-        self._pts = np.ascontiguousarray((edges[:, :, 0] + 1j * edges[:, :, 1]).T)  # 2 x E
-        self._vec = self._pts[1] - self._pts[0]                # edge vectors a -> b
-        self._vec_conj = self._vec.conj()
-        self._ncj = nx - 1j * ny                              # conj(n)
-        self._mncj = -self._ncj
+        self._px = np.ascontiguousarray(edges[:, :, 0].T)      # 2 x E: end a, end b
+        self._py = np.ascontiguousarray(edges[:, :, 1].T)
+        self._ex = self._px[1] - self._px[0]                   # edge vectors a -> b
+        self._ey = self._py[1] - self._py[0]
+        self._nx = e[:, 1] / length                            # right-hand normal: the free side
+        self._ny = -e[:, 0] / length
         self._plans: dict[bytes, _UniformPlan | None] = {}
 
     def __len__(self) -> int:
@@ -114,25 +124,32 @@ class RayCaster:
         plan = self._plan(b) if b.ndim == 1 else None
         if plan is None:
             return self.cast(ox, oy, b.ravel() + heading, max_range).reshape(b.shape)
-        out = self._scan_uniform(ox, oy, heading, plan, float(max_range))
+        if COMPILED:
+            a = heading + plan.centre
+            out = kernels.scan_uniform(
+                self._px, self._py, self._nx, self._ny, float(ox), float(oy), math.cos(a), math.sin(a),
+                math.cos(heading), math.sin(heading), plan.inv_step, plan.offsets[0, 0], plan.offsets[1, 0],
+                plan.m_x, plan.m_y, float(max_range), len(self._nx) > CULL_ABOVE)
+        else:
+            out = self._scan_uniform(ox, oy, heading, plan, float(max_range))
         return out[::-1].copy() if plan.reverse else out
 
     def _scan_uniform(self, ox: float, oy: float, heading: float, plan: _UniformPlan, R: float) -> np.ndarray:
         n = plan.n
         if not len(self.edges):
             return np.full(n, R)
-        z = self._pts - complex(ox, oy)                      # end points relative to the origin
-        s = (self._mncj * z[0]).real                          # origin's distance from each line, free side > 0
-        ncj = self._ncj
+        zx, zy = self._px - ox, self._py - oy                # end points relative to the origin
+        nx, ny = self._nx, self._ny
+        s = -(nx * zx[0]) - ny * zy[0]                        # origin's distance from each line, free side > 0
         if len(s) > CULL_ABOVE:
             sel = np.flatnonzero((s > S_MIN) & (s <= R))
-            z, s, ncj = z[:, sel], s[sel], ncj[sel]
+            zx, zy, s, nx, ny = zx[:, sel], zy[:, sel], s[sel], nx[sel], ny[sel]
             mask = None
         else:
             mask = s > S_MIN                                  # hits beyond R are clipped below
         a = heading + plan.centre
-        z *= complex(math.cos(a), -math.sin(a))               # scan centre along +x
-        B = np.arctan2(z.imag, z.real)                        # in (-pi, pi]; row 0 = end a, row 1 = end b
+        c, d = math.cos(a), math.sin(a)                       # scan centre along +x
+        B = np.arctan2(zy * c - zx * d, zx * c + zy * d)      # in (-pi, pi]; row 0 = end a, row 1 = end b
         behind = B[0] < B[1]                                  # seen from the free side a is CCW of b, so
         B *= plan.inv_step                                    # a < b means the interval wraps round the back
         B += plan.offsets                                     # beam units: beam k at k
@@ -154,9 +171,10 @@ class RayCaster:
         first -= bot
         slot = np.arange(1, total + 1)
         slot -= first.repeat(cnt)
-        wgt = ncj * complex(math.cos(heading), math.sin(heading))   # conj(n) in the robot frame
+        ch, sh = math.cos(heading), math.sin(heading)         # conj(n) in the robot frame
+        wx, wy = nx * ch + ny * sh, nx * sh - ny * ch
         dist = s.repeat(cnt)
-        dist /= (plan.m_dirs[slot] * wgt.repeat(cnt)).real          # s / -(u . n)
+        dist /= plan.m_x[slot] * wx.repeat(cnt) - plan.m_y[slot] * wy.repeat(cnt)   # s / -(u . n)
         out = plan.full(R)
         np.minimum.at(out, slot, dist)
         return np.minimum(out[:n], out[n:])
@@ -167,45 +185,57 @@ class RayCaster:
         R = float(max_range)
         if not len(self.edges) or not len(angles):
             return np.full(angles.shape, R)
-        z = self._pts[0] - complex(ox, oy)
-        s = (self._mncj * z).real
+        ux, uy = np.cos(angles), np.sin(angles)
+        if COMPILED:
+            return kernels.cast(self._px[0], self._py[0], self._ex, self._ey, self._nx, self._ny,
+                                float(ox), float(oy), ux, uy, R)
+        zx, zy = self._px[0] - ox, self._py[0] - oy
+        s = -(self._nx * zx) - self._ny * zy
         sel = np.flatnonzero((s > S_MIN) & (s <= R))
-        z1, e = z[sel], self._vec[sel]
-        # seen from the free side cross(z1, e) < 0, so a hit needs cross(u, e) < 0 and the
-        # hit's position along the edge, cross(z1, u) / cross(u, e), in [0, 1]
-        cu = np.exp(-1j * angles)[:, None]
-        den = (cu * e).imag                                   # cross(u, e)
-        lam = (np.conj(z1) / cu).imag                         # cross(z1, u)
+        zx, zy, ex, ey = zx[sel], zy[sel], self._ex[sel], self._ey[sel]
+        return self._nearest(zx[None, :], zy[None, :], ex, ey, ux[:, None], uy[:, None], R, False)
+
+    @staticmethod
+    def _nearest(zx, zy, ex, ey, ux, uy, R: float, check_side: bool) -> np.ndarray:
+        """Per ray (rows), the nearest hit on the edges (columns), at most R.
+
+        Seen from the free side cross(z1, e) < 0, so a hit needs cross(u, e) < 0 and
+        the hit's position along the edge, cross(z1, u) / cross(u, e), in [0, 1]."""
+        den = ux * ey - uy * ex                               # cross(u, e)
+        lam = zx * uy - zy * ux                               # cross(z1, u)
+        num = zx * ey - zy * ex                               # cross(z1, e)
         hit = (den < 0) & (lam <= 0) & (lam >= den)
-        t = np.divide((np.conj(z1) * e).imag, den, out=np.full(den.shape, np.inf), where=hit)
+        if check_side:
+            hit &= num < 0                                    # the ray's origin sees the free side
+        t = np.divide(num, den, out=np.full(den.shape, np.inf), where=hit)
         return np.minimum(t.min(axis=1, initial=np.inf), R)
 
     def cast_from(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
         """Exact dense ray casts, one origin (complex x + iy) per world angle."""
-        o = np.asarray(origins, dtype=complex).ravel()[:, None]
+        o = np.asarray(origins, dtype=complex).ravel()
+        ox, oy = np.ascontiguousarray(o.real), np.ascontiguousarray(o.imag)
         angles = np.asarray(angles, dtype=float).ravel()
         R = float(max_range)
         if not len(self.edges) or not len(angles):
             return np.full(angles.shape, R)
-        z1 = self._pts[0][None, :] - o                        # rays x edges
-        e = self._vec[None, :]
-        cu = np.exp(-1j * angles)[:, None]
-        den = (cu * e).imag
-        cross_ze = (np.conj(z1) * e).imag                     # < 0: the ray's origin sees the free side
-        lam = (np.conj(z1) / cu).imag
-        hit = (cross_ze < 0) & (den < 0) & (lam <= 0) & (lam >= den)
-        t = np.divide(cross_ze, den, out=np.full(den.shape, np.inf), where=hit)
-        return np.minimum(t.min(axis=1, initial=np.inf), R)
+        ux, uy = np.cos(angles), np.sin(angles)
+        if COMPILED:
+            return kernels.cast_from(self._px[0], self._py[0], self._ex, self._ey, ox, oy, ux, uy, R)
+        zx = self._px[0][None, :] - ox[:, None]               # rays x edges
+        zy = self._py[0][None, :] - oy[:, None]
+        return self._nearest(zx, zy, self._ex, self._ey, ux[:, None], uy[:, None], R, True)
 
     def clear(self, ox: float, oy: float, tx: float, ty: float) -> bool:
         """Whether the straight line from (ox, oy) to (tx, ty) crosses no edge (touching
         an edge's end or ending on an edge does not count as crossing)."""
         if not len(self.edges):
             return True
-        d = complex(tx - ox, ty - oy)
-        z = self._pts - complex(ox, oy)
-        side = (d.conjugate() * z).imag                      # each end point's side of the sight line
-        k = (self._vec_conj * z[0]).imag                      # cross(e, z1): the origin's side of each edge
-        m = (self._vec_conj * d).imag                         # cross(e, d)
+        dx, dy = tx - ox, ty - oy
+        if COMPILED:
+            return kernels.clear(self._px, self._py, self._ex, self._ey, float(ox), float(oy), dx, dy)
+        zx, zy = self._px - ox, self._py - oy
+        side = dx * zy - dy * zx                              # each end point's side of the sight line
+        k = self._ex * zy[0] - self._ey * zx[0]               # cross(e, z1): the origin's side of each edge
+        m = self._ex * dy - self._ey * dx                     # cross(e, d)
         # the sight line and an edge cross when each one's ends lie strictly either side of the other
         return not np.any((side[0] * side[1] < 0) & (k * (m - k) > 0))

@@ -21,8 +21,10 @@ import math
 import numpy as np
 
 from arbiter_core.errors import ArbiterInputError
+from arbiter_core.kernels import COMPILED
 from arbiter_core.protocols import MarkerSighting, WorldMap
 
+from . import kernels
 from .geometry import SegmentGrid, crosses_line, dist_point_segment, end_caps, two_sided
 from .raycast import RayCaster
 from .world import MazeWorld
@@ -57,6 +59,7 @@ class _StaticGeometry:
         self.caster = RayCaster(self.edges)
         # the grid needs each wall once: solid_edges lists the walls both ways first
         self.grid = SegmentGrid(edges[len(world.walls):], reach=radius)
+        self.packed = self.grid.packed()
 
 
 _STATIC: dict[tuple[int, float], tuple[MazeWorld, _StaticGeometry]] = {}
@@ -94,6 +97,7 @@ class MazeSim:
         world.check_robot(self.robot_radius)
         self._static = _static(world, self.robot_radius)
         self._doors = [(tuple(map(float, d.line[0])), tuple(map(float, d.line[1]))) for d in world.doors]
+        self._door_arr = np.array(self._doors, dtype=float).reshape(-1, 2, 2)
         self._marker_pts = [[(float(x), float(y)) for x, y in d.marker] for d in world.doors]
         self.reset()
 
@@ -104,12 +108,14 @@ class MazeSim:
         self._steps = 0
         self._odometer = 0.0
         self._collided = False
-        self._closed = [False] * len(self._doors)
-        self._transit = [False] * len(self._doors)
+        self._closed = np.zeros(len(self._doors), dtype=np.bool_)
+        self._transit = np.zeros(len(self._doors), dtype=np.bool_)
+        self._closing = np.zeros(len(self._doors), dtype=np.int64)
         self._crossed = 0
         self._completed = False
         self._caster = self._static.caster
         self._closed_segs: list[tuple[tuple[float, float], tuple[float, float]]] = []
+        self._closed_arr = np.zeros((0, 2, 2))
         self._rng = np.random.default_rng(seed)
 
     @property
@@ -138,7 +144,7 @@ class MazeSim:
 
     @property
     def doors_closed(self) -> tuple[bool, ...]:
-        return tuple(self._closed)
+        return tuple(bool(c) for c in self._closed)
 
     @property
     def completed(self) -> bool:
@@ -178,6 +184,8 @@ class MazeSim:
             nv, nw = self._rng.standard_normal(2)
             v *= 1.0 + self.actuation_noise * float(nv)
             omega *= 1.0 + self.actuation_noise * float(nw)
+        if COMPILED:
+            return self._step_compiled(v, omega)
         dt = self.dt
         x, y, th = self._x, self._y, self._th
         dist = abs(v) * dt
@@ -209,6 +217,21 @@ class MazeSim:
                 self._update_doors(path)
         return collided
 
+    def _step_compiled(self, v: float, omega: float) -> bool:
+        """The motion of :meth:`step` by :func:`arbiter_maze.kernels.advance`."""
+        grid, starts, entries = self._static.packed
+        collided, x, y, th, dist, closing = kernels.advance(
+            self._x, self._y, self._th, v, omega, self.dt, self.robot_radius, grid, starts, entries,
+            self._closed_arr, self._door_arr, self._closed, self._transit, self._closing)
+        self._steps += 1
+        self._collided = collided
+        if not collided:
+            self._x, self._y, self._th = x, y, th
+            self._odometer += dist
+            for i in self._closing[:closing].tolist():
+                self._close(i)
+        return collided
+
     def _update_doors(self, path: list[tuple[float, float]]) -> None:
         x, y = path[-1]
         reach = 0.5 + math.hypot(x - path[0][0], y - path[0][1])
@@ -231,6 +254,7 @@ class MazeSim:
         self._crossed += 1
         a, b = self._doors[i]
         self._closed_segs.append((a, b))
+        self._closed_arr = np.array(self._closed_segs, dtype=float).reshape(-1, 2, 2)
         self._caster = RayCaster(np.concatenate([self._static.edges, two_sided(np.array(self._closed_segs))]))
         if self._crossed == len(self._doors):
             self._completed = True
@@ -264,8 +288,10 @@ class MazeSim:
         if off.shape != (b.size, 2):
             raise ArbiterInputError(f"range_scan: offset: expected (x, y) or one (x, y) per bearing "
                                     f"({b.size} x 2), got shape {off.shape}")
-        rot = complex(math.cos(self._th), math.sin(self._th))
-        origins = complex(self._x, self._y) + rot * (off[:, 0] + 1j * off[:, 1])
+        c, s = math.cos(self._th), math.sin(self._th)
+        origins = np.empty(len(off), dtype=complex)             # real arithmetic (see raycast)
+        origins.real = self._x + (c * off[:, 0] - s * off[:, 1])
+        origins.imag = self._y + (s * off[:, 0] + c * off[:, 1])
         return self._caster.cast_from(origins, b.ravel() + self._th, max_range).reshape(b.shape)
 
     def visible_markers(self, fov: float, max_range: float, *,
