@@ -3,6 +3,11 @@
 :func:`idiotypic_step` is one step of the idiotypic network, Eqs. 6-13 line by
 line; :func:`strength_of_match` (Eq. 6) and :func:`ranked` are shared with the
 probabilistic arbiters; :func:`reinforce` is Eq. 14.
+
+Sums over antibodies or antigens are taken left to right (:func:`row_sums`,
+:func:`total_of`), the order of the compiled kernel
+(:func:`arbiter_core.kernels.idiotypic`) that runs :func:`idiotypic_step` unless
+``ARBITER_KERNELS=numpy``: both give the same bits.
 """
 from __future__ import annotations
 
@@ -11,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import kernels
 from .errors import ArbiterInputError
 from .network import ImmuneNetwork, Presentation, Selection
 
@@ -69,34 +75,75 @@ def idiotypic_step(network: ImmuneNetwork, presentation: Presentation,
     Eq. 11 is integrated with step ``h``: C(t+1) = C(t) + h (b Sg(t) - k2 C(t)).
     After Eq. 13 the concentrations are scaled to sum to ``total`` (N when None;
     1 is Eq. 13 literally). S2 and S3 use the concentrations from before this step.
+    The compiled kernel runs it unless ``ARBITER_KERNELS=numpy``; the code below is its oracle.
     """
     P, I, C = network.paratope, network.idiotope, network.concentrations
     N = P.shape[0]
     total = N if total is None else total
+    if kernels.COMPILED:
+        return _compiled_step(P, I, C, presentation, float(b), float(k1), float(k2), float(h), float(total))
     S1 = _match(P, presentation)                         # Eq. 6 (with G of Eq. 3)
     alpha = _argmax(S1)                                  # Eq. 6: alpha, lowest index on ties
     H = S1 > 0                                           # competing antibodies: nonzero match ...
     H[alpha] = False                                     # ... other than alpha
     cc = H * (C * C[alpha])                              # H_i C(x_i) C(x_alpha)
-    S2 = (I @ P[alpha]) * cc                             # Eq. 7: sum_m P[alpha, m] I[i, m] H_i C_i C_alpha
-    S3 = ((1.0 - P) @ I[alpha]) * cc                     # Eq. 8: sum_p (1 - P[i, p]) I[alpha, p] H_i C_i C_alpha
+    S2 = row_sums(I * P[alpha]) * cc                     # Eq. 7: sum_m P[alpha, m] I[i, m] H_i C_i C_alpha
+    S3 = row_sums((1.0 - P) * I[alpha]) * cc             # Eq. 8: sum_p (1 - P[i, p]) I[alpha, p] H_i C_i C_alpha
     Sg = S1 - k1 * S2 + S3                               # Eq. 9
     C_next = C + (h * b) * Sg - (h * k2) * C             # Eq. 11 with step h: C + h (b Sg - k2 C)
     np.maximum(C_next, 0.0, out=C_next)                  # a concentration cannot be negative
-    grown = C_next.sum()
+    grown = total_of(C_next)
     if grown > 0 and grown != np.inf:
-        memory = float(np.minimum((1.0 - h * k2) * C, C_next).sum() / grown)  # carried share
+        memory = float(total_of(np.minimum((1.0 - h * k2) * C, C_next)) / grown)  # carried share
         C_next /= grown                                  # Eq. 13 ...
         C_next *= total                                  # ... scaled so the sum is `total`
     elif grown == 0:
         memory = 0.0
         C_next = np.full(N, total / N)                   # every antibody died out: start again
     else:
-        raise ArbiterInputError(
-            "idiotypic step: concentrations became NaN or inf; expected finite paratope, "
-            "idiotope and concentrations (and b small enough not to overflow)")
+        _overflow()
     beta = _argmax(C_next)                               # Eq. 12: beta, lowest index on ties
     return IdiotypicStep(S1, alpha, H, S2, S3, Sg, C_next, beta, memory)
+
+
+def _overflow() -> None:
+    raise ArbiterInputError(
+        "idiotypic step: concentrations became NaN or inf; expected finite paratope, "
+        "idiotope and concentrations (and b small enough not to overflow)")
+
+
+#: The presenting antigens other than the dominant one, ascending, per presentation.
+_OTHERS: dict[Presentation, np.ndarray] = {}
+
+
+def _others(presentation: Presentation) -> np.ndarray:
+    hit = _OTHERS.get(presentation)
+    if hit is None:
+        if len(_OTHERS) > 4096:
+            _OTHERS.clear()
+        d = presentation.dominant
+        hit = _OTHERS[presentation] = np.array(sorted(j for j in presentation.presenting if j != d),
+                                               dtype=np.int64)
+    return hit
+
+
+def _compiled_step(P: np.ndarray, I: np.ndarray, C: np.ndarray, presentation: Presentation,
+                   b: float, k1: float, k2: float, h: float, total: float) -> IdiotypicStep:
+    S1, alpha, H, S2, S3, Sg, C_next, beta, memory, ok = kernels.idiotypic(
+        P, I, C, presentation.dominant, _others(presentation), b, k1, k2, h, total)
+    if not ok:
+        _overflow()
+    return IdiotypicStep(S1, alpha, H, S2, S3, Sg, C_next, beta, memory)
+
+
+def row_sums(A: np.ndarray) -> np.ndarray:
+    """sum_j A[i, j] for each row, added left to right (the compiled kernels' order)."""
+    return np.add.accumulate(A, axis=1)[:, -1]
+
+
+def total_of(values: np.ndarray) -> float:
+    """The sum of ``values``, added left to right (the compiled kernels' order)."""
+    return float(np.add.accumulate(values)[-1])
 
 
 def _match(P: np.ndarray, presentation: Presentation) -> np.ndarray:
@@ -107,11 +154,11 @@ def _match(P: np.ndarray, presentation: Presentation) -> np.ndarray:
     """
     d = presentation.dominant
     S1 = DOMINANT_WEIGHT * P[:, d]
-    others = [j for j in presentation.presenting if j != d]
+    others = _others(presentation)
     if len(others) == 1:
         S1 += PRESENTING_WEIGHT * P[:, others[0]]
-    elif others:
-        S1 += PRESENTING_WEIGHT * P[:, others].sum(axis=1)
+    elif len(others):
+        S1 += PRESENTING_WEIGHT * row_sums(P[:, others])
     return S1
 
 

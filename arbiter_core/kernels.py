@@ -1,7 +1,7 @@
 """Which kernels run the hot path: compiled (numba, the default) or numpy (the oracle).
 
 ``ARBITER_KERNELS`` chooses, once per process, when this module is first imported:
-``numba`` (default) runs the compiled kernels of :mod:`arbiter_core.immune_kernels`
+``numba`` (default) runs the compiled kernels of :func:`idiotypic` below
 and ``arbiter_maze.kernels``; ``numpy`` runs the plain numpy/Python code they were
 written from, which stays the reference: both give bit-identical results (see
 docs/assumptions.md, "Compiled kernels"). When numba cannot be imported the numpy
@@ -18,6 +18,8 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .errors import ArbiterInputError
 
@@ -63,3 +65,63 @@ def jit(fn: Callable) -> Callable:
     if _numba is None:
         return fn
     return _numba.njit(cache=True, nogil=True)(fn)
+
+
+@jit
+def _first_max(values):
+    best = 0
+    for i in range(1, len(values)):
+        if values[i] > values[best]:
+            best = i
+    return best
+
+
+@jit
+def idiotypic(P, I, C, dominant, others, b, k1, k2, h, total):
+    """:func:`arbiter_core.immune.idiotypic_step` (Eqs. 6-13), same order of operations.
+
+    ``others`` are the presenting antigens other than ``dominant``, ascending. Returns
+    (S1, alpha, H, S2, S3, Sg, C(t+1), beta, memory, ok); ok is False when the
+    concentrations became NaN or inf."""
+    N, L = P.shape
+    S1 = np.empty(N)
+    for i in range(N):
+        S1[i] = 2.0 * P[i, dominant]
+        if len(others):
+            acc = P[i, others[0]]
+            for q in range(1, len(others)):
+                acc += P[i, others[q]]
+            S1[i] += 0.25 * acc
+    alpha = _first_max(S1)
+    H = S1 > 0
+    H[alpha] = False
+    S2, S3, Sg, C_next = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    hb, hk2 = h * b, h * k2
+    grown = 0.0
+    for i in range(N):
+        cc = C[i] * C[alpha] if H[i] else 0.0
+        a2 = I[i, 0] * P[alpha, 0]
+        a3 = (1.0 - P[i, 0]) * I[alpha, 0]
+        for m in range(1, L):
+            a2 += I[i, m] * P[alpha, m]
+            a3 += (1.0 - P[i, m]) * I[alpha, m]
+        S2[i], S3[i] = a2 * cc, a3 * cc
+        Sg[i] = S1[i] - k1 * S2[i] + S3[i]
+        c = C[i] + hb * Sg[i] - hk2 * C[i]
+        C_next[i] = c if (c >= 0.0 or c != c) else 0.0
+        grown = C_next[0] if i == 0 else grown + C_next[i]
+    memory = 0.0
+    if grown > 0 and grown != np.inf:
+        keep = 1.0 - hk2
+        carried = 0.0
+        for i in range(N):
+            old = keep * C[i]
+            low = old if (old <= C_next[i] or old != old) else C_next[i]
+            carried = low if i == 0 else carried + low
+            C_next[i] = C_next[i] / grown * total
+        memory = carried / grown
+    elif grown == 0:
+        C_next[:] = total / N
+    else:
+        return S1, alpha, H, S2, S3, Sg, C_next, 0, memory, False
+    return S1, alpha, H, S2, S3, Sg, C_next, _first_max(C_next), memory, True
