@@ -43,28 +43,49 @@ def requested() -> str:
     return value
 
 
-def _load_numba() -> Any:
-    os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
-    try:
-        import numba
-    except ImportError:
-        return None
-    return numba
+def _numba_present() -> bool:
+    import importlib.util
+    return importlib.util.find_spec("numba") is not None
 
 
-_numba = _load_numba() if requested() == "numba" else None
 #: The kernels in use in this process: "numba" or "numpy".
-KERNELS = "numba" if _numba is not None else "numpy"
+KERNELS = "numba" if requested() == "numba" and _numba_present() else "numpy"
 #: True when the compiled kernels run.
 COMPILED = KERNELS == "numba"
 
 
+class _Kernel:
+    """A kernel that numba compiles on its first call (numba is imported only then).
+
+    The first call of any kernel of a module replaces every kernel of that module, in
+    the module's namespace, by its numba dispatcher, so that kernels calling kernels
+    compile, and later calls through the module skip this wrapper."""
+
+    __slots__ = ("fn", "dispatcher")
+
+    def __init__(self, fn: Callable):
+        self.fn = fn
+        self.dispatcher: Any = None
+
+    def compile(self) -> Any:
+        if self.dispatcher is None:
+            os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
+            import numba
+            self.dispatcher = numba.njit(cache=True, nogil=True)(self.fn)
+        return self.dispatcher
+
+    def __call__(self, *args: Any) -> Any:
+        space = self.fn.__globals__
+        for name, value in list(space.items()):
+            if isinstance(value, _Kernel):
+                space[name] = value.compile()
+        return self.compile()(*args)
+
+
 def jit(fn: Callable) -> Callable:
-    """``fn`` compiled by numba (nopython, cached on disk, compiled on first call);
+    """``fn`` as a kernel compiled by numba (nopython, cached on disk) on first call;
     ``fn`` itself on the numpy path."""
-    if _numba is None:
-        return fn
-    return _numba.njit(cache=True, nogil=True)(fn)
+    return _Kernel(fn) if COMPILED else fn
 
 
 @jit
