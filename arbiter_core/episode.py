@@ -245,13 +245,15 @@ class Episode:
         antibody.start(readings)
         needs = antibody.needs
         fresh = dict(readings) if needs else readings
+        readers = [(name, self.sensors[name].read) for name in needs]
+        command, advance = antibody.command, sim.step
         collided = False
         for k in range(self.n_steps):
-            if k and needs:
-                for name in needs:
-                    fresh[name] = self.sensors[name].read(sim)
-            v, omega = antibody.command(fresh)
-            collided |= bool(sim.step(v, omega))
+            if k:
+                for name, read in readers:
+                    fresh[name] = read(sim)
+            v, omega = command(fresh)
+            collided |= bool(advance(v, omega))
             if sim.done:
                 break
         after = {name: s.read(sim) for name, s in self.sensors.items()}

@@ -153,8 +153,10 @@ def _match(P: np.ndarray, presentation: Presentation) -> np.ndarray:
     2 P[i, d] either way since P >= 0; the other presenting columns weigh 0.25.
     """
     d = presentation.dominant
-    S1 = DOMINANT_WEIGHT * P[:, d]
     others = _others(presentation)
+    if kernels.COMPILED:
+        return kernels.match(P, d, others)
+    S1 = DOMINANT_WEIGHT * P[:, d]
     if len(others) == 1:
         S1 += PRESENTING_WEIGHT * P[:, others[0]]
     elif len(others):

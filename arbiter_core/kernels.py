@@ -105,14 +105,7 @@ def idiotypic(P, I, C, dominant, others, b, k1, k2, h, total):
     (S1, alpha, H, S2, S3, Sg, C(t+1), beta, memory, ok); ok is False when the
     concentrations became NaN or inf."""
     N, L = P.shape
-    S1 = np.empty(N)
-    for i in range(N):
-        S1[i] = 2.0 * P[i, dominant]
-        if len(others):
-            acc = P[i, others[0]]
-            for q in range(1, len(others)):
-                acc += P[i, others[q]]
-            S1[i] += 0.25 * acc
+    S1 = match(P, dominant, others)
     alpha = _first_max(S1)
     H = S1 > 0
     H[alpha] = False
@@ -146,3 +139,18 @@ def idiotypic(P, I, C, dominant, others, b, k1, k2, h, total):
     else:
         return S1, alpha, H, S2, S3, Sg, C_next, 0, memory, False
     return S1, alpha, H, S2, S3, Sg, C_next, _first_max(C_next), memory, True
+
+
+@jit
+def match(P, dominant, others):
+    """S1 of Eq. 6 as :func:`arbiter_core.immune.strength_of_match` computes it."""
+    N = P.shape[0]
+    S1 = np.empty(N)
+    for i in range(N):
+        S1[i] = 2.0 * P[i, dominant]
+        if len(others):
+            acc = P[i, others[0]]
+            for q in range(1, len(others)):
+                acc += P[i, others[q]]
+            S1[i] += 0.25 * acc
+    return S1

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 import arbiter_core as ac
 from arbiter_core import kernels
-from arbiter_core.immune import idiotypic_step
+from arbiter_core.immune import idiotypic_step, strength_of_match
 from arbiter_maze import raycast, sim as maze_sim
 from arbiter_maze import kernels as maze_kernels
 from arbiter_maze.geometry import two_sided
@@ -125,6 +125,8 @@ def test_idiotypic_step_is_bit_identical(case):
     for name, x, y in zip(fast._fields, fast, slow):
         assert np.array_equal(x, y), name
         assert type(x) is type(y) or isinstance(x, np.ndarray), name
+    fast, slow = both(kernels, lambda: strength_of_match(net.paratope, pres))
+    assert np.array_equal(fast, slow)
 
 
 def run_protocol(out: Path, choice: str) -> Path:
@@ -160,3 +162,30 @@ def test_reduced_paper_protocol_is_identical_under_both_kernels(tmp_path):
             assert sorted(a.files) == sorted(b.files)
             for key in a.files:
                 assert np.array_equal(a[key], b[key], equal_nan=a[key].dtype.kind == "f"), (name, key)
+
+
+@compiled
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.floats(0.0, 8.0), min_size=1, max_size=181), st.floats(0.0, 0.5), st.booleans(),
+       st.integers(0, 2**32 - 1))
+def test_laser_noise_is_bit_identical(ranges, sigma, on_max, seed):
+    """The laser's noisy ranges: the same bits with and without the compiled kernel."""
+    from arbiter_pioneer import laser as laser_module
+    r = np.array(ranges)
+    r[::3] = 8.0                                           # rays without return
+
+    class Still:
+        pose, doors_crossed = (0.0, 0.0, 0.0), 0
+
+        def range_scan(self, bearings, max_range, *, offset=(0.0, 0.0)):
+            return r
+
+    def read():
+        sensor = laser_module.LaserSensor(samples=len(r), noise=sigma, noise_on_max=on_max)
+        sensor.reset(np.random.default_rng(seed))
+        with pytest.MonkeyPatch.context() as m:
+            m.setattr(laser_module, "_require", lambda *a: None)
+            return sensor.read(Still()).ranges
+
+    fast, slow = both(laser_module, read)
+    assert np.array_equal(fast, slow)

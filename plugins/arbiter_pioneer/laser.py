@@ -8,9 +8,11 @@ from typing import Any
 import numpy as np
 
 from arbiter_core import ArbiterInputError, Sensor
+from arbiter_core.kernels import COMPILED
 from arbiter_core.protocols import RangeScanner
 from arbiter_core.validation import check_count, check_number
 
+from . import kernels
 from ._common import _Memo, _offset, _require
 
 
@@ -222,6 +224,8 @@ class LaserSensor(Sensor):
             self._memo.store(key, r)
         if self.noise > 0:
             nz = self._next_noise()
+            if COMPILED:
+                return LaserScan(kernels.noisy_ranges(r, nz, mx, self.noise_on_max), g)
             if self.noise_on_max:
                 r = r + nz
             else:
