@@ -25,6 +25,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+from . import kernels
 from .errors import ArbiterInputError, RunError, one_line
 
 PROG = "arbiter"
@@ -382,6 +383,7 @@ def main(argv: list[str] | None = None) -> int:
     if not debug:
         warnings.showwarning = _show_warning
     try:
+        kernels.check()
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

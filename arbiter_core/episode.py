@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from . import kernels
 from .errors import ArbiterInputError
 from .immune import check_presentation, reinforce, strength_of_match
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
@@ -349,6 +350,7 @@ def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, **
     The seed fixes everything random: sensor noise, actuation noise and the
     arbiter's draws.
     """
+    kernels.check()
     check_params("run_episode", Episode.__init__, options)
     return Episode(world, arbiter, paratope, seed, **options).run()
 

@@ -48,8 +48,20 @@ def _numba_present() -> bool:
     return importlib.util.find_spec("numba") is not None
 
 
+def check() -> None:
+    """Raise :class:`ArbiterInputError` if ``ARBITER_KERNELS`` holds an unknown value (the
+    command line and :func:`~arbiter_core.run_episode` call it first; until then the numpy
+    path is in use)."""
+    if _BAD is not None:
+        raise ArbiterInputError(_BAD)
+
+
+try:
+    _REQUESTED, _BAD = requested(), None
+except ArbiterInputError as exc:
+    _REQUESTED, _BAD = "numpy", str(exc)
 #: The kernels in use in this process: "numba" or "numpy".
-KERNELS = "numba" if requested() == "numba" and _numba_present() else "numpy"
+KERNELS = "numba" if _REQUESTED == "numba" and _numba_present() else "numpy"
 #: True when the compiled kernels run.
 COMPILED = KERNELS == "numba"
 

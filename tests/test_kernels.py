@@ -189,3 +189,22 @@ def test_laser_noise_is_bit_identical(ranges, sigma, on_max, seed):
 
     fast, slow = both(laser_module, read)
     assert np.array_equal(fast, slow)
+
+
+def test_an_unknown_kernels_choice_is_a_one_line_error(tmp_path):
+    env = {**os.environ, "ARBITER_KERNELS": "fast"}
+    proc = subprocess.run([sys.executable, "-c", "import sys; from arbiter_core.cli import main; sys.exit(main())",
+                           "validate", str(ROOT / "examples" / "paper.yaml")],
+                          env=env, capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == "arbiter: error: ARBITER_KERNELS: expected one of numba, numpy, got 'fast'"
+
+
+def test_the_numba_cache_lives_in_the_user_cache(monkeypatch, tmp_path):
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert kernels.cache_dir() == tmp_path / "arbiter" / "numba"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    assert kernels.cache_dir() == Path.home() / ".cache" / "arbiter" / "numba"
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
+    assert kernels.cache_dir() == tmp_path / "mine"
