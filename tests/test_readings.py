@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 import arbiter_core as ac
 from arbiter_core.config import ConfigError, load_builtin_paratope
 from arbiter_core.experiment import RUNS_FILE, load_experiment, read_runs, run_experiment, statistics_fields
-from arbiter_core.immune import idiotypic_step
+from arbiter_core.immune import idiotypic_step, total_of
 from arbiter_core.testing import check_arbiter, networks, presentations, scenarios
 from arbiter_idiotypic import IdiotypicArbiter
 
@@ -128,7 +128,8 @@ def test_the_arbiter_averages_memory_over_its_steps_and_forgets_it_at_reset():
 
 
 def test_defaults_are_the_printed_step_bit_for_bit():
-    # h = 1 and total = N give exactly the arithmetic of Eq. 11 as printed, rescaled by N.
+    # h = 1 and total = N give exactly the arithmetic of Eq. 11 as printed, rescaled by N
+    # (sums left to right: docs/assumptions.md, "Compiled kernels").
     rng = np.random.default_rng(5)
     for _ in range(50):
         net = ac.ImmuneNetwork(rng.uniform(0, 1, (16, 8)), ac.TABLE3_IDIOTOPE, rng.uniform(0, 3, 16))
@@ -136,7 +137,7 @@ def test_defaults_are_the_printed_step_bit_for_bit():
         step = idiotypic_step(net, pres, 80.0, 0.65, 0.05)
         C = net.concentrations
         old = np.maximum(C + 80.0 * step.Sg - 0.05 * C, 0.0)
-        old = old / old.sum() * 16
+        old = old / total_of(old) * 16                    # the sum taken left to right
         assert np.array_equal(step.concentrations, old)
 
 
