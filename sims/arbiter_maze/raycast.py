@@ -104,11 +104,22 @@ class RayCaster:
         self._nx = e[:, 1] / length                            # right-hand normal: the free side
         self._ny = -e[:, 0] / length
         self._plans: dict[bytes, _UniformPlan | None] = {}
+        self._last: tuple[np.ndarray | None, _UniformPlan | None] = (None, None)
 
     def __len__(self) -> int:
         return len(self.edges)
 
     def _plan(self, b: np.ndarray) -> _UniformPlan | None:
+        last, plan = self._last
+        if b is last:                       # the same read-only array as last time (a laser's bearings)
+            return plan
+        if not b.flags.writeable and b.flags.owndata:
+            plan = self._plan_of(b)
+            self._last = (b, plan)
+            return plan
+        return self._plan_of(b)
+
+    def _plan_of(self, b: np.ndarray) -> _UniformPlan | None:
         key = b.tobytes()
         try:
             return self._plans[key]
