@@ -136,6 +136,34 @@ def _compiled_step(P: np.ndarray, I: np.ndarray, C: np.ndarray, presentation: Pr
     return IdiotypicStep(S1, alpha, H, S2, S3, Sg, C_next, beta, memory)
 
 
+class Choice(NamedTuple):
+    """What an arbiter needs from one idiotypic step: alpha, beta, C(t+1) and the memory share."""
+
+    alpha: int
+    beta: int
+    concentrations: np.ndarray
+    memory: float
+
+
+def idiotypic_choice(network: ImmuneNetwork, presentation: Presentation,
+                     b: float, k1: float, k2: float, *, h: float = 1.0,
+                     total: float | None = None) -> Choice:
+    """:func:`idiotypic_step`'s alpha, beta, concentrations and memory, without the other
+    intermediates (the compiled kernel then hands fewer arrays back to Python)."""
+    if not kernels.COMPILED:
+        step = idiotypic_step(network, presentation, b, k1, k2, h=h, total=total)
+        return Choice(step.alpha, step.beta, step.concentrations, step.memory)
+    P, C = network.paratope, network.concentrations
+    N = P.shape[0]
+    C_next = np.empty(N)
+    alpha, beta, memory, ok = kernels.idiotypic_into(
+        P, network.idiotope, C, presentation.dominant, _others(presentation), float(b), float(k1),
+        float(k2), float(h), float(N if total is None else total), C_next)
+    if not ok:
+        _overflow()
+    return Choice(alpha, beta, C_next, memory)
+
+
 def row_sums(A: np.ndarray) -> np.ndarray:
     """sum_j A[i, j] for each row, added left to right (the compiled kernels' order)."""
     return np.add.accumulate(A, axis=1)[:, -1]

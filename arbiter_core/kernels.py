@@ -116,12 +116,30 @@ def idiotypic(P, I, C, dominant, others, b, k1, k2, h, total):
     ``others`` are the presenting antigens other than ``dominant``, ascending. Returns
     (S1, alpha, H, S2, S3, Sg, C(t+1), beta, memory, ok); ok is False when the
     concentrations became NaN or inf."""
-    N, L = P.shape
+    N = P.shape[0]
     S1 = match(P, dominant, others)
+    H, S2, S3, Sg, C_next = np.empty(N, dtype=np.bool_), np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    alpha, beta, memory, ok = _network(P, I, C, S1, b, k1, k2, h, total, H, S2, S3, Sg, C_next)
+    return S1, alpha, H, S2, S3, Sg, C_next, beta, memory, ok
+
+
+@jit
+def idiotypic_into(P, I, C, dominant, others, b, k1, k2, h, total, C_next):
+    """:func:`idiotypic` writing only C(t+1), into ``C_next``: (alpha, beta, memory, ok)
+    (returning fewer arrays to Python is most of the saving)."""
+    N = P.shape[0]
+    S1 = match(P, dominant, others)
+    H, S2, S3, Sg = np.empty(N, dtype=np.bool_), np.empty(N), np.empty(N), np.empty(N)
+    return _network(P, I, C, S1, b, k1, k2, h, total, H, S2, S3, Sg, C_next)
+
+
+@jit
+def _network(P, I, C, S1, b, k1, k2, h, total, H, S2, S3, Sg, C_next):
+    """Eqs. 6 (alpha) to 13 given S1, into the arrays passed: (alpha, beta, memory, ok)."""
+    N, L = P.shape
     alpha = _first_max(S1)
-    H = S1 > 0
-    H[alpha] = False
-    S2, S3, Sg, C_next = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    for i in range(N):
+        H[i] = S1[i] > 0 and i != alpha
     hb, hk2 = h * b, h * k2
     grown = 0.0
     for i in range(N):
@@ -149,8 +167,8 @@ def idiotypic(P, I, C, dominant, others, b, k1, k2, h, total):
     elif grown == 0:
         C_next[:] = total / N
     else:
-        return S1, alpha, H, S2, S3, Sg, C_next, 0, memory, False
-    return S1, alpha, H, S2, S3, Sg, C_next, _first_max(C_next), memory, True
+        return alpha, 0, memory, False
+    return alpha, _first_max(C_next), memory, True
 
 
 @jit

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 import arbiter_core as ac
 from arbiter_core import kernels
-from arbiter_core.immune import idiotypic_step, strength_of_match
+from arbiter_core.immune import idiotypic_choice, idiotypic_step, strength_of_match
 from arbiter_maze import raycast, sim as maze_sim
 from arbiter_maze import kernels as maze_kernels
 from arbiter_maze.geometry import two_sided
@@ -127,6 +127,9 @@ def test_idiotypic_step_is_bit_identical(case):
         assert type(x) is type(y) or isinstance(x, np.ndarray), name
     fast, slow = both(kernels, lambda: strength_of_match(net.paratope, pres))
     assert np.array_equal(fast, slow)
+    fast, slow = both(kernels, lambda: idiotypic_choice(net, pres, b, k1, k2, h=h, total=total))
+    assert fast[:2] == slow[:2] and fast.memory == slow.memory
+    assert np.array_equal(fast.concentrations, slow.concentrations)
 
 
 def run_protocol(out: Path, choice: str) -> Path:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
-from arbiter_core.immune import check_presentation, idiotypic_step
+from arbiter_core.immune import check_presentation, idiotypic_choice
 from arbiter_core.validation import check_number
 
 
@@ -67,7 +67,7 @@ class IdiotypicArbiter(Arbiter):
         The choice is deterministic, so ``rng`` is optional and never drawn from.
         """
         check_presentation(network, presentation)
-        step = idiotypic_step(network, presentation, self.b, self.k1, self.k2, h=self.step, total=self.total)
+        step = idiotypic_choice(network, presentation, self.b, self.k1, self.k2, h=self.step, total=self.total)
         network.concentrations = step.concentrations
         self._memory_sum += step.memory
         self._steps += 1
