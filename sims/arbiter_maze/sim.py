@@ -228,8 +228,9 @@ class MazeSim:
         if not collided:
             self._x, self._y, self._th = x, y, th
             self._odometer += dist
-            for i in self._closing[:closing].tolist():
-                self._close(i)
+            if closing:
+                for i in self._closing[:closing].tolist():
+                    self._close(i)
         return collided
 
     def _update_doors(self, path: list[tuple[float, float]]) -> None:
