@@ -32,20 +32,33 @@ def _beam(B: float, inv_step: float, offset: float, n: int) -> int:
 
 
 @jit
-def scan_uniform(px, py, nx, ny, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull):
+def _bearing(px, py, vid, angles, ox, oy, c, d, end, e):
+    """The bearing (atan2) of edge e's end point from the origin, the scan centre along +x;
+    computed once per vertex (``vid``: each end point's vertex) and kept in ``angles``."""
+    v = vid[end, e]
+    B = angles[v]
+    if B != B:
+        zx, zy = px[end, e] - ox, py[end, e] - oy
+        B = angles[v] = math.atan2(zy * c - zx * d, zx * c + zy * d)
+    return B
+
+
+@jit
+def scan_uniform(px, py, nx, ny, vid, n_vertices, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
+                 m_x, m_y, R, cull):
     """RayCaster._scan_uniform for one origin: per edge, the beams its bearing interval
     spans (slots k and k + n are beam k), the nearest hit per slot."""
     n2 = len(m_x)
     n = n2 // 2
     out = np.full(n2, R)
+    angles = np.full(n_vertices, np.nan)
     for e in range(len(nx)):
         zx0, zy0 = px[0, e] - ox, py[0, e] - oy
         s = -(nx[e] * zx0) - ny[e] * zy0
         if not s > S_MIN or (cull and not s <= R):
             continue
-        zx1, zy1 = px[1, e] - ox, py[1, e] - oy
-        B0 = math.atan2(zy0 * c - zx0 * d, zx0 * c + zy0 * d)
-        B1 = math.atan2(zy1 * c - zx1 * d, zx1 * c + zy1 * d)
+        B0 = _bearing(px, py, vid, angles, ox, oy, c, d, 0, e)
+        B1 = _bearing(px, py, vid, angles, ox, oy, c, d, 1, e)
         bot = _beam(B1, inv_step, off_bot, n)
         cnt = _beam(B0, inv_step, off_top, n) - bot
         if B0 < B1:

@@ -103,6 +103,11 @@ class RayCaster:
         self._ey = self._py[1] - self._py[0]
         self._nx = e[:, 1] / length                            # right-hand normal: the free side
         self._ny = -e[:, 0] / length
+        # each end point's vertex (equal bits, equal vertex): the kernel's atan2 once per vertex
+        bits = np.ascontiguousarray(np.stack([self._px, self._py], axis=-1)).view(np.int64).reshape(-1, 2)
+        _, vid = np.unique(bits, axis=0, return_inverse=True)
+        self._vid = np.ascontiguousarray(vid.reshape(2, -1), dtype=np.int64)
+        self._n_vertices = int(vid.max()) + 1 if len(vid) else 0
         self._plans: dict[bytes, _UniformPlan | None] = {}
         self._last: tuple[np.ndarray | None, _UniformPlan | None] = (None, None)
 
@@ -138,7 +143,8 @@ class RayCaster:
         if COMPILED:
             a = heading + plan.centre
             out = kernels.scan_uniform(
-                self._px, self._py, self._nx, self._ny, float(ox), float(oy), math.cos(a), math.sin(a),
+                self._px, self._py, self._nx, self._ny, self._vid, self._n_vertices, float(ox), float(oy),
+                math.cos(a), math.sin(a),
                 math.cos(heading), math.sin(heading), plan.inv_step, plan.offsets[0, 0], plan.offsets[1, 0],
                 plan.m_x, plan.m_y, float(max_range), len(self._nx) > CULL_ABOVE)
         else:
