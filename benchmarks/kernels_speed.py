@@ -8,7 +8,7 @@ scripts (or ``arbiter run``); each child's peak RSS is reported too. Figures:
   limit), median simulated seconds per wall second, one core;
 * ``scan``: one 181-beam 8 m scan in M1 (scan_bench.py), median microseconds;
 * ``idiotypic``: select + reinforce, N = 16, L = 8 (bench_idiotypic.py), microseconds;
-* ``peer``: the IR-SIM peer scenario (peer_scenario.py --compare), the steps/s ratio;
+* ``peer``: the IR-SIM peer scenario (peer_scenario.py, then IR-SIM between the two paths), the ratio;
   skipped when ir-sim is not installed (``pip install ir-sim``, not a dependency);
 * ``paper``: ``arbiter run examples/paper.yaml`` on ``--workers`` processes, warm (the
   numba cache already filled), wall seconds;
@@ -48,8 +48,6 @@ FIGURES = {
              "us per 181-beam scan in M1", "lower", 5),
     "idiotypic": (["bench_idiotypic.py", "--repeat", "31"], lambda d: d["median_us"],
                   "us per select + reinforce, N=16, L=8", "lower", 8),
-    "peer": (["peer_scenario.py", "2000", "5", "--compare"], lambda d: d["ratio"],
-             "steps/s ratio to IR-SIM", "higher", 100),
 }
 #: The first-run probe: one short I_D episode, then the kernels' cache statistics.
 PROBE = """
@@ -57,7 +55,7 @@ import json, time
 t = time.perf_counter()
 import arbiter_core as ac
 from arbiter_core import kernels
-from arbiter_core.experiment import load_builtin_paratope
+from arbiter_core.experiments import load_builtin_paratope
 import arbiter_maze.kernels as mk
 ac.run_episode("M1", "idiotypic", load_builtin_paratope("D1"), 1, time_limit=30.0, record_trace=False)
 wall = time.perf_counter() - t
@@ -97,10 +95,34 @@ def line(name: str, unit: str, values: dict, better: str, target: float | None, 
             "speedup": None if ratio is None else round(ratio, 2), "target": target, "meets_target": met, **extra}
 
 
+def peer_script() -> Path | None:
+    """IR-SIM's side of the peer scenario, in the shared folder beside the project (or beside
+    the folder of work trees that holds it)."""
+    for base in (ROOT.parent, ROOT.parent.parent):
+        script = base / "shared" / "bench" / "irsim_peer.py"
+        if script.is_file():
+            return script
+    return None
+
+
+def peer_figure() -> dict | None:
+    """Steps/s of the peer scenario under both paths with IR-SIM's between them, and the ratios."""
+    peer = peer_script()
+    if peer is None or importlib.util.find_spec("irsim") is None:
+        return None
+    ours, rss = {}, {}
+    out, _, rss["numpy"] = child([sys.executable, str(HERE / "peer_scenario.py"), "2000", "5"], "numpy")
+    ours["numpy"] = last_json(out)["steps_per_s"]
+    irsim = last_json(child([sys.executable, str(peer), "2000", "5"], "numpy")[0])["steps_per_s"]
+    out, _, rss["numba"] = child([sys.executable, str(HERE / "peer_scenario.py"), "2000", "5"], "numba")
+    ours["numba"] = last_json(out)["steps_per_s"]
+    ratios = {k: v / irsim for k, v in ours.items()}
+    return line("peer scenario", "steps/s ratio to IR-SIM 2.12", ratios, "higher", 100, irsim_steps_per_s=irsim,
+                steps_per_s={k: round(v) for k, v in ours.items()}, peak_rss_mib=rss)
+
+
 def script_figure(name: str) -> dict | None:
     args, read, unit, better, target = FIGURES[name]
-    if name == "peer" and importlib.util.find_spec("irsim") is None:
-        return None
     values, rss = {}, {}
     for path in PATHS:
         out, _, rss[path] = child([sys.executable, str(HERE / args[0]), *args[1:]], path)
@@ -162,6 +184,8 @@ def main(argv: list[str] | None = None) -> int:
             out = compile_figure()
         elif name == "paper":
             out = paper_figure(args.workers, args.quick)
+        elif name == "peer":
+            out = peer_figure()
         elif name == "sweep":
             out = sweep_figure(args.workers, args.cells, args.quick)
         elif name in FIGURES:

@@ -186,9 +186,7 @@ def test_laser_noise_is_bit_identical(ranges, sigma, on_max, seed):
     def read():
         sensor = laser_module.LaserSensor(samples=len(r), noise=sigma, noise_on_max=on_max)
         sensor.reset(np.random.default_rng(seed))
-        with pytest.MonkeyPatch.context() as m:
-            m.setattr(laser_module, "_require", lambda *a: None)
-            return sensor.read(Still()).ranges
+        return sensor.read(Still()).ranges
 
     fast, slow = both(laser_module, read)
     assert np.array_equal(fast, slow)
@@ -200,7 +198,7 @@ def test_an_unknown_kernels_choice_is_a_one_line_error(tmp_path):
                            "validate", str(ROOT / "examples" / "paper.yaml")],
                           env=env, capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2
-    assert proc.stderr.strip() == "arbiter: error: ARBITER_KERNELS: expected one of numba, numpy, got 'fast'"
+    assert proc.stderr.strip() == "arbiter validate: error: ARBITER_KERNELS: expected one of numba, numpy, got 'fast'"
 
 
 def test_the_numba_cache_lives_in_the_user_cache(monkeypatch, tmp_path):
