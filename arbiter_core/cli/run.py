@@ -8,6 +8,7 @@ from typing import Any
 from arbiter_core.cli.options import add_no_plots, add_out, add_set, positive_int, positive_seconds, seconds
 from arbiter_core.experiments.experiment import run_experiment
 from arbiter_core.experiments.loading import load_experiment
+from arbiter_core.results.completeness import partial_lines
 from arbiter_core.results.tables import table5_markdown, table6_markdown
 from arbiter_core.views.report import build_report
 from arbiter_core.views.sweep_report import MAX_TABLE_ROWS, sweep_markdown
@@ -29,7 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=positive_int, default=None,
                         help="local worker processes (default: all cores; 1 runs in-process)")
     parser.add_argument("--force", action="store_true",
-                        help="discard results in the output directory recorded with a different configuration")
+                        help="discard results in the output directory recorded with a different configuration "
+                             "or other versions (provenance) and rerun")
     parser.add_argument("--no-report", action="store_true",
                         help="skip tables and plots (run 'arbiter report' later)")
     add_no_plots(parser)
@@ -59,7 +61,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def print_tables(summary: dict[str, Any], title: str = "Table 5") -> None:
-    """Tables 5 and 6 of an experiment's summary, as Markdown."""
+    """Tables 5 and 6 of an experiment's summary, as Markdown, after a note of the runs
+    missing where the results are partial."""
+    partial = partial_lines(summary.get("runs_planned") or [])
+    if partial:
+        print("\n".join(partial))
     print(f"{title}\n")
     print(table5_markdown(summary["table5"]))
     print(f"Table 6: {summary['ttest']}\n")

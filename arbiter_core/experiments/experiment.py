@@ -29,6 +29,7 @@ from arbiter_core.experiments.model import Experiment, StageSpec
 from arbiter_core.experiments.output import (RUNS_FILE, TRACE_DIR, OutputLock, RunWriter, check_output, compact_trace,
                                              make_output_dir, prepare_output, trace_name)
 from arbiter_core.experiments.progress import make_progress
+from arbiter_core.experiments.provenance import collect as collect_provenance
 from arbiter_core.experiments.sweep import Sweep, cell_id
 
 #: What :func:`run_experiment` calls to build the report once the runs are done:
@@ -185,6 +186,7 @@ def _summarize(task: Mapping[str, Any], reg: Registry, res: Any, t0: float) -> d
         "wall_time": round(time.perf_counter() - t0, 4),
     }
     record.update(statistics_fields(record, res.arbiter_statistics))
+    record["statistics"] = sorted(res.arbiter_statistics)
     trace = None
     if task.get("trace", True):
         trace = compact_trace(res, uses_c)
@@ -243,7 +245,7 @@ def run_experiment(exp: Experiment | Sweep, out_dir: str | os.PathLike, *, execu
     try:
         make_output_dir(out)
         lock.acquire()
-        records = prepare_output(exp, out, force=force)
+        records = prepare_output(exp, out, force=force, provenance=collect_provenance(exp, reg))
         fn = partial(execute_task, registry=registry) if (registry is not None and executor.in_process) \
             else execute_task
         for one in _experiments(exp):

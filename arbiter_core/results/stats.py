@@ -95,8 +95,9 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
     without ``intervals`` no ``_ci`` key (and no bootstrap) for callers that need the means only.
 
     ``phi`` (Eq. 17) defaults to the one of these records; a sweep pooling its cells
-    passes the stage's phi over all cells instead, so that F compares across cells."""
-    records = list(records)
+    passes the stage's phi over all cells instead, so that F compares across cells.
+    The records are taken in run-id order, so the numbers do not depend on the order given."""
+    records = sorted(records, key=lambda r: str(r["run_id"]))
     T = np.array([float(r["T"]) for r in records])
     S = np.array([float(r["stalls"]) for r in records])
     if phi is None:
@@ -128,6 +129,7 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
             "idiotypic_difference_free_pct": _pct(_mean(r.get("idiotypic_difference_free") for r in rs)),
             "antibody_usage": np.sum([r.get("antibody_usage") or [] for r in rs], axis=0).tolist()
             if all(r.get("antibody_usage") for r in rs) else None,
+            "statistics": arbiter_statistics(rs),
         }
         if not intervals:
             continue
@@ -151,6 +153,13 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
         "runs": [{"run_id": r["run_id"], "system": r["system"], "F": float(f), "good": bool(g), "bad": bool(b)}
                  for r, f, g, b in zip(records, F, good, bad)],
     }
+
+
+def arbiter_statistics(records: Sequence[Mapping[str, Any]]) -> dict[str, float | None]:
+    """The mean over ``records`` of each figure their arbiter's ``statistics()`` reported
+    (the names each record lists under ``statistics``; runs where it is None skipped)."""
+    names = dict.fromkeys(n for r in records for n in r.get("statistics") or ())
+    return {n: _mean(r.get(n) for r in records) for n in names}
 
 
 def welch_p(x: Sequence[float], ref: Sequence[float]) -> float | None:
@@ -197,8 +206,9 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
     records); ``reference`` the system Table 6 compares against (default: the
     first system of the first stage); ``order`` the preferred order of systems;
     ``seed``, ``confidence`` and ``n_boot`` set the intervals (see :func:`stage_metrics`).
+    Records are taken in run-id order, whatever order they come in.
     """
-    records = list(records)
+    records = sorted(records, key=lambda r: str(r["run_id"]))
     if stages is None:
         seen: dict[str, str] = {}
         for r in records:
@@ -220,6 +230,7 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
             row5 = {"stage": stage, "world": world, "system": label, "n": s["n"]}
             for key in (*MEAN_KEYS, *SHARE_KEYS):
                 row5[key], row5[f"{key}_ci"] = s[key], s[f"{key}_ci"]
+            row5["statistics"] = s["statistics"]
             table5.append(row5)
         if reference not in m["systems"]:
             continue
