@@ -13,10 +13,12 @@ from typing import Any
 
 import numpy as np
 
+from . import kernels
 from .errors import ArbiterInputError
 from .immune import check_presentation, reinforce, strength_of_match
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
 from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as_matrix
+from .protocols import DoorStates
 from .registry import Registry, check_params, get_registry
 
 
@@ -49,6 +51,7 @@ class IterationRecord:
     stalled: bool                    # a stall antigen presented in this iteration
     concentrations: tuple[float, ...] | None
     S1: tuple[float, ...] | None = None  # Eq. 6 for every antibody, before this iteration's Eq. 14
+    doors_closed: tuple[bool, ...] | None = None  # at the iteration's start, where the world tells (DoorStates)
 
 
 @dataclass
@@ -79,6 +82,9 @@ class EpisodeResult:
     initial_paratope: np.ndarray | None = None
     trace: list[IterationRecord] = field(default_factory=list)
     arbiter_statistics: dict[str, float | None] = field(default_factory=dict)
+    #: The end state: the pose when the episode ended and, where the world tells, its closed doors.
+    final_pose: tuple[float, float, float] | None = None
+    final_doors_closed: tuple[bool, ...] | None = None
 
     @property
     def mu_rate(self) -> float:
@@ -156,6 +162,7 @@ class Episode:
         self.world_name, self.arbiter_name = world_name, arbiter_name
         self.n_steps = int(round(steps))
         self.record_trace = record_trace
+        self._trace_doors = record_trace and isinstance(sim, DoorStates)
         streams = _seed_streams(seed)
         sim.reset(seed=streams["world"])
         for s in self.sensors.values():
@@ -193,6 +200,7 @@ class Episode:
         sim, readings, presentation = self.sim, self.readings, self.presentation
         N = len(self.antibodies)
         t0, pose0, doors0, odo0 = sim.time, sim.pose, sim.doors_crossed, sim.odometer
+        closed0 = tuple(sim.doors_closed) if self._trace_doors else None
         S1 = None
         if self.network is not None:
             check_presentation(self.network, presentation)
@@ -211,13 +219,15 @@ class Episode:
         antibody.start(readings)
         needs = antibody.needs
         fresh = dict(readings) if needs else readings
+        readers = [(name, self.sensors[name].read) for name in needs]
+        command, advance = antibody.command, sim.step
         collided = False
         for k in range(self.n_steps):
-            if k and needs:
-                for name in needs:
-                    fresh[name] = self.sensors[name].read(sim)
-            v, omega = antibody.command(fresh)
-            collided |= bool(sim.step(v, omega))
+            if k:
+                for name, read in readers:
+                    fresh[name] = read(sim)
+            v, omega = command(fresh)
+            collided |= bool(advance(v, omega))
             if sim.done:
                 break
         after = {name: s.read(sim) for name, s in self.sensors.items()}
@@ -243,7 +253,7 @@ class Episode:
             self.iterations - 1, t0, pose0, tuple(sorted(presentation.presenting)), presentation.dominant,
             selection.alpha, chosen, tau, collided, stalled,
             tuple(self.network.concentrations.tolist()) if self._keep_conc else None,
-            None if S1 is None else tuple(S1.tolist()))
+            None if S1 is None else tuple(S1.tolist()), closed0)
         if self.record_trace:
             self.trace.append(record)
         if self._observe:
@@ -269,7 +279,8 @@ class Episode:
             mu_count=self.mu, stall_iterations=self.stall_iters, stall_differences=self.stall_diffs,
             initial_paratope=self.initial_paratope,
             collisions=self.collisions, doors_crossed=int(sim.doors_crossed), antibody_usage=list(self.usage),
-            final_paratope=paratope, trace=self.trace, arbiter_statistics=self._arbiter_statistics())
+            final_paratope=paratope, trace=self.trace, arbiter_statistics=self._arbiter_statistics(),
+            final_pose=tuple(float(v) for v in sim.pose), final_doors_closed=_doors_closed(sim))
         if self._registry is not None and not self._ended:
             self._ended = True
             self._registry.notify("arbiter_episode_end", episode=self.info, result=result)
@@ -279,6 +290,9 @@ class Episode:
         return {} if self.arbiter is None else check_statistics(self.arbiter_name, self.arbiter.statistics())
 
 
+def _doors_closed(sim: Any) -> tuple[bool, ...] | None:
+    """The world's closed doors where it tells them (:class:`~arbiter_core.protocols.DoorStates`)."""
+    return tuple(bool(c) for c in sim.doors_closed) if isinstance(sim, DoorStates) else None
 def open_world(reg: Registry, world: Any, spec: RobotSpec, time_limit: float | None,
                world_options: Mapping[str, Any] | None) -> tuple[Any, str]:
     """The episode's Simulation and its name: a registered world or file opened with the
@@ -363,6 +377,7 @@ def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, **
     The seed fixes everything random: sensor noise, actuation noise and the
     arbiter's draws.
     """
+    kernels.check()
     check_params("run_episode", Episode.__init__, options)
     return Episode(world, arbiter, paratope, seed, **options).run()
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from arbiter_core.experiments.model import Experiment
 from arbiter_core.errors import ArbiterInputError
+from arbiter_core.experiments.provenance import differences
 
 #: Version of the output directory layout (experiment.json, runs.jsonl, traces/).
 FORMAT = 1
@@ -34,9 +35,11 @@ def trace_name(rid: str) -> str:
 
 
 def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
-    """A run's trace in compact columns (float32, int8): enough to draw its
-    trajectory, antibody choices and concentration timeline, S1 per antibody (Eq. 6)
-    and the initial paratope (from which Eq. 14 replays P over time)."""
+    """A run's trace in compact columns (float32, int8, bool): enough to draw its
+    trajectory, antibody choices and concentration timeline, S1 per antibody (Eq. 6),
+    the initial paratope (from which Eq. 14 replays P over time), the closed doors at
+    each iteration's start (``doors_closed``, iterations x doors, where the world tells
+    them) and the end state (``end_time``, ``end_pose``, ``end_doors_closed``)."""
     t = res.trace
     n = len(t)
     out = {
@@ -58,13 +61,21 @@ def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
         out["S1"] = np.array([r.S1 for r in t], dtype=np.float32)
     if getattr(res, "initial_paratope", None) is not None:
         out["initial_paratope"] = np.asarray(res.initial_paratope, dtype=np.float64)
+    if n and t[0].doors_closed is not None:
+        out["doors_closed"] = np.array([r.doors_closed for r in t], dtype=bool).reshape(n, -1)
+    if getattr(res, "final_pose", None) is not None:
+        out["end_time"] = np.float32(res.T)
+        out["end_pose"] = np.asarray(res.final_pose, dtype=np.float32)
+        if res.final_doors_closed is not None:
+            out["end_doors_closed"] = np.asarray(res.final_doors_closed, dtype=bool)
     return out
 
 
 # -- the output directory ----------------------------------------------------------------------
 
 def read_runs(path: Path, *, repair: bool = False) -> list[dict[str, Any]]:
-    """The records of a runs.jsonl, first one per run_id kept.
+    """The records of a runs.jsonl, first one per run_id kept, in run-id order (the
+    order runs finished in is not part of the results: every statistic is over this order).
 
     A last line without its newline (the writer was killed mid-line) is ignored;
     with ``repair`` it is also cut off the file so appending can go on.
@@ -92,7 +103,7 @@ def read_runs(path: Path, *, repair: bool = False) -> list[dict[str, Any]]:
             continue
         seen.add(rec["run_id"])
         records.append(rec)
-    return records
+    return sorted(records, key=lambda r: str(r["run_id"]))
 
 
 class RunWriter:
@@ -174,12 +185,32 @@ def _first_difference(a: Any, b: Any, path: str = "") -> str:
     return f"{path}: {json.dumps(a, default=str)} -> {json.dumps(b, default=str)}"
 
 
+#: Descriptors of the output locks this process holds; a forked child closes them.
+_HELD_LOCKS: set[int] = set()
+
+
+def _close_inherited_locks() -> None:
+    """In a forked child (a worker process): close the inherited lock descriptors, so
+    the lock stays with the process that took it and ends when that process ends."""
+    for fd in list(_HELD_LOCKS):
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _HELD_LOCKS.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_inherited_locks)
+
+
 class OutputLock:
     """An exclusive lock on an output directory: ``flock`` on ``DIR/.arbiter.lock``,
     which holds the pid of the process holding it.
 
-    The lock belongs to the open file, so it ends with the process however the
-    process ends (a killed run never leaves a lock behind); the file itself stays.
+    The lock belongs to the open file, which only the process that took it holds
+    (forked workers close their copy), so it ends with that process however it ends:
+    a later run takes over the directory of a killed one. The file itself stays.
     """
 
     def __init__(self, out_dir: Path):
@@ -205,10 +236,12 @@ class OutputLock:
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
         self._fd = fd
+        _HELD_LOCKS.add(fd)
         return self
 
     def release(self) -> None:
         if self._fd is not None:
+            _HELD_LOCKS.discard(self._fd)
             os.close(self._fd)  # closing the descriptor ends the flock
             self._fd = None
 
@@ -252,11 +285,13 @@ def make_output_dir(out_dir: Path) -> None:
         raise ArbiterInputError(f"{out_dir}: cannot create the output directory: {exc.strerror or exc}") from None
 
 
-def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> list[dict[str, Any]]:
+def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False,
+                   provenance: Mapping[str, Any] | None = None) -> list[dict[str, Any]]:
     """Create or reopen ``out_dir``; return the records already there.
 
     An existing directory whose recorded configuration differs in anything that
-    changes results is refused unless ``force``, which discards its results; one
+    changes results, or whose recorded ``provenance`` (:mod:`arbiter_core.experiments.provenance`)
+    differs from this one, is refused unless ``force``, which discards its results; one
     without a finished run is simply taken over by the new configuration.
     """
     check_output(out_dir)
@@ -278,6 +313,14 @@ def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> li
                     f"{out_dir}: holds results of a different configuration{diff}; "
                     f"use --force to discard them, or --out another directory")
             _discard(out_dir)
+        elif provenance is not None and old.get("provenance") is not None:
+            changed = differences(old["provenance"], provenance)
+            if changed and not force and read_runs(runs_path):
+                raise ArbiterInputError(
+                    f"{out_dir}: holds results made with other versions ({'; '.join(changed)}); "
+                    f"use --force to discard them and rerun, or --out another directory")
+            if changed:
+                _discard(out_dir)
     elif runs_path.exists():
         if not force and read_runs(runs_path):
             raise ArbiterInputError(f"{out_dir}: has a {RUNS_FILE} but no {META_FILE}; "
@@ -288,6 +331,8 @@ def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False) -> li
             "config_file": str(exp.path) if exp.path else None, "config": exp.config,
             "antibodies": list(exp.antibodies), "antigens": list(exp.antigens),
             "uses_concentrations": exp.uses_concentrations, "baselines": sorted(getattr(exp, "baselines", ()))}
+    if provenance is not None:
+        meta["provenance"] = dict(provenance)
     tmp = meta_path.with_suffix(".tmp")
     tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n", encoding="utf-8")
     os.replace(tmp, meta_path)

@@ -87,10 +87,25 @@ def labelled(rows: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
     return [{**r, "system": f"{r['system']} (baseline)"} if r.get("baseline") else r for r in rows]
 
 
+#: Digits of the arbiters' own statistics in the tables.
+STATISTIC_DIGITS = 3
+
+
+def statistic_names(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The names of the arbiters' ``statistics()`` figures the rows carry (under ``statistics``), in order."""
+    return list(dict.fromkeys(n for r in rows for n in r.get("statistics") or {}))
+
+
 def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Table 5: means of T, sigma, F, mu (%) and good/bad run percentages per system and
-    stage, each as ``mean [low, high]`` with its interval."""
-    return markdown_table(labelled(rows), TABLE5_COLUMNS, TABLE5_DIGITS, INTERVAL_KEYS)
+    stage, each as ``mean [low, high]`` with its interval; a column per arbiter statistic;
+    n as ``n of planned`` where fewer runs finished than planned."""
+    names = statistic_names(rows)
+    rows = [{**r, "n": f"{r['n']} of {r['planned']}"} if r.get("planned") not in (None, r.get("n")) else r
+            for r in rows]
+    rows = [{**r, **(r.get("statistics") or {})} for r in labelled(rows)]
+    return markdown_table(rows, [*TABLE5_COLUMNS, *((n, n) for n in names)],
+                          {**TABLE5_DIGITS, **dict.fromkeys(names, STATISTIC_DIGITS)}, INTERVAL_KEYS)
 
 
 def table6_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
@@ -104,14 +119,15 @@ def table5_csv_keys() -> list[str]:
     keys = []
     for k, _ in TABLE5_COLUMNS:
         keys += [k, f"{k}_low", f"{k}_high"] if k in INTERVAL_KEYS else [k]
-    return keys
+    return keys + ["planned"]
 
 
 def interval_columns(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Rows with each ``<key>_ci`` of :data:`INTERVAL_KEYS` split into ``<key>_low`` and ``<key>_high``."""
+    """Rows with each ``<key>_ci`` of :data:`INTERVAL_KEYS` split into ``<key>_low`` and ``<key>_high``,
+    and the arbiters' statistics (``statistics``) as columns of their own."""
     out = []
     for r in rows:
-        flat = dict(r)
+        flat = {**r, **(r.get("statistics") or {})}
         for k in INTERVAL_KEYS:
             ci = r.get(f"{k}_ci")
             flat[f"{k}_low"], flat[f"{k}_high"] = (None, None) if ci is None else ci

@@ -6,9 +6,9 @@ holds Tables 5 and 6 (with the intervals, at summary.json's ``intervals.confiden
 and Holm-adjusted levels where it has them), sortable by clicking a header; every PNG under ``DIR/plots``
 (sweep heat maps included); and a canvas player over a few chosen runs (the best and
 the worst by F of each system of the first stage): the maze with its doors opening
-and closing (:func:`arbiter_core.views.scene.door_close_iterations`), the path, the robot
+and closing (as the trace records them, :mod:`arbiter_core.views.scene`), the path, the robot
 and its heading, a caption with time, dominant antigen, alpha, chosen antibody and
-tau; play, pause, speed and a time slider. The player shows its state in
+the last scored tau, and the run's end state as its last step; play, pause, speed and a time slider. The player shows its state in
 ``window.arbiterPlayer`` and the canvas's ``data-*`` attributes. A sweep's page holds
 the rows of sweep.csv in place of the tables, and its players the fastest and slowest
 runs by T of each system over all cells (:func:`sweep_runs`).
@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from arbiter_core.experiments.provenance import provenance_lines
 from arbiter_core.results.files import write_text
 from arbiter_core.results.reader import load_output
 from arbiter_core.results.tables import TABLE5_COLUMNS, TABLE5_DIGITS, TABLE6_COLUMNS, TABLE6_DIGITS, fmt, fmt_interval
@@ -51,19 +52,34 @@ figure{margin:1em 0} figure img{max-width:100%;border:1px solid #ddd}
 """
 
 SORT_JS = """
+var arbiterSortOrder=function(keys,groups,dir){
+  /* The order of a table's rows sorted by keys ([0, number] or [1, text]) in dir ('asc'
+     or 'desc'), each group (a stage) kept together in its first-seen order; ties keep
+     their place. */
+  function cmp(a,b){if(a[0]!==b[0])return a[0]-b[0];return a[1]<b[1]?-1:a[1]>b[1]?1:0;}
+  var rank={},idx=[];
+  for(var i=0;i<keys.length;i++){var g=groups?groups[i]:'';if(!(g in rank))rank[g]=Object.keys(rank).length;idx.push(i);}
+  idx.sort(function(p,q){var gp=rank[groups?groups[p]:''],gq=rank[groups?groups[q]:''];if(gp!==gq)return gp-gq;
+    var c=cmp(keys[p],keys[q]);if(dir==='desc')c=-c;return c!==0?c:p-q;});
+  return idx;
+};
 (function(){
+  if(typeof document==='undefined')return;
   function key(td){var v=td.getAttribute('data-value');var f=parseFloat(v);
     return (v!==null&&v!==''&&isFinite(f))?[0,f]:[1,(td.textContent||'').trim()];}
-  function cmp(a,b){if(a[0]!==b[0])return a[0]-b[0];return a[1]<b[1]?-1:a[1]>b[1]?1:0;}
   document.querySelectorAll('table.sortable').forEach(function(table){
+    var group=table.getAttribute('data-group');
+    var groupCol=-1;
+    table.querySelectorAll('th').forEach(function(th,col){if(group&&th.getAttribute('data-key')===group)groupCol=col;});
     table.querySelectorAll('th').forEach(function(th,col){
       th.addEventListener('click',function(){
         var dir=th.getAttribute('data-sort')==='asc'?'desc':'asc';
         table.querySelectorAll('th').forEach(function(h){h.removeAttribute('data-sort');});
         th.setAttribute('data-sort',dir);
         var body=table.tBodies[0];var rows=Array.prototype.slice.call(body.rows);
-        rows.sort(function(r1,r2){var c=cmp(key(r1.cells[col]),key(r2.cells[col]));return dir==='asc'?c:-c;});
-        rows.forEach(function(r){body.appendChild(r);});
+        var keys=rows.map(function(r){return key(r.cells[col]);});
+        var groups=groupCol<0?null:rows.map(function(r){return r.cells[groupCol].getAttribute('data-value');});
+        arbiterSortOrder(keys,groups,dir).forEach(function(k){body.appendChild(rows[k]);});
       });
     });
   });
@@ -87,7 +103,7 @@ PLAYER_JS = """
   function poly(p){ctx.beginPath();ctx.moveTo(X(p[0][0]),Y(p[0][1]));
     for(var i=1;i<p.length;i++)ctx.lineTo(X(p[i][0]),Y(p[i][1]));ctx.closePath();}
   function seg(s){ctx.beginPath();ctx.moveTo(X(s[0]),Y(s[1]));ctx.lineTo(X(s[2]),Y(s[3]));ctx.stroke();}
-  function name(list,i){return (i>=0&&i<list.length)?list[i]:String(i);}
+  function name(list,i){return i<0?'-':(i<list.length)?list[i]:String(i);}
   function draw(){
     var r=runs[S.run], w=world(), i=S.index; fit();
     ctx.clearRect(0,0,W,H); ctx.fillStyle='#fff'; ctx.fillRect(0,0,W,H);
@@ -110,9 +126,13 @@ PLAYER_JS = """
     S.x=x; S.y=y; S.theta=th; S.time=r.t[i];
     canvas.dataset.robotX=x; canvas.dataset.robotY=y; canvas.dataset.index=i; canvas.dataset.run=r.id;
     var nClosed=r.doorClosedAt.filter(function(a){return a<=i;}).length;
+    var tau=(i>0&&i<=r.tau.length)?r.tau[i-1].toFixed(2):'none yet';
+    var atEnd=r.end&&i===r.t.length-1;
     caption.textContent=r.label+'\\nt = '+r.t[i].toFixed(1)+' s   doors '+nClosed+'/'+w.doors.length+
+      (atEnd?'   end of run ('+(r.completed?'finished':'time limit')+')   last tau = '+tau:
       '   dominant: '+name(D.antigens,r.dominant[i])+'   alpha: '+name(D.antibodies,r.alpha[i])+
-      '   chosen: '+name(D.antibodies,r.chosen[i])+'   tau = '+r.tau[i].toFixed(2);
+      '   chosen: '+name(D.antibodies,r.chosen[i])+'   last tau = '+tau);
+    canvas.dataset.doorsClosed=nClosed;
     slider.value=i;
   }
   function setRun(k){S.run=k; S.index=0; slider.max=runs[k].t.length-1; draw();}
@@ -166,16 +186,22 @@ def world_json(scene: RunScene) -> dict[str, Any]:
 
 
 def run_json(scene: RunScene, label: str) -> dict[str, Any]:
-    """One run's trace for the player."""
+    """One run's trace for the player, one entry per state: the traced iterations and,
+    where recorded, the end state (pose and doors at T; no antibody, tau or flags)."""
     tr = scene.trace
     stalled = tr["stalled"].astype(bool)
     start = stall_starts(stalled)
+    poses = [scene.pose_at(i) for i in range(scene.states)]
+    extra = [-1] if scene.has_end else []
+    flag = [0] if scene.has_end else []
     return {"id": scene.record["run_id"], "label": label, "system": scene.record.get("system"),
-            "world": scene.record["world"], "t": _round(tr["time"], 2), "x": _round(tr["x"], 3),
-            "y": _round(tr["y"], 3), "th": _round(tr["theta"], 3), "chosen": tr["chosen"].astype(int).tolist(),
-            "alpha": tr["alpha"].astype(int).tolist(), "dominant": tr["dominant"].astype(int).tolist(),
-            "tau": _round(tr["tau"], 2), "stalled": stalled.astype(int).tolist(),
-            "stallStart": start.astype(int).tolist(), "collided": tr["collided"].astype(int).tolist(),
+            "world": scene.record["world"], "t": _round([scene.time_at(i) for i in range(scene.states)], 2),
+            "x": _round([p[0] for p in poses], 3), "y": _round([p[1] for p in poses], 3),
+            "th": _round([p[2] for p in poses], 3), "chosen": tr["chosen"].astype(int).tolist() + extra,
+            "alpha": tr["alpha"].astype(int).tolist() + extra, "dominant": tr["dominant"].astype(int).tolist() + extra,
+            "tau": _round(tr["tau"], 2), "stalled": stalled.astype(int).tolist() + flag,
+            "stallStart": start.astype(int).tolist() + flag, "collided": tr["collided"].astype(int).tolist() + flag,
+            "end": scene.has_end, "completed": bool(scene.record.get("completed")),
             "doorClosedAt": scene.door_closed_at.astype(int).tolist(), "delta": scene.delta}
 
 
@@ -197,8 +223,10 @@ def _cell(value: Any, digits: int, ci: Any = None, text: bool = False) -> str:
 
 def table_html(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, str]],
                digits: Mapping[str, int], table_id: str,
-               text_keys: Sequence[str] = ("stage", "world", "system")) -> str:
-    """A sortable table; each cell's raw value in ``data-value``, a ``KEY_ci`` pair shown after it."""
+               text_keys: Sequence[str] = ("stage", "world", "system"), group: str | None = "stage") -> str:
+    """A sortable table; each cell's raw value in ``data-value``, a ``KEY_ci`` pair shown after it.
+    Sorting keeps the rows of each ``group`` column value (a stage: F is scored per stage)
+    together, in their order, and sorts within each."""
     head = "".join(f'<th{" class=txt" if k in text_keys else ""} data-key="{html.escape(k)}">'
                    f'{html.escape(h)}</th>' for k, h in columns)
     body = []
@@ -206,7 +234,8 @@ def table_html(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, s
         cells = "".join(_cell(r.get(k), digits.get(k, 1), r.get(k + CI_SUFFIX), k in text_keys)
                         for k, _ in columns)
         body.append(f"<tr>{cells}</tr>")
-    return (f'<table id="{table_id}" class="sortable"><thead><tr>{head}</tr></thead>'
+    grouped = f' data-group="{html.escape(group)}"' if group and any(k == group for k, _ in columns) else ""
+    return (f'<table id="{table_id}" class="sortable"{grouped}><thead><tr>{head}</tr></thead>'
             f'<tbody>{"".join(body)}</tbody></table>')
 
 
@@ -248,9 +277,18 @@ def _experiment_parts(summary: Mapping[str, Any]) -> list[str]:
                      f"{st['n_runs']} runs, φ = {fmt(st.get('phi'), 3)}, mean F = {fmt(st.get('mean_F'), 1)}, "
                      f"bad runs: F ≥ {fmt(st.get('bad_threshold_F'), 1)}</li>")
     parts.append("</ul>")
+    short = [r for r in summary.get("runs_planned") or [] if r["finished"] < r["planned"]]
+    if short:
+        done = sum(r["finished"] for r in summary["runs_planned"])
+        planned = sum(r["planned"] for r in summary["runs_planned"])
+        parts += [f'<p class="partial"><strong>Partial results: {done} of {planned} planned runs finished.</strong> '
+                  "Stages and systems with fewer runs than planned:</p>",
+                  table_html(short, [("stage", "Stage"), ("system", "System"), ("finished", "Finished"),
+                                     ("planned", "Planned")], {}, "partial")]
     parts += ["<h2>Table 5: means of T, σ, F and μ, with % of good and bad runs</h2>",
               f"<p>Click a header to sort. Brackets: {interval_label(summary)}, where the summary has one.</p>",
-              table_html(summary.get("table5") or [], TABLE5_COLUMNS, TABLE5_DIGITS, "table5"),
+              table_html([{**r, "n": f"{r['n']} of {r['planned']}"} if r.get("planned") not in (None, r.get("n"))
+                          else r for r in summary.get("table5") or []], TABLE5_COLUMNS, TABLE5_DIGITS, "table5"),
               "<h2>Table 6: significance levels against the reference</h2>",
               f"<p>Test: {html.escape(str(summary.get('ttest', '')))}.</p>",
               table_html(summary.get("table6") or [], TABLE6_COLUMNS, TABLE6_DIGITS, "table6")]
@@ -261,8 +299,9 @@ def sweep_columns(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
     """The sweep table's columns: the axes, then sweep.csv's columns."""
     from arbiter_core.experiments.sweep import CSV_COLUMNS
     from arbiter_core.views.sweep_report import SWEEP_HEADINGS
-    named = {"stage": "Stage", "world": "World", "system": "System", **SWEEP_HEADINGS}
-    return [(a["name"], a["name"]) for a in summary["sweep"]] + [(k, named.get(k, k)) for k in CSV_COLUMNS]
+    named = {"stage": "Stage", "world": "World", "system": "System", **SWEEP_HEADINGS, **(summary.get("headings") or {})}
+    columns = (*CSV_COLUMNS, *(summary.get("statistic_columns") or ()))
+    return [(a["name"], a["name"]) for a in summary["sweep"]] + [(k, named.get(k, k)) for k in columns]
 
 
 def _sweep_parts(summary: Mapping[str, Any]) -> list[str]:
@@ -319,6 +358,9 @@ def build_html(out_dir: str | os.PathLike, summary: Mapping[str, Any], *, runs_p
     traced = {r["run_id"] for r in records if r.get("trace")}
     name = html.escape(str(summary.get("experiment") or out.name))
     parts = [f"<h1>{name}</h1>"]
+    prov = provenance_lines(summary.get("provenance"))
+    if prov:
+        parts.append('<ul class="provenance">' + "".join(f"<li>{html.escape(line)}</li>" for line in prov) + "</ul>")
     if summary.get("sweep"):
         parts += _sweep_parts(summary)
         picks = sweep_runs(records, runs_per_system)

@@ -25,13 +25,16 @@ from typing import Any
 import numpy as np
 
 from arbiter_core.experiments.metrics import CONFIDENCE, N_BOOT
+from arbiter_core.experiments.provenance import provenance_lines
+from arbiter_core.results.completeness import completeness, is_partial, partial_lines
 from arbiter_core.results.files import json_default, write_text
 from arbiter_core.results.reader import load_output, load_trace
 from arbiter_core.results.stats import analyse
-from arbiter_core.results.tables import (TABLE6_COLUMNS, csv_text, fmt, interval_columns, table5_csv_keys,
-                                         table5_markdown, table6_markdown)
+from arbiter_core.results.tables import (TABLE6_COLUMNS, csv_text, fmt, interval_columns, statistic_names,
+                                         table5_csv_keys, table5_markdown, table6_markdown)
 from arbiter_core.views.plotting import colors_for, draw_world, figure, safe_name
 from arbiter_core.views.scene import normalized_concentrations
+from arbiter_core.views.textfit import wrap_to
 
 _TRAJ_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown")
 
@@ -56,17 +59,23 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
                       seed=int(config.get("seed") or 0), confidence=rep_cfg.get("confidence", CONFIDENCE),
                       n_boot=rep_cfg.get("bootstrap", N_BOOT), baselines=meta.get("baselines", ()))
     summary = {"experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),
-               "n_runs": len(records), **summary}
+               "provenance": meta.get("provenance"), "n_runs": len(records), **summary}
     if run_wall_time is not None:
         summary["wall_time_s"] = round(run_wall_time, 2)
         summary["runs_this_session"] = runs_this_session
     for st in summary["stages"]:
         st["systems_run"] = list(st["systems"])
+    summary["runs_planned"] = completeness(config, records)
+    summary["partial"] = is_partial(summary["runs_planned"])
+    planned = {(r["stage"], r["system"]): r["planned"] for r in summary["runs_planned"]}
+    for row in summary["table5"]:
+        row["planned"] = planned.get((row["stage"], row["system"]))
 
     t5_md, t6_md = table5_markdown(summary["table5"]), table6_markdown(summary["table6"])
     write_text(out / "table5.md", t5_md)
     write_text(out / "table6.md", t6_md)
-    write_text(out / "table5.csv", csv_text(interval_columns(summary["table5"]), table5_csv_keys()))
+    write_text(out / "table5.csv", csv_text(interval_columns(summary["table5"]),
+                                            table5_csv_keys() + statistic_names(summary["table5"])))
     write_text(out / "table6.csv", csv_text(summary["table6"], [k for k, _ in TABLE6_COLUMNS] + ["reference", "n", "n_reference"]))
 
     want_plots = plots if plots is not None else (config.get("report") or {}).get("plots", True)
@@ -81,6 +90,9 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
 
 def report_markdown(summary: Mapping[str, Any], t5: str, t6: str, images: Sequence[str]) -> str:
     lines = [f"# {summary['experiment']}", ""]
+    lines += [f"- {line}" for line in provenance_lines(summary.get("provenance"))]
+    lines += [""] if summary.get("provenance") else []
+    lines += partial_lines(summary.get("runs_planned") or [])
     lines.append(f"{summary['n_runs']} runs. Reference system for Table 6: {summary['reference']}.")
     if summary.get("wall_time_s") is not None:
         lines.append(f"Last `arbiter run`: {summary.get('runs_this_session')} runs in {summary['wall_time_s']} s wall time.")
@@ -254,13 +266,15 @@ def f_boxplot_figure(stages: Sequence[Mapping[str, Any]], colors: Mapping[str, A
             patch.set_facecolor(colors[lab])
             patch.set_alpha(0.6)
         ax.axhline(st["mean_F"], color="0.4", lw=0.8, ls="--")
-        ax.set_title(f"F in {st['world']} ({st['stage']}); dashed: the stage's mean F = {st['mean_F']:.0f}",
-                     fontsize=9)
+        ax.set_title(wrap_to(f"F in {st['world']} ({st['stage']}); dashed: the stage's mean F = {st['mean_F']:.0f}",
+                             fig.get_figwidth() / len(stages) - 0.6, 9), fontsize=9)
         if i == 1:
             ax.set_ylabel("F = (T + φσ)/2  (lower is better)")
             handles = [Line2D([], [], color="0.4", lw=0.8, ls="--"), bp["medians"][0]]
-    fig.legend(handles, ["the stage's mean F over all its runs (a run below it is good)", "median of the system"],
-               loc="outside lower center", ncol=2, fontsize=8, frameon=False)
+    names = ["the stage's mean F over all its runs (a run below it is good)", "median of the system"]
+    wide = fig.get_figwidth() >= 7.5
+    fig.legend(handles, names if wide else [wrap_to(n, fig.get_figwidth() - 0.8, 8) for n in names],
+               loc="outside lower center", ncol=2 if wide else 1, fontsize=8, frameon=False)
     return fig
 
 

@@ -1,7 +1,9 @@
 """The simulation: a disc robot with unicycle kinematics in a :class:`MazeWorld`.
 
 Implements :class:`arbiter_core.protocols.Simulation` (and so the range scanner,
-marker camera, odometer and collision sensor protocols).
+marker camera, odometer and collision sensor protocols), and the optional
+:class:`~arbiter_core.protocols.DoorStates` (``doors_closed``) and
+:class:`~arbiter_core.protocols.Placement` (``place``).
 
 Motion. ``step(v, omega)`` integrates the unicycle exactly over ``dt`` (a circular
 arc). If the disc at the new pose would overlap any solid geometry the whole move is
@@ -17,12 +19,15 @@ the transit. Crossing every door completes the episode; its time is the task tim
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from arbiter_core.errors import ArbiterInputError
+from arbiter_core.kernels import COMPILED
 from arbiter_core.protocols import MarkerSighting, WorldMap
 
+from . import kernels
 from .geometry import SegmentGrid, crosses_line, dist_point_segment, end_caps, two_sided
 from .raycast import RayCaster
 from .world import MazeWorld
@@ -57,6 +62,7 @@ class _StaticGeometry:
         self.caster = RayCaster(self.edges)
         # the grid needs each wall once: solid_edges lists the walls both ways first
         self.grid = SegmentGrid(edges[len(world.walls):], reach=radius)
+        self.packed = self.grid.packed()
 
 
 _STATIC: dict[tuple[int, float], tuple[MazeWorld, _StaticGeometry]] = {}
@@ -94,6 +100,7 @@ class MazeSim:
         world.check_robot(self.robot_radius)
         self._static = _static(world, self.robot_radius)
         self._doors = [(tuple(map(float, d.line[0])), tuple(map(float, d.line[1]))) for d in world.doors]
+        self._door_arr = np.array(self._doors, dtype=float).reshape(-1, 2, 2)
         self._marker_pts = [[(float(x), float(y)) for x, y in d.marker] for d in world.doors]
         self.reset()
 
@@ -104,12 +111,14 @@ class MazeSim:
         self._steps = 0
         self._odometer = 0.0
         self._collided = False
-        self._closed = [False] * len(self._doors)
-        self._transit = [False] * len(self._doors)
+        self._closed = np.zeros(len(self._doors), dtype=np.bool_)
+        self._transit = np.zeros(len(self._doors), dtype=np.bool_)
+        self._closing = np.zeros(len(self._doors), dtype=np.int64)
         self._crossed = 0
         self._completed = False
         self._caster = self._static.caster
         self._closed_segs: list[tuple[tuple[float, float], tuple[float, float]]] = []
+        self._closed_arr = np.zeros((0, 2, 2))
         self._rng = np.random.default_rng(seed)
 
     @property
@@ -138,7 +147,7 @@ class MazeSim:
 
     @property
     def doors_closed(self) -> tuple[bool, ...]:
-        return tuple(self._closed)
+        return tuple(bool(c) for c in self._closed)
 
     @property
     def completed(self) -> bool:
@@ -156,6 +165,23 @@ class MazeSim:
         if self._overlaps(float(x), float(y)):
             raise ArbiterInputError(f"set_pose: the robot at ({x:g}, {y:g}) would overlap geometry")
         self._x, self._y, self._th = float(x), float(y), _wrap(float(theta))
+
+    def place(self, pose: tuple[float, float, float], doors_closed: "Sequence[bool]") -> None:
+        """Put the robot at ``pose`` with exactly the doors ``doors_closed`` closed
+        (:class:`arbiter_core.protocols.Placement`), for reading the sensors there; no
+        overlap check (a traced pose is one the robot reached), time and odometer kept."""
+        closed = [bool(c) for c in doors_closed]
+        if len(closed) != len(self._doors):
+            raise ArbiterInputError(f"place: doors_closed: expected {len(self._doors)} values, got {len(closed)}")
+        x, y, theta = (float(v) for v in pose)
+        self._x, self._y, self._th = x, y, _wrap(theta)
+        self._closed = closed
+        self._transit = [False] * len(self._doors)
+        self._crossed = sum(closed)
+        self._completed = bool(self._doors) and self._crossed == len(self._doors)
+        self._closed_segs = [seg for seg, c in zip(self._doors, closed) if c]
+        self._caster = (RayCaster(np.concatenate([self._static.edges, two_sided(np.array(self._closed_segs))]))
+                        if self._closed_segs else self._static.caster)
 
     # -- motion -----------------------------------------------------------------------
     def _overlaps(self, x: float, y: float) -> bool:
@@ -178,6 +204,8 @@ class MazeSim:
             nv, nw = self._rng.standard_normal(2)
             v *= 1.0 + self.actuation_noise * float(nv)
             omega *= 1.0 + self.actuation_noise * float(nw)
+        if COMPILED:
+            return self._step_compiled(v, omega)
         dt = self.dt
         x, y, th = self._x, self._y, self._th
         dist = abs(v) * dt
@@ -209,6 +237,22 @@ class MazeSim:
                 self._update_doors(path)
         return collided
 
+    def _step_compiled(self, v: float, omega: float) -> bool:
+        """The motion of :meth:`step` by :func:`arbiter_maze.kernels.advance`."""
+        grid, starts, entries = self._static.packed
+        collided, x, y, th, dist, closing = kernels.advance(
+            self._x, self._y, self._th, v, omega, self.dt, self.robot_radius, grid, starts, entries,
+            self._closed_arr, self._door_arr, self._closed, self._transit, self._closing)
+        self._steps += 1
+        self._collided = collided
+        if not collided:
+            self._x, self._y, self._th = x, y, th
+            self._odometer += dist
+            if closing:
+                for i in self._closing[:closing].tolist():
+                    self._close(i)
+        return collided
+
     def _update_doors(self, path: list[tuple[float, float]]) -> None:
         x, y = path[-1]
         reach = 0.5 + math.hypot(x - path[0][0], y - path[0][1])
@@ -231,6 +275,7 @@ class MazeSim:
         self._crossed += 1
         a, b = self._doors[i]
         self._closed_segs.append((a, b))
+        self._closed_arr = np.array(self._closed_segs, dtype=float).reshape(-1, 2, 2)
         self._caster = RayCaster(np.concatenate([self._static.edges, two_sided(np.array(self._closed_segs))]))
         if self._crossed == len(self._doors):
             self._completed = True
@@ -264,8 +309,10 @@ class MazeSim:
         if off.shape != (b.size, 2):
             raise ArbiterInputError(f"range_scan: offset: expected (x, y) or one (x, y) per bearing "
                                     f"({b.size} x 2), got shape {off.shape}")
-        rot = complex(math.cos(self._th), math.sin(self._th))
-        origins = complex(self._x, self._y) + rot * (off[:, 0] + 1j * off[:, 1])
+        c, s = math.cos(self._th), math.sin(self._th)
+        origins = np.empty(len(off), dtype=complex)             # real arithmetic (see raycast)
+        origins.real = self._x + (c * off[:, 0] - s * off[:, 1])
+        origins.imag = self._y + (s * off[:, 0] + c * off[:, 1])
         return self._caster.cast_from(origins, b.ravel() + self._th, max_range).reshape(b.shape)
 
     def visible_markers(self, fov: float, max_range: float, *,
