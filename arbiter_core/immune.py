@@ -183,7 +183,9 @@ def _match(P: np.ndarray, presentation: Presentation) -> np.ndarray:
     d = presentation.dominant
     others = _others(presentation)
     if kernels.COMPILED:
-        return kernels.match(P, d, others)
+        S1 = np.empty(P.shape[0])
+        kernels.match_into(P, d, others, S1)
+        return S1
     S1 = DOMINANT_WEIGHT * P[:, d]
     if len(others) == 1:
         S1 += PRESENTING_WEIGHT * P[:, others[0]]

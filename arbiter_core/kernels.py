@@ -174,8 +174,15 @@ def _network(P, I, C, S1, b, k1, k2, h, total, H, S2, S3, Sg, C_next):
 @jit
 def match(P, dominant, others):
     """S1 of Eq. 6 as :func:`arbiter_core.immune.strength_of_match` computes it."""
+    S1 = np.empty(P.shape[0])
+    match_into(P, dominant, others, S1)
+    return S1
+
+
+@jit
+def match_into(P, dominant, others, S1):
+    """:func:`match` into ``S1`` (no new array handed back to Python)."""
     N = P.shape[0]
-    S1 = np.empty(N)
     for i in range(N):
         S1[i] = 2.0 * P[i, dominant]
         if len(others):
@@ -183,4 +190,3 @@ def match(P, dominant, others):
             for q in range(1, len(others)):
                 acc += P[i, others[q]]
             S1[i] += 0.25 * acc
-    return S1

@@ -5,16 +5,13 @@ the same bits; that code stays the oracle (``ARBITER_KERNELS=numpy``).
 """
 from __future__ import annotations
 
-import numpy as np
-
 from arbiter_core.kernels import jit
 
 
 @jit
-def noisy_ranges(r, noise, max_range, on_max):
-    """LaserSensor.read's noise: r + noise (only where r < max_range unless ``on_max``),
-    clipped to [0, max_range]."""
-    out = np.empty(len(r))
+def noisy_ranges(r, noise, max_range, on_max, out):
+    """LaserSensor.read's noise, into ``out``: r + noise (only where r < max_range unless
+    ``on_max``), clipped to [0, max_range]."""
     for i in range(len(r)):
         x = r[i] + noise[i] if (on_max or r[i] < max_range) else r[i] + noise[i] * 0.0
         if x < 0.0:
@@ -22,4 +19,3 @@ def noisy_ranges(r, noise, max_range, on_max):
         if x > max_range:
             x = max_range
         out[i] = x
-    return out

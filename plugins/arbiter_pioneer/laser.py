@@ -225,7 +225,9 @@ class LaserSensor(Sensor):
         if self.noise > 0:
             nz = self._next_noise()
             if COMPILED:
-                return LaserScan(kernels.noisy_ranges(r, nz, mx, self.noise_on_max), g)
+                out = np.empty(len(r))
+                kernels.noisy_ranges(r, nz, mx, self.noise_on_max, out)
+                return LaserScan(out, g)
             if self.noise_on_max:
                 r = r + nz
             else:

@@ -45,9 +45,11 @@ def _bearing(px, py, vid, angles, ox, oy, c, d, end, e):
 
 @jit
 def scan_uniform(px, py, nx, ny, vid, n_vertices, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
-                 m_x, m_y, R, cull):
-    """RayCaster._scan_uniform for one origin: per edge, the beams its bearing interval
-    spans (slots k and k + n are beam k), the nearest hit per slot."""
+                 m_x, m_y, R, cull, res):
+    """RayCaster._scan_uniform for one origin, into ``res`` (n beams): per edge, the beams
+    its bearing interval spans (slots k and k + n are beam k), the nearest hit per slot.
+    (Arrays are passed in rather than returned: boxing a new array costs more than the
+    arithmetic.)"""
     n2 = len(m_x)
     n = n2 // 2
     out = np.full(n2, R)
@@ -68,10 +70,8 @@ def scan_uniform(px, py, nx, ny, vid, n_vertices, ox, oy, c, d, ch, sh, inv_step
             dist = s / (m_x[k] * wx - m_y[k] * wy)
             if dist < out[k]:
                 out[k] = dist
-    res = np.empty(n)
     for k in range(n):
         res[k] = out[k] if out[k] < out[k + n] else out[k + n]
-    return res
 
 
 @jit

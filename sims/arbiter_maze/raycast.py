@@ -142,11 +142,12 @@ class RayCaster:
             return self.cast(ox, oy, b.ravel() + heading, max_range).reshape(b.shape)
         if COMPILED:
             a = heading + plan.centre
-            out = kernels.scan_uniform(
+            out = np.empty(plan.n)
+            kernels.scan_uniform(
                 self._px, self._py, self._nx, self._ny, self._vid, self._n_vertices, float(ox), float(oy),
                 math.cos(a), math.sin(a),
                 math.cos(heading), math.sin(heading), plan.inv_step, plan.offsets[0, 0], plan.offsets[1, 0],
-                plan.m_x, plan.m_y, float(max_range), len(self._nx) > CULL_ABOVE)
+                plan.m_x, plan.m_y, float(max_range), len(self._nx) > CULL_ABOVE, out)
         else:
             out = self._scan_uniform(ox, oy, heading, plan, float(max_range))
         return out[::-1].copy() if plan.reverse else out
