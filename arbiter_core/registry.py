@@ -142,7 +142,8 @@ class Registry:
 
     def add_world_format(self, suffix: str, loader: Callable[..., Any], description: str = "") -> None:
         """Register a loader for world files ending in ``suffix`` (e.g. ``".world"``):
-        ``loader(path, **options)`` returns a fresh Simulation."""
+        ``loader(path, **options)`` returns a fresh Simulation. A ``suffix`` ending in
+        ``":"`` is a scheme instead: a world ``"irsim:M1"`` calls ``loader("M1", **options)``."""
         self._add("world_format", suffix.lower(), loader, description)
 
     # -- looking up -----------------------------------------------------------
@@ -184,6 +185,9 @@ class Registry:
             factory = self._entries["world"][key].obj
             check_params(f"world {key!r}", factory, options)
             return factory(**options)
+        scheme, sep, inner = key.partition(":")
+        if sep and len(scheme) > 1 and f"{scheme.lower()}:" in self._entries["world_format"]:
+            return self._entries["world_format"][f"{scheme.lower()}:"].obj(inner, **options)
         suffix = Path(key).suffix.lower()
         if suffix and suffix in self._entries["world_format"]:
             path = Path(key)

@@ -1,0 +1,1 @@
+"""ROS 2 messages in and out through MCAP (extra ``ros2``)."""

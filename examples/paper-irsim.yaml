@@ -1,0 +1,42 @@
+# The paper's protocol (examples/paper.yaml) on a second simulator: IR-SIM 2.12
+# (pip install -e '.[irsim]'). The worlds are the same mazes M1 and M2, converted to IR-SIM
+# objects by the sim plugin sims/arbiter_irsim ("irsim:<world>", docs/worlds.md); the robot,
+# its sensors, antigens, antibodies, RL scores and arbiters are unchanged. Only the physics
+# (IR-SIM's differential drive and collision state) and the ray casting (IR-SIM's lidar2d and
+# its ray kernel) change. Run it with:  arbiter run examples/paper-irsim.yaml
+# The README section "Does the ranking survive a change of simulator?" compares it with paper.yaml.
+name: paper-irsim
+description: Tables 5 and 6 of the paper on IR-SIM (the paper protocol's systems in irsim:M1 and irsim:M2)
+seed: 2010                      # base seed; every run's seed is derived from it
+robot: pioneer3dx
+time_limit: 1500                # s (the simulator default); T of a run that does not finish
+
+systems:
+  I_D: {arbiter: idiotypic, params: {b: 80, k1: 0.65, k2: 0.05}}
+  R1: {arbiter: R1}
+  R2: {arbiter: R2}
+  R3: {arbiter: R3}
+  R4: {arbiter: R4}
+  R5: {arbiter: R5}
+  R6: {arbiter: R6}
+  R7: {arbiter: R7}
+  R8: {arbiter: R8}
+  R9: {arbiter: R9}
+reference: I_D                  # Table 6 compares every system with this one
+
+stages:
+  - name: m1
+    world: irsim:M1
+    systems: [I_D, R1, R2, R3, R4, R5, R6, R7, R8, R9]
+    runs: {D1: 6, D2: 6}
+  - name: m2
+    world: irsim:M2
+    systems:
+      - I_D
+      - best: [R1, R2, R3, R4, R5, R6, R7, R8, R9]
+        in: m1
+        by: F
+    runs: {D1: 6, D3: 6}
+
+executor: {kind: local}         # all cores; or: arbiter run ... --scheduler tcp://HOST:8786
+report: {trajectories: 3, traces: true, plots: true}

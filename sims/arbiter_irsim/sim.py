@@ -1,0 +1,312 @@
+"""One robot in an IR-SIM environment, behind the core's :class:`~arbiter_core.protocols.Simulation`.
+
+Motion. ``step(v, omega)`` is one ``env.step`` of IR-SIM's differential drive (its Euler
+update over ``dt``). IR-SIM then flags the robot's collision state; a step that ends in
+contact is undone (the robot is put back where it was) and reports a collision: Stage's
+stall, which the maze simulator has too. IR-SIM's own ``collision_mode: stop`` would
+freeze the robot for the rest of the episode at the first contact instead.
+
+Doors. When the robot's centre crosses an open door's line the door is in transit; once
+the disc has left the line on the far side the door closes: a line-string obstacle is
+added to the environment at run time (``env.add_object``), which the lidar, the sonars,
+the camera's line of sight and IR-SIM's collision check all see from then on.
+
+Sensors. The laser is IR-SIM's ``lidar2d``: a :meth:`range_scan` whose bearings, range and
+origin are the lidar's returns its scan (taken on demand, once per pose: the adapter takes
+the lidar out of IR-SIM's per-step sensor update, as nothing reads it between iterations).
+Any other ray (the sonars) is cast with IR-SIM's ray kernel
+(:func:`irsim.lib.algorithm.ray_casting_2d.cast_ray_segments`) against the boundary
+segments of IR-SIM's obstacles; the camera's line of sight is one such ray.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from typing import Any
+
+import numpy as np
+import yaml
+
+from arbiter_core.errors import ArbiterInputError
+from arbiter_core.protocols import MarkerSighting, WorldMap
+
+from .scene import LidarSpec, irsim_config, marker_geometry
+
+TWO_PI = 2.0 * math.pi
+#: A line of sight shorter than its target by more than this (m) is blocked.
+SIGHT_TOLERANCE = 1e-9
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+def _positive(name: str, value: object) -> float:
+    try:
+        out = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        out = float("nan")
+    if not (out > 0 and math.isfinite(out)):
+        raise ArbiterInputError(f"{name}: expected a positive number, got {value!r}")
+    return out
+
+
+def _side(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    return (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+
+
+def crosses(p: tuple[float, float], q: tuple[float, float],
+            a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """True if the move p -> q takes the point from one side of the segment a-b to the other
+    through it; a point on the line counts as on its right (so touching it is one crossing)."""
+    if (_side(p, a, b) > 0.0) == (_side(q, a, b) > 0.0):
+        return False
+    d1x, d1y = q[0] - p[0], q[1] - p[1]
+    d2x, d2y = b[0] - a[0], b[1] - a[1]
+    den = d1x * d2y - d1y * d2x
+    if den == 0.0:
+        return False
+    u = ((a[0] - p[0]) * d1y - (a[1] - p[1]) * d1x) / den
+    return 0.0 <= u <= 1.0
+
+
+def distance_to_segment(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Euclidean distance from point p to the segment a-b."""
+    ax, ay = a
+    dx, dy = b[0] - ax, b[1] - ay
+    den = dx * dx + dy * dy
+    t = 0.0 if den == 0.0 else min(1.0, max(0.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / den))
+    return math.hypot(p[0] - ax - t * dx, p[1] - ay - t * dy)
+
+
+class IRSimWorld:
+    """A :class:`~arbiter_core.protocols.WorldMap` simulated by IR-SIM (module docstring)."""
+
+    #: ``range_scan`` also takes one robot-frame origin per bearing (an ``n x 2`` offset).
+    supports_ray_origins = True
+
+    def __init__(self, world: WorldMap, *, name: str, dt: float, time_limit: float,
+                 robot_radius: float, lidar: LidarSpec):
+        self.name = name
+        self.dt = _positive("dt", dt)
+        self.time_limit = _positive("time_limit", time_limit)
+        self.robot_radius = _positive("robot_radius", robot_radius)
+        self.lidar_spec = lidar
+        self._map = WorldMap(name=name, bounds=world.bounds, walls=world.walls, obstacles=world.obstacles,
+                             doors=world.doors, start=world.start, robot_radius=self.robot_radius)
+        self._config = irsim_config(self._map, dt=self.dt, robot_radius=self.robot_radius, lidar=lidar)
+        self._doors = [(tuple(map(float, d.line[0])), tuple(map(float, d.line[1]))) for d in world.doors]
+        self._markers = [marker_geometry(d.marker) for d in world.doors]
+        self._marker_pts = [[(float(x), float(y)) for x, y in d.marker] for d in world.doors]
+        self.env = None
+        self.reset()
+
+    # -- the IR-SIM environment --------------------------------------------------------
+    def _make_env(self, seed: int | None) -> Any:
+        from .loader import require_irsim
+
+        irsim = require_irsim()
+        fd, path = tempfile.mkstemp(suffix=".yaml", prefix="arbiter-irsim-")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                yaml.safe_dump(self._config, fh)
+            return irsim.make(path, headless=True, log_level="ERROR", seed=seed)
+        finally:
+            os.unlink(path)
+
+    def reset(self, seed: int | None = None) -> None:
+        """A fresh IR-SIM environment: the robot at the start, every door open."""
+        self.env = self._make_env(seed)
+        self.robot = self.env.robot_list[0]
+        self.lidar = self.robot.sensors[0]
+        self.robot.sensors = []          # scanned on demand (module docstring)
+        self._steps = 0
+        self._odometer = 0.0
+        self._collided = False
+        self._closed = [False] * len(self._doors)
+        self._transit = [False] * len(self._doors)
+        self._crossed = 0
+        self._completed = False
+        self._scanned_at: tuple | None = None
+        self._segments = self._obstacle_segments()
+
+    def _obstacle_segments(self) -> tuple[np.ndarray, np.ndarray]:
+        from irsim.lib.algorithm.ray_casting_2d import boundary_segments
+
+        geoms = [obj.geometry for obj in self.env.obstacle_list]
+        return boundary_segments(geoms) if geoms else (np.empty((0, 2)), np.empty((0, 2)))
+
+    # -- state -------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self._steps * self.dt
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        s = self.robot.state
+        return (float(s[0, 0]), float(s[1, 0]), float(s[2, 0]))
+
+    @property
+    def odometer(self) -> float:
+        return self._odometer
+
+    @property
+    def collided(self) -> bool:
+        return self._collided
+
+    @property
+    def doors_crossed(self) -> int:
+        return self._crossed
+
+    @property
+    def n_doors(self) -> int:
+        return len(self._doors)
+
+    @property
+    def doors_closed(self) -> tuple[bool, ...]:
+        return tuple(self._closed)
+
+    @property
+    def completed(self) -> bool:
+        return self._completed
+
+    @property
+    def done(self) -> bool:
+        return self._completed or self._steps * self.dt >= self.time_limit - 1e-9
+
+    def world_map(self) -> WorldMap:
+        return self._map
+
+    def set_pose(self, x: float, y: float, theta: float) -> None:
+        """Place the robot (tests, tools); refused where IR-SIM finds it in contact."""
+        before = self.robot.state.copy()
+        self.robot.set_state([float(x), float(y), _wrap(float(theta))])
+        if self._in_contact():
+            self.robot.set_state(before)
+            raise ArbiterInputError(f"set_pose: the robot at ({x:g}, {y:g}) would overlap geometry")
+        self._scanned_at = None
+
+    def _in_contact(self) -> bool:
+        geom = self.robot.geometry
+        return any(geom.intersects(obj.geometry) for obj in self.env.obstacle_list)
+
+    # -- motion ------------------------------------------------------------------------
+    def step(self, v: float, omega: float) -> bool:
+        """One IR-SIM step of ``(v, omega)``; True (and no move) if it ended in contact."""
+        if self.done:
+            raise RuntimeError("the episode is over (completed or out of time); call reset()")
+        v, omega = float(v), float(omega)
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            raise ArbiterInputError(f"step: expected finite (v, omega), got ({v!r}, {omega!r})")
+        before = self.robot.state.copy()
+        self.env.step(action=np.array([[v], [omega]]))
+        self._steps += 1
+        self._collided = bool(self.robot.collision_flag)
+        if self._collided:
+            self.robot.set_state(before)
+            return True
+        self._odometer += abs(v) * self.dt
+        if self._doors and (v != 0.0):
+            self._update_doors((float(before[0, 0]), float(before[1, 0])), self.pose[:2])
+        return False
+
+    def _update_doors(self, p: tuple[float, float], q: tuple[float, float]) -> None:
+        for i, (a, b) in enumerate(self._doors):
+            if self._closed[i]:
+                continue
+            if crosses(p, q, a, b):
+                self._transit[i] = not self._transit[i]
+            if self._transit[i] and distance_to_segment(q, a, b) >= self.robot_radius:
+                self.close_door(i)
+
+    def close_door(self, i: int) -> None:
+        """Close door ``i``: add a line-string obstacle along its line to the IR-SIM world."""
+        self._transit[i] = False
+        self._closed[i] = True
+        self._crossed += 1
+        a, b = self._doors[i]
+        door = self.env.create_obstacle(shape={"name": "linestring", "vertices": [list(a), list(b)]},
+                                        state=[0.0, 0.0, 0.0], static=True, name=f"door_{i}")
+        self.env.add_object(door)
+        self._segments = self._obstacle_segments()
+        self._scanned_at = None
+        if self._crossed == len(self._doors):
+            self._completed = True
+
+    # -- sensing -----------------------------------------------------------------------
+    def _origin(self, offset: tuple[float, float]) -> tuple[float, float]:
+        x, y, th = self.pose
+        c, s = math.cos(th), math.sin(th)
+        return x + c * offset[0] - s * offset[1], y + s * offset[0] + c * offset[1]
+
+    def _is_lidar(self, bearings: np.ndarray, max_range: float, off: np.ndarray) -> bool:
+        spec = self.lidar_spec
+        return (off.shape == (2,) and math.isclose(float(max_range), spec.max_range)
+                and bool(np.allclose(off, spec.offset, rtol=0.0, atol=1e-12))
+                and bearings.shape == (spec.beams,)
+                and bool(np.allclose(bearings, self.lidar.angle_list, rtol=0.0, atol=1e-12)))
+
+    def lidar_scan(self) -> np.ndarray:
+        """IR-SIM's ``lidar2d`` ranges at the current pose (right to left)."""
+        key = (self.pose, self._crossed)
+        if self._scanned_at != key:
+            self.lidar.step(self.robot.state[0:3])
+            self._scanned_at = key
+        return self.lidar.range_data.copy()
+
+    def cast(self, origin: tuple[float, float], angles: np.ndarray, max_range: float) -> np.ndarray:
+        """Ranges from a world-frame ``origin`` along world-frame ``angles`` with IR-SIM's
+        ray kernel against its obstacles' boundaries (``max_range`` where nothing is hit)."""
+        from irsim.lib.algorithm.ray_casting_2d import cast_ray_segments
+
+        directions = np.column_stack((np.cos(angles), np.sin(angles)))
+        ranges, _ = cast_ray_segments(np.asarray(origin, dtype=float), directions,
+                                      self._segments[0], self._segments[1], float(max_range))
+        return ranges
+
+    def range_scan(self, bearings: np.ndarray, max_range: float, *,
+                   offset: tuple[float, float] | np.ndarray = (0.0, 0.0)) -> np.ndarray:
+        """Distances along robot-frame ``bearings`` from ``offset`` (one point, or one per
+        bearing) to IR-SIM's geometry; the lidar's own scan where the rays are its beams."""
+        b = np.asarray(bearings, dtype=float)
+        off = np.asarray(offset, dtype=float)
+        if self._is_lidar(b, max_range, off):
+            return self.lidar_scan()
+        th = self.pose[2]
+        if off.shape == (2,):
+            return self.cast(self._origin((float(off[0]), float(off[1]))), b.ravel() + th,
+                             max_range).reshape(b.shape)
+        if off.shape != (b.size, 2):
+            raise ArbiterInputError(f"range_scan: offset: expected (x, y) or one (x, y) per bearing "
+                                    f"({b.size} x 2), got shape {off.shape}")
+        flat = b.ravel()
+        out = np.array([self.cast(self._origin((float(ox), float(oy))), flat[k:k + 1] + th, max_range)[0]
+                        for k, (ox, oy) in enumerate(off)])
+        return out.reshape(b.shape)
+
+    def visible_markers(self, fov: float, max_range: float, *,
+                        offset: tuple[float, float] = (0.0, 0.0)) -> list[MarkerSighting]:
+        """Markers of open doors whose centre is within ``fov`` and ``max_range`` of the
+        camera and in its line of sight through IR-SIM's geometry, nearest first."""
+        ox, oy = self._origin(offset)
+        th = self.pose[2]
+        half = 0.5 * float(fov)
+        out = []
+        for i, ((cx, cy), height) in enumerate(self._markers):
+            if self._closed[i]:
+                continue
+            d = math.hypot(cx - ox, cy - oy)
+            if d > max_range or d <= 1e-9:
+                continue
+            centre = math.atan2(cy - oy, cx - ox)
+            bearing = _wrap(centre - th)
+            if abs(bearing) > half:
+                continue
+            if self.cast((ox, oy), np.array([centre]), d)[0] < d - SIGHT_TOLERANCE:
+                continue
+            rel = [_wrap(math.atan2(py - oy, px - ox) - centre) for px, py in self._marker_pts[i]]
+            out.append(MarkerSighting(marker=i, bearing=bearing, distance=d, angular_width=max(rel) - min(rel),
+                                      angular_height=2.0 * math.atan2(0.5 * height, d)))
+        out.sort(key=lambda m: m.distance)
+        return out
