@@ -187,7 +187,9 @@ class Registry:
             return factory(**options)
         scheme, sep, inner = key.partition(":")
         if sep and len(scheme) > 1 and f"{scheme.lower()}:" in self._entries["world_format"]:
-            return self._entries["world_format"][f"{scheme.lower()}:"].obj(inner, **options)
+            loader = self._entries["world_format"][f"{scheme.lower()}:"].obj
+            check_params(f"world {key!r}", loader, options)
+            return loader(inner, **options)
         suffix = Path(key).suffix.lower()
         if suffix and suffix in self._entries["world_format"]:
             path = Path(key)
