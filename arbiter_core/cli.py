@@ -9,6 +9,8 @@
     arbiter report DIR [--html]             rebuild tables, summary and plots from DIR/runs.jsonl
     arbiter replay DIR RUN_ID [-o run.gif]  animate one run from its trace (.gif, or .mp4 with ffmpeg)
     arbiter bench [--peer] [--dir DIR] [--timeout S]   run the benchmarks in benchmarks/ (JSON lines)
+    arbiter export DIR RUN_ID [-o run.mcap] one run as ROS 2 messages in MCAP (see cli_ros2)
+    arbiter drive BAG -o decisions.mcap     the arbiter on a recorded bag (see cli_ros2)
 
 Exit codes: 0 success, 2 bad input (a bad config, name, value or file), 1 anything
 else; errors are one line on stderr (``ARBITER_DEBUG=1`` shows the traceback).
@@ -132,6 +134,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"stop a benchmark script that runs longer than SECONDS and report it as failed "
                         f"(default {BENCH_TIMEOUT:g})")
     s.set_defaults(func=cmd_bench)
+    from .cli_ros2 import add_commands
+    add_commands(sub)
     return p
 
 

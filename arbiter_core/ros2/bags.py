@@ -1,0 +1,132 @@
+"""Reading recorded bags and writing MCAP files of ROS 2 messages.
+
+:func:`read_bag` reads an ``.mcap`` file (through ``mcap`` and ``mcap-ros2-support``'s
+decoder) or a rosbag2 directory, MCAP or SQLite storage (through ``rosbags``).
+:class:`McapOut` writes an MCAP file of ROS 2 (CDR) messages with their Humble message
+definitions, to a temporary file renamed into place at the end: a failure leaves no
+half-written output.
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Collection
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import ArbiterInputError
+from . import require
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    """One recorded message: its topic, ROS 2 type, log time (ns) and decoded value
+    (an object with the message's fields as attributes)."""
+
+    topic: str
+    type: str
+    t_ns: int
+    msg: Any
+
+
+@dataclass(frozen=True)
+class Bag:
+    """A bag's topics (name -> type) and its messages on the topics asked for, by time."""
+
+    path: Path
+    topics: dict[str, str]
+    messages: list[BagMessage]
+    count: int = 0                 # messages in the whole bag, on every topic
+
+
+def _read_mcap_file(path: Path, wanted: Collection[str] | None) -> Bag:
+    reader_mod = require("mcap.reader")
+    decoder = require("mcap_ros2.decoder")
+    try:
+        with open(path, "rb") as fh:
+            reader = reader_mod.make_reader(fh, decoder_factories=[decoder.DecoderFactory()])
+            summary = reader.get_summary()
+            schemas = summary.schemas if summary else {}
+            topics = {c.topic: schemas[c.schema_id].name if c.schema_id in schemas else ""
+                      for c in (summary.channels.values() if summary else [])}
+            chosen = None if wanted is None else [t for t in wanted if t in topics]
+            msgs = [BagMessage(ch.topic, sc.name if sc else "", int(m.log_time), dec)
+                    for sc, ch, m, dec in reader.iter_decoded_messages(topics=chosen, log_time_order=True)]
+            count = summary.statistics.message_count if summary and summary.statistics else len(msgs)
+    except ArbiterInputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any reader failure is bad input
+        raise ArbiterInputError(f"{path}: cannot read it as an MCAP file of ROS 2 messages: "
+                                f"{type(exc).__name__}: {exc}") from None
+    return Bag(path, topics, msgs, count)
+
+
+def _read_rosbag2_dir(path: Path, wanted: Collection[str] | None) -> Bag:
+    highlevel = require("rosbags.highlevel")
+    try:
+        with highlevel.AnyReader([path]) as reader:
+            topics = {c.topic: c.msgtype for c in reader.connections}
+            conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
+            msgs = [BagMessage(c.topic, c.msgtype, int(t), reader.deserialize(raw, c.msgtype))
+                    for c, t, raw in reader.messages(connections=conns)] if conns else []
+            count = int(reader.message_count)
+    except Exception as exc:  # noqa: BLE001 - any reader failure is bad input
+        raise ArbiterInputError(f"{path}: cannot read it as a rosbag2 directory: {type(exc).__name__}: {exc}") from None
+    msgs.sort(key=lambda m: m.t_ns)
+    return Bag(path, topics, msgs, count)
+
+
+def read_bag(path: str | os.PathLike, topics: Collection[str] | None = None) -> Bag:
+    """The bag at ``path`` (an ``.mcap`` file or a rosbag2 directory), its messages on
+    ``topics`` only (default: all) in log-time order."""
+    p = Path(path)
+    if p.is_dir():
+        return _read_rosbag2_dir(p, topics)
+    if not p.is_file():
+        raise ArbiterInputError(f"{p}: bag not found (expected an .mcap file or a rosbag2 directory)")
+    return _read_mcap_file(p, topics)
+
+
+class McapOut:
+    """An MCAP file of ROS 2 messages, written to ``path`` atomically on a clean exit::
+
+        with McapOut("run.mcap") as out:
+            out.write("/cmd_vel", "geometry_msgs/msg/Twist", t_ns, messages.twist(0.2, 0.0))
+    """
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        self._tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        self._schemas: dict[str, Any] = {}
+        self.counts: dict[str, int] = {}
+
+    def __enter__(self) -> "McapOut":
+        writer_mod = require("mcap_ros2.writer")
+        typesys = require("rosbags.typesys")
+        self._store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
+        if not self.path.parent.is_dir():
+            raise ArbiterInputError(f"{self.path}: the output's directory does not exist")
+        self._fh = open(self._tmp, "wb")
+        self._writer = writer_mod.Writer(self._fh)
+        return self
+
+    def write(self, topic: str, msgtype: str, t_ns: int, message: dict) -> None:
+        """Write one message (a dict of the type's fields) at log time ``t_ns``."""
+        schema = self._schemas.get(msgtype)
+        if schema is None:
+            text, _ = self._store.generate_msgdef(msgtype, ros_version=2)
+            schema = self._schemas[msgtype] = self._writer.register_msgdef(msgtype, text)
+        self._writer.write_message(topic, schema, message, log_time=int(t_ns), publish_time=int(t_ns),
+                                   sequence=self.counts.get(topic, 0))
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def __exit__(self, exc_type: Any, *exc: Any) -> None:
+        try:
+            if exc_type is None:
+                self._writer.finish()
+            self._fh.close()
+            if exc_type is None:
+                os.replace(self._tmp, self.path)
+        finally:
+            if self._tmp.exists():
+                self._tmp.unlink()
