@@ -27,7 +27,9 @@ Inputs (ROS 2 types; topic names mappable with ``topics``):
   from its own mount, and its angular size ``2 atan(size / 2d)``.
 
 At bag time t each input is its latest message logged at or before t. A bag has no contact
-sensor: ``collided`` is False throughout (a robot without bumpers).
+sensor and no door counter: ``collided`` is False and ``doors_crossed`` 0 throughout (a robot
+without bumpers), so the RL rules that read them (a collision fails; crossing a door is a
+success for the marker antigen) never fire; the marker rule's growing or centring marker does.
 """
 from __future__ import annotations
 
