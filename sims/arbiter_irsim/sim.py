@@ -100,6 +100,7 @@ class IRSimWorld:
         self._markers = [marker_geometry(d.marker) for d in world.doors]
         self._marker_pts = [[(float(x), float(y)) for x, y in d.marker] for d in world.doors]
         self.env = None
+        self._lidar_bearings: np.ndarray | None = None
         self.reset()
 
     # -- the IR-SIM environment --------------------------------------------------------
@@ -242,10 +243,16 @@ class IRSimWorld:
 
     def _is_lidar(self, bearings: np.ndarray, max_range: float, off: np.ndarray) -> bool:
         spec = self.lidar_spec
-        return (off.shape == (2,) and math.isclose(float(max_range), spec.max_range)
-                and bool(np.allclose(off, spec.offset, rtol=0.0, atol=1e-12))
-                and bearings.shape == (spec.beams,)
-                and bool(np.allclose(bearings, self.lidar.angle_list, rtol=0.0, atol=1e-12)))
+        if not (off.shape == (2,) and math.isclose(float(max_range), spec.max_range)
+                and abs(off[0] - spec.offset[0]) < 1e-12 and abs(off[1] - spec.offset[1]) < 1e-12
+                and bearings.shape == (spec.beams,)):
+            return False
+        if bearings is self._lidar_bearings:      # a sensor's own (read-only) bearings, checked once
+            return True
+        same = bool(np.allclose(bearings, self.lidar.angle_list, rtol=0.0, atol=1e-12))
+        if same and not bearings.flags.writeable:
+            self._lidar_bearings = bearings
+        return same
 
     def lidar_scan(self) -> np.ndarray:
         """IR-SIM's ``lidar2d`` ranges at the current pose (right to left)."""
