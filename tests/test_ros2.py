@@ -250,3 +250,31 @@ def test_bad_drive_options(r8, tmp_path, capsys):
     assert "--params: expected a mapping" in drive_cli([bag, "-o", out, "--params", "3"], capsys)
     assert "unknown paratope 'D9'" in drive_cli([bag, "-o", out, "--paratope", "D9"], capsys)
     assert not out.exists()
+
+
+def test_live_feed_decides_as_the_bag(r8):
+    """The live path (messages fed as they arrive, an iteration at a time, commands through
+    on_command) on the robot's messages: the same decisions as drive_bag on its bag."""
+    from arbiter_core.ros2.bags import read_bag
+    from arbiter_core.ros2.drive import LiveFeed
+
+    arbiter, res, robot, bag = r8
+    feed = LiveFeed()
+    msgs = read_bag(bag).messages
+    role = lambda topic: topic[1:].replace("/", "") if topic.startswith("/sonar") else topic[1:]  # noqa: E731
+    pending = iter(msgs)
+    nxt = next(pending)
+    def feed_until(t_ns):
+        nonlocal nxt
+        while nxt is not None and nxt.t_ns <= t_ns:
+            feed.feed(role(nxt.topic), nxt.t_ns, nxt.msg)
+            nxt = next(pending, None)
+    feed_until(0)
+    sent = []
+    world = feed.world(on_command=lambda t, v, w: sent.append((t, v, w)))
+    ep = Episode(world, arbiter, P, 21)
+    for k in range(res.iterations):
+        feed_until(int(round((k + 1) * 0.5e9)))
+        ep.step()
+    assert [(r.chosen, r.tau) for r in ep.trace] == [(r.chosen, r.tau) for r in res.trace]
+    assert sent == robot.commands

@@ -153,13 +153,18 @@ class BagInputs:
     notes: list[str] = field(default_factory=list)
 
 
+def odom_pose(msg: Any) -> tuple[float, float, float]:
+    """(x, y, theta) of a nav_msgs/msg/Odometry message."""
+    p = msg.pose.pose
+    q = p.orientation
+    th = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return float(p.position.x), float(p.position.y), th
+
+
 def _odometry(msgs: list) -> Series:
     out, length, last = [], 0.0, None
     for bm in msgs:
-        p = bm.msg.pose.pose
-        x, y = float(p.position.x), float(p.position.y)
-        q = p.orientation
-        th = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        x, y, th = odom_pose(bm.msg)
         if last is not None:
             length += math.hypot(x - last[0], y - last[1])
         last = (x, y)
@@ -167,7 +172,8 @@ def _odometry(msgs: list) -> Series:
     return Series([m.t_ns for m in msgs], out)
 
 
-def _cubes(msg: Any) -> list[tuple[int, float, float, float, float]]:
+def marker_cubes(msg: Any) -> list[tuple[int, float, float, float, float]]:
+    """(id, x, y, width, height) of each CUBE being added in a MarkerArray (module docstring)."""
     return [(int(mk.id), float(mk.pose.position.x), float(mk.pose.position.y), float(mk.scale.y), float(mk.scale.z))
             for mk in msg.markers if int(mk.type) == CUBE and int(mk.action) not in DELETE_ACTIONS]
 
@@ -187,7 +193,7 @@ def load_inputs(bag: Bag, topics: Mapping[str, str], laser: Any, sonar: Any, *, 
                                f"t={m.t_ns / 1e9:.3f} s") for m in scans])
     odom = _odometry(_topic(bag, "odom", name["odom"], ROLES["odom"][1], "odom"))
     marks = _topic(bag, "markers", name["markers"], ROLES["markers"][1], "markers")
-    markers = Series([m.t_ns for m in marks], [_cubes(m.msg) for m in marks])
+    markers = Series([m.t_ns for m in marks], [marker_cubes(m.msg) for m in marks])
     rings = []
     for k in range(0 if sonar is None else len(sonar.positions)):
         topic = topics.get(f"sonar{k}", f"{name['sonar']}/{k}")
@@ -257,9 +263,14 @@ class BagWorld:
     def done(self) -> bool:
         return self._steps * self.dt >= self.time_limit - 1e-9
 
+    #: Called as ``on_command(t_ns, v, omega)`` at every step (a live node publishes there).
+    on_command = None
+
     def step(self, v: float, omega: float) -> bool:
         """Record the command at the current bag time and advance one ``dt``; never a collision."""
         self.commands.append((self.now_ns, float(v), float(omega)))
+        if self.on_command is not None:
+            self.on_command(self.now_ns, float(v), float(omega))
         self._steps += 1
         return False
 
@@ -321,3 +332,59 @@ def open_bag_world(path: Any, *, robot: str = "pioneer3dx", components: Mapping[
     inputs = load_inputs(bag, topics, laser, sonar, resample=resample, start=start, end=end)
     return BagWorld(inputs, laser_offset=laser.offset,
                     sonar_positions=() if sonar is None else sonar.positions, dt=dt)
+
+
+class LiveFeed:
+    """The inputs of a :class:`BagWorld` filled as messages arrive (a live node's callbacks):
+    ``feed(role, t_ns, msg)`` with role ``scan``, ``odom``, ``markers`` or ``sonarN``; once
+    :attr:`ready` (every input has a message), :meth:`world` is the world an
+    :class:`~arbiter_core.episode.Episode` runs on, iteration by iteration, as the clock goes."""
+
+    def __init__(self, *, robot: str = "pioneer3dx", components: Mapping[str, Mapping[str, Any]] | None = None,
+                 resample: bool = True, registry: Registry | None = None):
+        sensors = robot_sensors(registry or get_registry(), robot, components or {})
+        self.laser, self.sonar = laser_model(sensors), sonar_model(sensors)
+        half = math.radians(self.laser.fov) / 2
+        self._bearings = np.linspace(-half, half, self.laser.samples) if self.laser.samples > 1 else np.zeros(1)
+        self.resample = resample
+        self.series = {r: Series([], []) for r in ("scan", "odom", "markers")}
+        self.series.update({f"sonar{k}": Series([], []) for k in range(0 if self.sonar is None else
+                                                                        len(self.sonar.positions))})
+        self._length, self._last = 0.0, None
+
+    def feed(self, role: str, t_ns: int, msg: Any) -> None:
+        """Add one message (a decoded ROS 2 message, or any object with its fields)."""
+        if role == "scan":
+            value: Any = scan_ranges(msg, self._bearings, self.laser.max_range, self.resample, f"scan at {t_ns} ns")
+        elif role == "odom":
+            x, y, th = odom_pose(msg)
+            if self._last is not None:
+                self._length += math.hypot(x - self._last[0], y - self._last[1])
+            self._last = (x, y)
+            value = (x, y, th, self._length)
+        elif role == "markers":
+            value = marker_cubes(msg)
+        elif role in self.series:
+            value = _sonar_value(msg, self.sonar)
+        else:
+            raise ArbiterInputError(f"feed: unknown input {role!r}; expected one of {', '.join(self.series)}")
+        self.series[role].times.append(int(t_ns))
+        self.series[role].values.append(value)
+
+    @property
+    def ready(self) -> bool:
+        return all(s.times for s in self.series.values())
+
+    def world(self, *, dt: float = 0.1, on_command: Any = None) -> BagWorld:
+        """The world from the latest first message on (``time_limit`` unbounded)."""
+        if not self.ready:
+            missing = [r for r, s in self.series.items() if not s.times]
+            raise ArbiterInputError(f"feed: no message yet on {', '.join(missing)}")
+        start = max(s.times[0] for s in self.series.values())
+        s = self.series
+        inputs = BagInputs(s["scan"], s["odom"], s["markers"], [s[f"sonar{k}"] for k in range(len(s) - 3)],
+                           start, 2 ** 62)
+        world = BagWorld(inputs, laser_offset=self.laser.offset,
+                         sonar_positions=() if self.sonar is None else self.sonar.positions, dt=dt)
+        world.on_command = on_command
+        return world
