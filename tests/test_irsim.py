@@ -146,3 +146,27 @@ def test_reduced_paper_irsim_run_and_resume(tmp_path):
     run_experiment(exp, out, workers=1, progress=False, log=lambda m: None, report=False)
     strip = lambda rs: {r["run_id"]: {k: v for k, v in r.items() if k != "wall_time"} for r in rs}  # noqa: E731
     assert strip(read_runs(out / RUNS_FILE)) == strip(recs)
+
+
+def test_dask_executor_matches_local_on_irsim(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    exp = load_experiment(ROOT / "examples" / "paper-irsim.yaml", overrides=[
+        "time_limit=5", "stages=[{name: m1, world: 'irsim:M1', systems: [I_D, R9], runs: {D1: 1}}]",
+        "report={trajectories: 0, plots: false}"])
+    local = tmp_path / "local"
+    run_experiment(exp, local, workers=1, progress=False, log=lambda m: None, report=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None,
+                                  host="127.0.0.1", protocol="tcp://") as cluster:
+        run_experiment(exp, tmp_path / "dask", executor_kind="dask", address=cluster.scheduler_address,
+                       progress=False, log=lambda m: None, report=False)
+    strip = lambda d: {r["run_id"]: {k: v for k, v in r.items() if k != "wall_time"}  # noqa: E731
+                       for r in read_runs(d / RUNS_FILE)}
+    assert strip(tmp_path / "dask") == strip(local) and len(strip(local)) == 2
+
+
+def test_set_pose_refuses_an_overlap(worlds):
+    ir, _ = worlds
+    ir.set_pose(*POSES[0])
+    with pytest.raises(ArbiterInputError, match="would overlap geometry"):
+        ir.set_pose(0.1, 1.5, 0.0)
+    assert ir.pose == POSES[0]

@@ -278,3 +278,17 @@ def test_live_feed_decides_as_the_bag(r8):
         ep.step()
     assert [(r.chosen, r.tau) for r in ep.trace] == [(r.chosen, r.tau) for r in res.trace]
     assert sent == robot.commands
+
+
+def test_export_without_the_extra_names_it_in_one_line(results):
+    import subprocess
+    import sys
+    out, _, _ = results
+    code = ("import sys; sys.modules['mcap_ros2'] = None; sys.modules['mcap_ros2.writer'] = None; "
+            "from arbiter_core.cli import main; "
+            f"sys.exit(main(['export', {str(out)!r}, 'I_D', '-o', {str(out / 'x.mcap')!r}]))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "pip install -e '.[ros2]'" in lines[0], lines
+    assert not (out / "x.mcap").exists()

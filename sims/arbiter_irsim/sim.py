@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
+import threading
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,10 @@ from arbiter_core.protocols import MarkerSighting, WorldMap
 from .scene import LidarSpec, irsim_config, marker_geometry
 
 TWO_PI = 2.0 * math.pi
+#: IR-SIM binds the environment being built or stepped to module-level proxies (object ids,
+#: parameters), so two environments must not be driven at once from two threads (Dask's
+#: threaded workers): every call into IR-SIM holds this lock.
+IRSIM_LOCK = threading.RLock()
 #: A line of sight shorter than its target by more than this (m) is blocked.
 SIGHT_TOLERANCE = 1e-9
 
@@ -112,7 +117,8 @@ class IRSimWorld:
         try:
             with os.fdopen(fd, "w") as fh:
                 yaml.safe_dump(self._config, fh)
-            return irsim.make(path, headless=True, log_level="ERROR", seed=seed)
+            with IRSIM_LOCK:
+                return irsim.make(path, headless=True, log_level="ERROR", seed=seed)
         finally:
             os.unlink(path)
 
@@ -182,9 +188,12 @@ class IRSimWorld:
     def set_pose(self, x: float, y: float, theta: float) -> None:
         """Place the robot (tests, tools); refused where IR-SIM finds it in contact."""
         before = self.robot.state.copy()
-        self.robot.set_state([float(x), float(y), _wrap(float(theta))])
-        if self._in_contact():
-            self.robot.set_state(before)
+        with IRSIM_LOCK:
+            self.robot.set_state([float(x), float(y), _wrap(float(theta))])
+            overlaps = self._in_contact()
+            if overlaps:
+                self.robot.set_state(before)
+        if overlaps:
             raise ArbiterInputError(f"set_pose: the robot at ({x:g}, {y:g}) would overlap geometry")
         self._scanned_at = None
 
@@ -201,11 +210,13 @@ class IRSimWorld:
         if not (math.isfinite(v) and math.isfinite(omega)):
             raise ArbiterInputError(f"step: expected finite (v, omega), got ({v!r}, {omega!r})")
         before = self.robot.state.copy()
-        self.env.step(action=np.array([[v], [omega]]))
+        with IRSIM_LOCK:
+            self.env.step(action=np.array([[v], [omega]]))
+            self._collided = bool(self.robot.collision_flag)
+            if self._collided:
+                self.robot.set_state(before)
         self._steps += 1
-        self._collided = bool(self.robot.collision_flag)
         if self._collided:
-            self.robot.set_state(before)
             return True
         self._odometer += abs(v) * self.dt
         if self._doors and (v != 0.0):
@@ -227,9 +238,10 @@ class IRSimWorld:
         self._closed[i] = True
         self._crossed += 1
         a, b = self._doors[i]
-        door = self.env.create_obstacle(shape={"name": "linestring", "vertices": [list(a), list(b)]},
-                                        state=[0.0, 0.0, 0.0], static=True, name=f"door_{i}")
-        self.env.add_object(door)
+        with IRSIM_LOCK:
+            door = self.env.create_obstacle(shape={"name": "linestring", "vertices": [list(a), list(b)]},
+                                            state=[0.0, 0.0, 0.0], static=True, name=f"door_{i}")
+            self.env.add_object(door)
         self._segments = self._obstacle_segments()
         self._scanned_at = None
         if self._crossed == len(self._doors):
@@ -258,7 +270,8 @@ class IRSimWorld:
         """IR-SIM's ``lidar2d`` ranges at the current pose (right to left)."""
         key = (self.pose, self._crossed)
         if self._scanned_at != key:
-            self.lidar.step(self.robot.state[0:3])
+            with IRSIM_LOCK:
+                self.lidar.step(self.robot.state[0:3])
             self._scanned_at = key
         return self.lidar.range_data.copy()
 
