@@ -197,11 +197,12 @@ class Registry:
                 raise ArbiterInputError(f"{key}: world file not found")
             loader = self._entries["world_format"][suffix].obj
             return loader(path, **options)
-        formats = ", ".join(self.names("world_format")) or "none"
+        formats = ", ".join(n for n in self.names("world_format") if not n.endswith(":")) or "none"
+        schemes = "".join(f"; or {n}<world>" for n in self.names("world_format") if n.endswith(":"))
         raise ArbiterInputError(
             f"unknown world {key!r}{did_you_mean(key, self._entries['world'])} "
             f"(expected a registered world: {', '.join(self.names('world')) or 'none'}; "
-            f"or a world file ending in {formats}){self.failure_note()}")
+            f"or a world file ending in {formats}{schemes}){self.failure_note()}")
 
     # -- observer hooks -------------------------------------------------------
     def observed(self, hook: str) -> bool:
