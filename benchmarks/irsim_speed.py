@@ -57,7 +57,7 @@ def adapter_rate(steps: int, scan_every: int) -> float:
 
 
 def closed_loop_rate(world: str, limit: float = 300.0) -> float:
-    from arbiter_core.config import load_builtin_paratope
+    from arbiter_core.experiments import load_builtin_paratope
     from arbiter_core.episode import run_episode
 
     start = time.perf_counter()
@@ -69,7 +69,7 @@ def closed_loop_rate(world: str, limit: float = 300.0) -> float:
 def main() -> None:
     steps = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
     repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 3
-    from arbiter_irsim.loader import require_irsim
+    from arbiter_irsim.extra import require_irsim
 
     irsim = require_irsim()           # quietly: IR-SIM prints the matplotlib backends it tries
 

@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from arbiter_core.stats import fitness, phi_of, significance
+from arbiter_core.experiments.metrics import fitness, phi_of
+from arbiter_core.results.stats import significance
 
 METRICS = ("T", "stalls", "F")
 

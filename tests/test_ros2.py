@@ -16,9 +16,8 @@ from rosbags.highlevel import AnyReader  # noqa: E402
 
 from arbiter_core import get_registry  # noqa: E402
 from arbiter_core.cli import main  # noqa: E402
-from arbiter_core.config import load_builtin_paratope  # noqa: E402
 from arbiter_core.episode import Episode  # noqa: E402
-from arbiter_core.experiment import RUNS_FILE, load_experiment, read_runs, run_experiment  # noqa: E402
+from arbiter_core.experiments import RUNS_FILE, load_builtin_paratope, load_experiment, read_runs, run_experiment  # noqa: E402,E501
 from arbiter_core.ros2 import messages as m  # noqa: E402
 from arbiter_core.ros2.bags import McapOut  # noqa: E402
 from arbiter_core.ros2.decisions import drive_bag  # noqa: E402

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from arbiter_core import cli
-from arbiter_core.config import load_experiment
-from arbiter_core.runs import RUNS_FILE, read_runs
-from arbiter_core.sweep import format_value
+from arbiter_core.cli import app as cli
+from arbiter_core.experiments import load_experiment
+from arbiter_core.experiments.output import RUNS_FILE, read_runs
+from arbiter_core.experiments.sweep import format_value
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 QUICK = ["--workers", "1", "--set", "time_limit=20", "--set", "report.plots=false"]
@@ -111,7 +111,7 @@ def test_calibration_targets_are_the_papers_i_d_numbers():
     assert sw.cells[0].report["targets"] == {
         "system": "I_D", "stage": "m1",
         "values": {"idiotypic_difference_pct": 21.0, "idiotypic_difference_stall_pct": 31.0, "T": 218.0,
-                   "stalls": 21.0}}
+                   "stalls": 21.0}, "scale": "relative", "require": {}}
     assert set(sw.cells[0].systems) == {"I_D"}          # no probabilistic system informs the calibration
 
 

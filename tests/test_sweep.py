@@ -11,19 +11,20 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import experiment_fakes as fakes
-from arbiter_core import cli
-from arbiter_core.addressing import apply_overrides, parse_override, parse_path, set_value
-from arbiter_core.config import ConfigError, load_experiment
+from arbiter_core.cli import app as cli
+from arbiter_core.experiments.addressing import apply_overrides, parse_override, parse_path, set_value
+from arbiter_core.experiments import ConfigError, load_experiment
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.experiment import derive_seed, plan, run_experiment, run_id
-from arbiter_core.report import build_report
-from arbiter_core.runs import RUNS_FILE, prepare_output, read_runs
-from arbiter_core.sweep import CSV_COLUMNS, Axis, Sweep, cell_id, cells_of
+from arbiter_core.experiments import derive_seed, plan, run_experiment, run_id
+from arbiter_core.views.report import build_report
+from arbiter_core.experiments.output import RUNS_FILE, prepare_output, read_runs
+from arbiter_core.experiments.sweep import CSV_COLUMNS, Axis, Sweep, cell_id, cells_of
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = ROOT / "examples" / "sweep-small.yaml"
@@ -353,13 +354,13 @@ def test_sweep_csv_matches_a_hand_computation(tmp_path):
         "| free (%) | Conc. memory (%) |",
         "|---|---|---|---|" + "---:|" * 10,
         "| 0.1 | s1 | fake-line | I_D | 2 | 100 | 15.0 | 2.00 | 20.0 | 30.0 | 30.0 | 50.0 | 20.0 | 2.0 |"]
-    assert table[3] == "| 0.1 | s1 | fake-line | FR | 2 | 50 | 35.0 | 2.00 | 30.0 | 20.0 |  |  |  |  |"
+    assert table[3] == "| 0.1 | s1 | fake-line | FR | 2 | 50 | 35.0 | 2.00 | 30.0 | 20.0 | n/a | n/a | n/a | n/a |"  # missing values read n/a in every Markdown table
 
 
 def test_a_sweep_runs_every_cell_and_chooses_best_per_cell(tmp_path):
     sw = load_experiment(write(tmp_path, SWEEP), overrides=["stages.0.runs={D1: 2}", "stages.1.runs={D1: 1}"])
     out = tmp_path / "out"
-    summary = run_experiment(sw, out, workers=1, progress=False, log=lambda m: None)
+    summary = run_experiment(sw, out, workers=1, progress=False, log=lambda m: None, report=build_report)
     recs = read_runs(out / RUNS_FILE)
     assert len(recs) == sw.total_runs == 4 * (6 + 2) == summary["n_runs"]
     for cell in sw.cells:
@@ -375,15 +376,15 @@ def test_a_sweep_runs_every_cell_and_chooses_best_per_cell(tmp_path):
 
 def test_sweep_plots_lines_for_one_axis_and_heatmaps_for_two(tmp_path):
     from matplotlib.image import AxesImage
-    from arbiter_core.report import load_output
-    from arbiter_core.sweep_plots import sweep_figures, sweep_plots
-    from arbiter_core.sweep_report import sweep_rows
+    from arbiter_core.results.reader import load_output
+    from arbiter_core.views.sweep_plots import sweep_figures, sweep_plots
+    from arbiter_core.views.sweep_report import sweep_rows
     reduce = ["stages.0.runs={D1: 2}", "stages.1.runs={D1: 1}", "stages.0.systems=[I_D, FR1]"]
     one_axis = "sweep={b: {path: systems.I_D.params.b, values: [10, 40, 80]}}"
     for overrides in (reduce, [*reduce, one_axis]):
         out = tmp_path / str(len(overrides))
         run_experiment(load_experiment(write(tmp_path, SWEEP), overrides=overrides), out, workers=1,
-                       progress=False, log=lambda m: None, report=False)
+                       progress=False, log=lambda m: None)
         meta, recs = load_output(out)
         axes = meta["config"]["sweep"]
         rows, samples = sweep_rows(meta, recs)
@@ -429,10 +430,10 @@ def test_sweep_plots_lines_for_one_axis_and_heatmaps_for_two(tmp_path):
 
 
 def test_sweep_bands_use_the_files_confidence_and_bootstrap_and_a_seed_per_row(tmp_path, monkeypatch):
-    from arbiter_core.intervals import bootstrap_mean_ci, wilson_ci
-    from arbiter_core.stats import ci_seed
-    from arbiter_core.sweep_plots import band
-    from arbiter_core.sweep_report import sweep_rows
+    from arbiter_core.results.intervals import bootstrap_mean_ci, wilson_ci
+    from arbiter_core.results.stats import ci_seed
+    from arbiter_core.views.sweep_plots import band
+    from arbiter_core.views.sweep_report import sweep_rows
     sw = load_experiment(write(tmp_path, HAND + "report: {confidence: 0.8, bootstrap: 300}\n"))
     out = tmp_path / "out"
     prepare_output(sw, out)
@@ -452,7 +453,7 @@ def test_sweep_bands_use_the_files_confidence_and_bootstrap_and_a_seed_per_row(t
     seeds = {ci_seed(*s["seed_key"], m) for s in samples for m in ("T", "F")}
     assert len(seeds) == 2 * len(samples) and 0 not in seeds
     # the report draws the plots with the file's settings, and says so in the title
-    import arbiter_core.sweep_plots as sweep_plots_module
+    import arbiter_core.views.sweep_plots as sweep_plots_module
     drawn = []
     real = sweep_plots_module.sweep_figures
     monkeypatch.setattr(sweep_plots_module, "sweep_figures",
@@ -577,7 +578,7 @@ def test_targets_rank_the_cells_by_relative_distance(tmp_path):
     got = [(d["p"], d["rank"], d["distance"]) for d in summary["target_distances"]]
     assert got == [(0.1, 1, pytest.approx(0.45)), (0.9, 2, pytest.approx(1.5))]
     rows = list(csv.reader(io.StringIO((out / "sweep_targets.csv").read_text())))
-    assert rows[0] == ["p", "rank", "stage", "system", "distance", "T", "idiotypic_difference_pct"]
+    assert rows[0] == ["p", "rank", "stage", "system", "feasible", "distance", "T", "idiotypic_difference_pct"]
     assert rows[1][:2] == ["0.1", "1"]
     assert "Closest to the targets" in (out / "report.md").read_text()
 
@@ -587,8 +588,8 @@ def test_sweep_plot_axes_choose_the_heat_map_axes_and_lines(tmp_path):
     one per system and value of the other axis."""
     out = _two_axis_sweep(tmp_path, "report: {plots: false}\n")
     recs = [json.loads(line) for line in (out / RUNS_FILE).read_text().splitlines()]
-    from arbiter_core.sweep_plots import sweep_figures
-    from arbiter_core.sweep_report import sweep_rows
+    from arbiter_core.views.sweep_plots import sweep_figures
+    from arbiter_core.views.sweep_report import sweep_rows
     meta = json.loads((out / "experiment.json").read_text())
     rows, samples = sweep_rows(meta, recs)
     axes = meta["config"]["sweep"]
@@ -688,8 +689,8 @@ def test_region_contrast_compares_the_box_with_the_rest(tmp_path):
 
 
 def test_summary_rows_carry_the_plots_bands(tmp_path):
-    from arbiter_core.sweep_plots import band
-    from arbiter_core.sweep_report import sweep_rows
+    from arbiter_core.views.sweep_plots import band
+    from arbiter_core.views.sweep_report import sweep_rows
     out = _two_axis_sweep(tmp_path, "report: {plots: false, confidence: 0.9, bootstrap: 500}\n")
     summary = build_report(out)
     meta = json.loads((out / "experiment.json").read_text())
@@ -716,3 +717,22 @@ def test_summary_rows_carry_the_plots_bands(tmp_path):
 def test_bad_sweep_report_keys_are_one_line_errors(tmp_path, report, words):
     with pytest.raises(ConfigError, match=re.escape(words)):
         load_experiment(write(tmp_path, HAND + f"report: {report}\n"))
+
+
+def test_targets_scaled_by_spread_with_a_required_range():
+    """scale: spread divides each term by the metric's spread over the cells (floored at a
+    cell mean's standard error); require ranks infeasible cells last."""
+    from arbiter_core.results.sweep_rank import target_distances
+    rows = [{"b": b, "stage": "s", "system": "I", "T": T, "stalls": S, "completed_pct": c}
+            for b, T, S, c in ((1, 200.0, 10.0, 100.0), (2, 400.0, 30.0, 100.0), (3, 220.0, 20.0, 50.0))]
+    samples = [{"T": [T - 1, T + 1], "stalls": [S, S]} for T, S in ((200, 10), (400, 30), (220, 20))]
+    targets = {"system": "I", "values": {"T": 218.0, "stalls": 21.0}, "scale": "spread",
+               "require": {"completed_pct": [90, 100]}}
+    out = target_distances(["b"], rows, targets, samples)
+    sT, sS = np.std([200, 400, 220], ddof=1), np.std([10, 30, 20], ddof=1)
+    assert [r["b"] for r in out] == [1, 2, 3] and [r["feasible"] for r in out] == [True, True, False]
+    assert out[0]["distance"] == pytest.approx(18 / sT + 11 / sS)
+    assert out[2]["distance"] == pytest.approx(2 / sT + 1 / sS)   # closest, but infeasible
+    flat = [{**r, "T": 300.0} for r in rows]                          # T does not vary: the floor holds
+    out = target_distances(["b"], flat, {**targets, "require": {}}, samples)
+    assert out[0]["distance"] - abs(21 - flat[out[0]["b"] - 1]["stalls"]) / sS == pytest.approx(82.0)

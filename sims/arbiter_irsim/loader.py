@@ -7,8 +7,6 @@ m, (0.15, 0): the Pioneer laser's mount).
 """
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 from typing import Any
 
@@ -16,20 +14,8 @@ from arbiter_core.errors import ArbiterInputError
 from arbiter_core.registry import get_registry
 from arbiter_core.validation import check_count, check_number
 
+from .extra import require_irsim
 from .scene import SCHEME, LidarSpec
-
-#: The one line printed when IR-SIM is missing.
-MISSING = "IR-SIM is not installed; install the extra with: pip install -e '.[irsim]'"
-
-
-def require_irsim() -> Any:
-    """The ``irsim`` module, or an :class:`ArbiterInputError` naming the extra."""
-    try:
-        with contextlib.redirect_stdout(io.StringIO()):   # it prints each matplotlib backend it tries
-            import irsim
-    except ImportError:
-        raise ArbiterInputError(MISSING) from None
-    return irsim
 
 
 def open_irsim_world(inner: str, *, robot_radius: float = 0.25, time_limit: float = 1500.0,

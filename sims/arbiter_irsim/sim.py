@@ -32,6 +32,7 @@ import yaml
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.protocols import MarkerSighting, WorldMap
 
+from .extra import require_irsim
 from .scene import LidarSpec, irsim_config, marker_geometry
 
 TWO_PI = 2.0 * math.pi
@@ -110,8 +111,6 @@ class IRSimWorld:
 
     # -- the IR-SIM environment --------------------------------------------------------
     def _make_env(self, seed: int | None) -> Any:
-        from .loader import require_irsim
-
         irsim = require_irsim()
         fd, path = tempfile.mkstemp(suffix=".yaml", prefix="arbiter-irsim-")
         try:
