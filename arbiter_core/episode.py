@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from . import kernels
 from .errors import ArbiterInputError
 from .immune import check_presentation, reinforce, strength_of_match
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
@@ -218,13 +219,15 @@ class Episode:
         antibody.start(readings)
         needs = antibody.needs
         fresh = dict(readings) if needs else readings
+        readers = [(name, self.sensors[name].read) for name in needs]
+        command, advance = antibody.command, sim.step
         collided = False
         for k in range(self.n_steps):
-            if k and needs:
-                for name in needs:
-                    fresh[name] = self.sensors[name].read(sim)
-            v, omega = antibody.command(fresh)
-            collided |= bool(sim.step(v, omega))
+            if k:
+                for name, read in readers:
+                    fresh[name] = read(sim)
+            v, omega = command(fresh)
+            collided |= bool(advance(v, omega))
             if sim.done:
                 break
         after = {name: s.read(sim) for name, s in self.sensors.items()}
@@ -374,6 +377,7 @@ def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, **
     The seed fixes everything random: sensor noise, actuation noise and the
     arbiter's draws.
     """
+    kernels.check()
     check_params("run_episode", Episode.__init__, options)
     return Episode(world, arbiter, paratope, seed, **options).run()
 

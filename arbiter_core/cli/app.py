@@ -16,13 +16,14 @@ from types import ModuleType
 
 import yaml
 
-from arbiter_core import __version__
-from arbiter_core.cli import analyze, bench, compare, plugins, render, replay, report, run, validate
+from arbiter_core import __version__, kernels
+from arbiter_core.cli import analyze, bench, compare, drive, export, plugins, render, replay, report, run, validate
 from arbiter_core.cli.options import PROG, Parser
 from arbiter_core.errors import ArbiterInputError, RunError, one_line
 
 #: The commands, in the order ``arbiter --help`` lists them.
-COMMANDS: tuple[ModuleType, ...] = (plugins, render, validate, run, report, analyze, replay, compare, bench)
+COMMANDS: tuple[ModuleType, ...] = (plugins, render, validate, run, report, analyze, replay, compare, bench,
+                                     export, drive)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         warnings.showwarning = show_warning
     prefix = f"{PROG} {args.command}"
     try:
+        kernels.check()
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
         print(f"{prefix}: interrupted", file=sys.stderr)

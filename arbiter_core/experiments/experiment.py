@@ -69,7 +69,7 @@ def resolve_stage(exp: Experiment, stage: StageSpec,
         got = [r for r in records if r.get("run_id") in expected]
         if len({r["run_id"] for r in got}) < len(expected):
             return None
-        per_system = system_means(got)
+        per_system = system_means(got, exp.baselines)
         key = {"F": "F", "T": "T", "stalls": "stalls"}[entry.by]
         among = [s for s in entry.among if entry.named or s not in exp.baselines] or list(entry.among)
         best = min(among, key=lambda s: (per_system[s][key], among.index(s)))

@@ -330,7 +330,7 @@ def prepare_output(exp: Experiment, out_dir: Path, *, force: bool = False,
     meta = {"format": FORMAT, "name": exp.name, "fingerprint": exp.fingerprint,
             "config_file": str(exp.path) if exp.path else None, "config": exp.config,
             "antibodies": list(exp.antibodies), "antigens": list(exp.antigens),
-            "uses_concentrations": exp.uses_concentrations}
+            "uses_concentrations": exp.uses_concentrations, "baselines": sorted(getattr(exp, "baselines", ()))}
     if provenance is not None:
         meta["provenance"] = dict(provenance)
     tmp = meta_path.with_suffix(".tmp")

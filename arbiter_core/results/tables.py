@@ -82,6 +82,11 @@ def markdown_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[st
     return "\n".join(lines) + "\n"
 
 
+def labelled(rows: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """The rows with a baseline system's label marked ``(baseline)`` (a fixed policy, no competitor)."""
+    return [{**r, "system": f"{r['system']} (baseline)"} if r.get("baseline") else r for r in rows]
+
+
 #: Digits of the arbiters' own statistics in the tables.
 STATISTIC_DIGITS = 3
 
@@ -98,7 +103,7 @@ def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     names = statistic_names(rows)
     rows = [{**r, "n": f"{r['n']} of {r['planned']}"} if r.get("planned") not in (None, r.get("n")) else r
             for r in rows]
-    rows = [{**r, **(r.get("statistics") or {})} for r in rows]
+    rows = [{**r, **(r.get("statistics") or {})} for r in labelled(rows)]
     return markdown_table(rows, [*TABLE5_COLUMNS, *((n, n) for n in names)],
                           {**TABLE5_DIGITS, **dict.fromkeys(names, STATISTIC_DIGITS)}, INTERVAL_KEYS)
 
@@ -106,7 +111,7 @@ def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
 def table6_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     """Table 6: significance levels 100 (1 - p) of each system against the reference,
     raw and Holm-corrected across the systems of the stage."""
-    return markdown_table(rows, TABLE6_COLUMNS, TABLE6_DIGITS)
+    return markdown_table(labelled(rows), TABLE6_COLUMNS, TABLE6_DIGITS)
 
 
 def table5_csv_keys() -> list[str]:

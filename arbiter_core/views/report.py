@@ -57,7 +57,7 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
     rep_cfg = config.get("report") or {}
     summary = analyse(records, stages=stage_list, reference=config.get("reference"), order=order,
                       seed=int(config.get("seed") or 0), confidence=rep_cfg.get("confidence", CONFIDENCE),
-                      n_boot=rep_cfg.get("bootstrap", N_BOOT))
+                      n_boot=rep_cfg.get("bootstrap", N_BOOT), baselines=meta.get("baselines", ()))
     summary = {"experiment": meta.get("name") or out.name, "fingerprint": meta.get("fingerprint"),
                "provenance": meta.get("provenance"), "n_runs": len(records), **summary}
     if run_wall_time is not None:
