@@ -41,7 +41,7 @@ from arbiter_core.experiments.output import run_config
 from arbiter_core.results.reader import load_output
 from arbiter_core.ros2 import messages as m
 from arbiter_core.ros2.bags import McapOut
-from arbiter_core.views.scene import RunScene, cast_rays, load_run, sensor_origin
+from arbiter_core.views.scene import RunScene, load_run
 
 #: What a compact trace does not hold (printed by ``arbiter export``).
 MISSING = ("the compact trace keeps no sensor readings, 10 Hz commands, presented antigen sets "
@@ -54,8 +54,10 @@ CLOSED_DOOR_RGBA = (0.9, 0.2, 0.2, 1.0)
 
 
 class TracedWorld:
-    """A :class:`~arbiter_core.protocols.RangeScanner` at a traced pose of a run: rays
-    cast against the run's geometry at one iteration (doors closed by then included)."""
+    """A :class:`~arbiter_core.protocols.RangeScanner` at a traced pose of a run: the
+    opened world's own scanner, the robot placed at iteration ``i``'s pose with the doors
+    closed by then (:meth:`~arbiter_core.views.scene.RunScene.placed`); a world that
+    cannot be placed reads ``max_range`` everywhere."""
 
     supports_ray_origins = True
 
@@ -64,20 +66,20 @@ class TracedWorld:
         self.at(0)
 
     def at(self, i: int) -> None:
-        t = self.scene.trace
-        self.pose = (float(t["x"][i]), float(t["y"][i]), float(t["theta"][i]))
-        self._segments = self.scene.segments_at(i)
+        self.pose = self.scene.pose_at(i)
+        self._world = self.scene.placed(i)
 
     def range_scan(self, bearings: np.ndarray, max_range: float, *, offset: Any = (0.0, 0.0)) -> np.ndarray:
         b = np.asarray(bearings, dtype=float)
+        if self._world is None:
+            return np.full(b.shape, float(max_range))
         off = np.asarray(offset, dtype=float)
-        th = self.pose[2]
-        if off.shape == (2,):
-            origin = sensor_origin(self.pose, (float(off[0]), float(off[1])))
-            return cast_rays(self._segments, origin, b.ravel() + th, max_range).reshape(b.shape)
-        out = [cast_rays(self._segments, sensor_origin(self.pose, (float(o[0]), float(o[1]))),
-                         np.array([bk + th]), max_range)[0] for bk, o in zip(b.ravel(), off)]
-        return np.asarray(out).reshape(b.shape)
+        if off.shape == (2,) or getattr(self._world, "supports_ray_origins", False):
+            return np.asarray(self._world.range_scan(b, max_range, offset=offset if off.shape != (2,)
+                                                     else (float(off[0]), float(off[1]))), dtype=float)
+        out = [self._world.range_scan(np.array([bk]), max_range, offset=(float(o[0]), float(o[1])))[0]
+               for bk, o in zip(b.ravel(), off)]
+        return np.asarray(out, dtype=float).reshape(b.shape)
 
 
 def _make_sensor(registry: Any, name: str, params: Mapping[str, Any]) -> Any:
