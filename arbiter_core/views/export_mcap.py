@@ -41,7 +41,8 @@ from arbiter_core.experiments.output import run_config
 from arbiter_core.results.reader import load_output
 from arbiter_core.ros2 import messages as m
 from arbiter_core.ros2.bags import McapOut
-from arbiter_core.views.scene import RunScene, cast_rays, load_run, sensor_origin
+from arbiter_core.protocols import Placement
+from arbiter_core.views.scene import RunScene, load_run
 
 #: What a compact trace does not hold (printed by ``arbiter export``).
 MISSING = ("the compact trace keeps no sensor readings, 10 Hz commands, presented antigen sets "
@@ -54,30 +55,26 @@ CLOSED_DOOR_RGBA = (0.9, 0.2, 0.2, 1.0)
 
 
 class TracedWorld:
-    """A :class:`~arbiter_core.protocols.RangeScanner` at a traced pose of a run: rays
-    cast against the run's geometry at one iteration (doors closed by then included)."""
-
-    supports_ray_origins = True
+    """A :class:`~arbiter_core.protocols.RangeScanner` at a traced iteration of a run: the
+    run's own world (the simulator's geometry and door rule) placed at that iteration's pose
+    with the doors closed by then (:meth:`RunScene.placed`)."""
 
     def __init__(self, scene: RunScene):
+        if not isinstance(scene.sim, Placement):
+            raise ArbiterInputError(f"world {scene.record.get('world')!r} cannot be placed at a traced pose "
+                                    "(it implements no Placement protocol); arbiter export needs it to recompute ranges")
         self.scene = scene
+        self.supports_ray_origins = bool(getattr(scene.sim, "supports_ray_origins", False))
         self.at(0)
 
     def at(self, i: int) -> None:
-        t = self.scene.trace
-        self.pose = (float(t["x"][i]), float(t["y"][i]), float(t["theta"][i]))
-        self._segments = self.scene.segments_at(i)
+        """Place the world at iteration ``i``."""
+        self.world = self.scene.placed(i)
+        self.pose = self.scene.pose_at(i)
 
     def range_scan(self, bearings: np.ndarray, max_range: float, *, offset: Any = (0.0, 0.0)) -> np.ndarray:
-        b = np.asarray(bearings, dtype=float)
-        off = np.asarray(offset, dtype=float)
-        th = self.pose[2]
-        if off.shape == (2,):
-            origin = sensor_origin(self.pose, (float(off[0]), float(off[1])))
-            return cast_rays(self._segments, origin, b.ravel() + th, max_range).reshape(b.shape)
-        out = [cast_rays(self._segments, sensor_origin(self.pose, (float(o[0]), float(o[1]))),
-                         np.array([bk + th]), max_range)[0] for bk, o in zip(b.ravel(), off)]
-        return np.asarray(out).reshape(b.shape)
+        """The placed world's own range scan."""
+        return self.world.range_scan(bearings, max_range, offset=offset)
 
 
 def _make_sensor(registry: Any, name: str, params: Mapping[str, Any]) -> Any:
