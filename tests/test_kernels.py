@@ -156,10 +156,11 @@ def test_reduced_paper_protocol_is_identical_under_both_kernels(tmp_path):
         rows = [json.loads(line) for line in (d / "runs.jsonl").read_text().splitlines()]
         records.append(sorted(({k: v for k, v in r.items() if k not in WALL_CLOCK} for r in rows),
                               key=lambda r: r["run_id"]))
-    assert len(records[0]) == 24 and {r["stage"] for r in records[0]} == {"m1", "m2"}
+    # 11 systems (R1-R9, I_D, the HAND baseline) x 2 in M1, I_D, the best R and HAND x 2 in M2
+    assert len(records[0]) == 28 and {r["stage"] for r in records[0]} == {"m1", "m2"}
     assert records[0] == records[1]
     traces = [sorted(p.name for p in (d / "traces").glob("*.npz")) for d in dirs]
-    assert traces[0] == traces[1] and len(traces[0]) == 24
+    assert traces[0] == traces[1] and len(traces[0]) == 28
     for name in traces[0]:
         with np.load(dirs[0] / "traces" / name) as a, np.load(dirs[1] / "traces" / name) as b:
             assert sorted(a.files) == sorted(b.files)
