@@ -7,10 +7,10 @@
 #           grew_reverse_centre_only (reading B: reversing counts only for an object in the centre);
 #   step:   Eq. 11's step h (1: Eq. 11 as printed; 0.1: the last calibration's step).
 # 4 x 3 x 2 = 24 cells, 24 runs each (12 generated paratopes x 2): 576 runs.
-# The choice of reading is made by examples/choose_reading.py, by the procedure written in
-# docs/assumptions.md ("The readings study") before any run was read. R1-R9 and the table
-# baseline do not run here: their ranking is the held-out prediction.
-#   arbiter run examples/rl-readings.yaml && python examples/choose_reading.py results/rl-readings
+# The choice of reading is made by report.targets below (sweep_targets.csv, report.md), the
+# procedure written in docs/assumptions.md ("The readings study") before any run was read.
+# R1-R9 and the table baseline do not run here: their ranking is the held-out prediction.
+#   arbiter run examples/rl-readings.yaml
 # About 5 minutes on 2 cores.
 name: rl-readings
 description: I_D in M1 over the RL success rules (open-space distance, object rules) and Eq. 11's step
@@ -46,3 +46,9 @@ report:
   traces: false
   plots: true
   sweep_phi: stage
+  targets:                      # I_D-only evidence: the paper's Table 5 and Section 6, ref. [3]'s ~20 %
+    system: I_D
+    stage: m1
+    values: {T: 218, stalls: 21, idiotypic_difference_pct: 21, idiotypic_difference_stall_pct: 31}
+    scale: spread               # each term over the metric's spread across the cells (no target dominates)
+    require: {completed_pct: [90, 100]}   # the paper's I_D had no bad run: every run finishes

@@ -1,27 +1,23 @@
 """The readings study of issue 17 (examples/rl-readings.yaml) and its choice procedure
-(examples/choose_reading.py): the full file plans what the issue asks for; a reduced version
-of the same file runs through the CLI and the procedure picks a feasible cell by its own rule."""
+(the file's report.targets: scale spread, completion required): the full file plans what the
+issue asks for; a reduced version of the same file runs through the CLI and the engine picks
+a feasible cell by the procedure's rule."""
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from arbiter_core.cli import app as cli
 from arbiter_core.experiments import load_experiment
+from arbiter_core.results.sweep_rank import target_distances
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-
-
-def chooser():
-    spec = importlib.util.spec_from_file_location("choose_reading", EXAMPLES / "choose_reading.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+TARGETS = {"T": 218.0, "stalls": 21.0, "idiotypic_difference_pct": 21.0, "idiotypic_difference_stall_pct": 31.0}
 
 
 def test_the_study_plans_the_issues_table():
@@ -35,42 +31,45 @@ def test_the_study_plans_the_issues_table():
     assert sw.cells[5].components["pioneer-rl"]["rules"]["open"] == {"rule": "distance", "forward_distance": 0.25}
 
 
+def test_the_procedure_is_the_files_targets():
+    sw = load_experiment(EXAMPLES / "rl-readings.yaml")
+    assert sw.cells[0].report["targets"] == {"system": "I_D", "stage": "m1", "values": TARGETS, "scale": "spread",
+                                             "require": {"completed_pct": [90.0, 100.0]}}
+
+
 def test_the_reduced_study_runs_and_the_procedure_chooses_by_its_rule(tmp_path):
     out = tmp_path / "readings"
     assert cli.main(["run", str(EXAMPLES / "rl-readings.yaml"), "--out", str(out), "--workers", "1",
                      "--set", "time_limit=60", "--set", "report.plots=false", "--set", "stages.0.runs={G0: 1, G1: 1}",
                      "--set", "sweep.fd.values=[0.25, 0.75]", "--set", "sweep.object.values=[grew_reverse_centre_only]",
                      "--set", "sweep.step.values=[0.1]"]) == 0
-    mod = chooser()
-    axes, cells = mod.load_cells(out)
-    assert axes == ["fd", "object", "step"] and len(cells) == 2
-    rows, scales = mod.score_cells(axes, cells)
-    for r in rows:                              # the distance is the sum of its scaled terms
-        assert r["distance"] == pytest.approx(sum(r[f"term_{m}"] for m in mod.TARGETS))
-        term = abs(r["T"] - 218) / scales["T"]["scale"]
-        assert r["term_T"] == pytest.approx(term)
-    for m, s in scales.items():
-        assert s["scale"] == max(s["spread"], s["se_floor"], 1e-12)
+    summary = json.loads((out / "summary.json").read_text())
+    rows = summary["target_distances"]
+    with open(out / "sweep_targets.csv", newline="") as fh:
+        assert len(list(csv.DictReader(fh))) == 2 == len(rows)
+    means = {m: [r[m] for r in rows] for m in TARGETS}
+    for r in rows:
+        assert r["feasible"] == (r_done(summary, r) >= 90)
     assert [r["feasible"] for r in rows] == sorted((r["feasible"] for r in rows), reverse=True)
-    mod.main([str(out)])
-    choice = json.loads((out / "readings_choice.json").read_text())
-    with open(out / "readings_choice.csv", newline="") as fh:
-        assert len(list(csv.DictReader(fh))) == 2
-    assert choice["chosen"] is None or choice["chosen"]["feasible"]
+    assert set(means) == set(TARGETS)
+
+
+def r_done(summary, row):
+    """The completion of a target row, from the sweep's own rows."""
+    return next(s["completed_pct"] for s in summary["rows"] if s["fd"] == row["fd"] and s["system"] == "I_D")
 
 
 def test_the_procedure_on_hand_made_cells():
-    mod = chooser()
-    def rec(cell, T, done, stalls=21, mu=0.21, stall=0.31):
-        return {"system": "I_D", "cell": cell, "T": T, "completed": done, "stalls": stalls, "mu_rate": mu,
-                "idiotypic_difference_stall": stall}
-    a, b, c = {"fd": 0.25}, {"fd": 0.75}, {"fd": 1.0}
-    cells = {("0.25",): [rec(a, 218, True), rec(a, 218, False)],          # on target, 50 % complete
-             ("0.75",): [rec(b, 300, True), rec(b, 320, True)],
-             ("1.0",): [rec(c, 400, True), rec(c, 420, True, mu=0.3)]}
-    rows, scales = mod.score_cells(["fd"], cells)
-    assert [r["fd"] for r in rows] == [0.75, 1.0, 0.25]                   # infeasible last, however close
-    assert rows[-1]["feasible"] is False and rows[0]["feasible"] and math.isfinite(rows[0]["distance"])
+    rows = [{"fd": fd, "stage": "m1", "system": "I_D", "completed_pct": done, "T": T, "stalls": 21.0,
+             "idiotypic_difference_pct": mu, "idiotypic_difference_stall_pct": 31.0}
+            for fd, done, T, mu in ((0.25, 50.0, 218.0, 21.0), (0.75, 100.0, 310.0, 21.0), (1.0, 100.0, 410.0, 25.0))]
+    samples = [{"T": [T - 10, T + 10]} for T in (218, 310, 410)]
+    targets = {"system": "I_D", "values": TARGETS, "scale": "spread", "require": {"completed_pct": [90, 100]}}
+    out = target_distances(["fd"], rows, targets, samples)
+    assert [r["fd"] for r in out] == [0.75, 1.0, 0.25]                    # infeasible last, however close
+    assert out[-1]["feasible"] is False and out[0]["feasible"] and math.isfinite(out[0]["distance"])
+    assert out[-1]["distance"] == 0.0
+    assert out[0]["distance"] == pytest.approx(92 / np.std([218, 310, 410], ddof=1))
 
 
 def run_reduced(tmp_path, name, *overrides):

@@ -460,7 +460,7 @@ def test_sweep_bands_use_the_files_confidence_and_bootstrap_and_a_seed_per_row(t
                         lambda *a, **kw: drawn.append((kw, real(*a, **kw))) or drawn[-1][1])
     build_report(out)
     (kw, figures), = drawn
-    assert kw == {"confidence": 0.8, "n_boot": 300, "plot_axes": None}
+    assert kw == {"confidence": 0.8, "n_boot": 300, "plot_axes": None, "labels": {}}
     assert figures["plots/sweep_T.png"].texts[-1].get_text().endswith("mean per cell, 80 % band")
 
 

@@ -62,7 +62,8 @@ def target_distances(axes: Sequence[str], rows: Sequence[Mapping[str, Any]], tar
     deviation of the metric's values over the target rows, floored at the standard error
     of one row's mean (the pooled within-row standard deviation of ``samples`` over the
     square root of the median runs per row), so that no metric dominates the distance by
-    its unit and one the cells barely move cannot dominate by noise."""
+    its unit and one the cells barely move cannot dominate by noise; a metric with no spread
+    and no floor (every cell alike, one run each) adds 0 to every cell."""
     system, stage, values = targets["system"], targets.get("stage"), targets["values"]
     picked = [(r, None if samples is None else samples[i]) for i, r in enumerate(rows)
               if r["system"] == system and (stage is None or r["stage"] == stage)]
@@ -74,7 +75,7 @@ def target_distances(axes: Sequence[str], rows: Sequence[Mapping[str, Any]], tar
         for metric, target in values.items():
             v = r.get(metric)
             d += math.inf if v is None else (abs(float(v) - target) / scales[metric] if scales[metric] > 0
-                                             else (0.0 if float(v) == target else math.inf))
+                                             else 0.0)   # a metric no cell moves ranks no cell
         feasible = all(r.get(m) is not None and lo <= float(r[m]) <= hi for m, (lo, hi) in require.items())
         out.append({**{a: r[a] for a in axes}, "stage": r["stage"], "system": system, "feasible": feasible,
                     "distance": d, **{m: r.get(m) for m in values}})
