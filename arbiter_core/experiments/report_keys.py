@@ -55,13 +55,18 @@ def sweep_region(src: Source, raw: Any, path: Path_) -> dict[str, list[float]]:
     for name, bounds in raw.items():
         where = path + (name,)
         name_field(src, name, where)
-        if not isinstance(bounds, list) or len(bounds) != 2:
-            src.fail(where, f"expected [low, high], got {kind_of(bounds)} {bounds!r}")
-        lo, hi = (number_field(src, b, where + (i,)) for i, b in enumerate(bounds))
-        if lo > hi:
-            src.fail(where, f"expected low <= high, got [{lo:g}, {hi:g}]")
-        out[str(name)] = [lo, hi]
+        out[str(name)] = bounds_field(src, bounds, where)
     return out
+
+
+def bounds_field(src: Source, bounds: Any, where: Path_) -> list[float]:
+    """A closed range ``[low, high]`` of two numbers with low <= high."""
+    if not isinstance(bounds, list) or len(bounds) != 2:
+        src.fail(where, f"expected [low, high], got {kind_of(bounds)} {bounds!r}")
+    lo, hi = (number_field(src, b, where + (i,)) for i, b in enumerate(bounds))
+    if lo > hi:
+        src.fail(where, f"expected low <= high, got [{lo:g}, {hi:g}]")
+    return [lo, hi]
 
 
 def targets(src: Source, raw: Any, path: Path_, systems: Mapping[str, SystemSpec],
@@ -111,12 +116,7 @@ def require_section(src: Source, raw: Any, path: Path_) -> dict[str, list[float]
         if metric not in SWEEP_METRICS:
             src.fail(where, f"unknown metric {metric!r}{did_you_mean(str(metric), SWEEP_METRICS)} "
                      f"expected one of: {', '.join(SWEEP_METRICS)}", key=True)
-        if not isinstance(bounds, list) or len(bounds) != 2:
-            src.fail(where, f"expected [low, high], got {kind_of(bounds)} {bounds!r}")
-        low, high = (number_field(src, b, where + (i,)) for i, b in enumerate(bounds))
-        if low > high:
-            src.fail(where, f"expected low <= high, got [{low:g}, {high:g}]")
-        out[str(metric)] = [low, high]
+        out[str(metric)] = bounds_field(src, bounds, where)
     return out
 
 
