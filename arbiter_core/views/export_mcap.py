@@ -41,6 +41,7 @@ from arbiter_core.experiments.output import run_config
 from arbiter_core.results.reader import load_output
 from arbiter_core.ros2 import messages as m
 from arbiter_core.ros2.bags import McapOut
+from arbiter_core.protocols import Placement
 from arbiter_core.views.scene import RunScene, load_run
 
 #: What a compact trace does not hold (printed by ``arbiter export``).
@@ -54,32 +55,26 @@ CLOSED_DOOR_RGBA = (0.9, 0.2, 0.2, 1.0)
 
 
 class TracedWorld:
-    """A :class:`~arbiter_core.protocols.RangeScanner` at a traced pose of a run: the
-    opened world's own scanner, the robot placed at iteration ``i``'s pose with the doors
-    closed by then (:meth:`~arbiter_core.views.scene.RunScene.placed`); a world that
-    cannot be placed reads ``max_range`` everywhere."""
-
-    supports_ray_origins = True
+    """A :class:`~arbiter_core.protocols.RangeScanner` at a traced iteration of a run: the
+    run's own world (the simulator's geometry and door rule) placed at that iteration's pose
+    with the doors closed by then (:meth:`RunScene.placed`)."""
 
     def __init__(self, scene: RunScene):
+        if not isinstance(scene.sim, Placement):
+            raise ArbiterInputError(f"world {scene.record.get('world')!r} cannot be placed at a traced pose "
+                                    "(it implements no Placement protocol); arbiter export needs it to recompute ranges")
         self.scene = scene
+        self.supports_ray_origins = bool(getattr(scene.sim, "supports_ray_origins", False))
         self.at(0)
 
     def at(self, i: int) -> None:
+        """Place the world at iteration ``i``."""
+        self.world = self.scene.placed(i)
         self.pose = self.scene.pose_at(i)
-        self._world = self.scene.placed(i)
 
     def range_scan(self, bearings: np.ndarray, max_range: float, *, offset: Any = (0.0, 0.0)) -> np.ndarray:
-        b = np.asarray(bearings, dtype=float)
-        if self._world is None:
-            return np.full(b.shape, float(max_range))
-        off = np.asarray(offset, dtype=float)
-        if off.shape == (2,) or getattr(self._world, "supports_ray_origins", False):
-            return np.asarray(self._world.range_scan(b, max_range, offset=offset if off.shape != (2,)
-                                                     else (float(off[0]), float(off[1]))), dtype=float)
-        out = [self._world.range_scan(np.array([bk]), max_range, offset=(float(o[0]), float(o[1])))[0]
-               for bk, o in zip(b.ravel(), off)]
-        return np.asarray(out, dtype=float).reshape(b.shape)
+        """The placed world's own range scan."""
+        return self.world.range_scan(bearings, max_range, offset=offset)
 
 
 def _make_sensor(registry: Any, name: str, params: Mapping[str, Any]) -> Any:
