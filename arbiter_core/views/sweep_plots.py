@@ -83,7 +83,7 @@ def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Map
     """Write :func:`sweep_figures` under ``out``; return their paths relative to ``out``."""
     (out / "plots").mkdir(exist_ok=True)
     figures = sweep_figures(axes, rows, samples, metrics, confidence=confidence, n_boot=n_boot,
-                            plot_axes=plot_axes, **({"labels": labels} if labels else {}))
+                            plot_axes=plot_axes, labels=labels)
     for name, fig in figures.items():
         fig.savefig(out / name)
     return list(figures)
