@@ -122,6 +122,9 @@ def scenes(draw):
     # ends for that case; see test_a_ray_along_a_wall_reads_its_end)
     assume(_on_some_segment(np.array([[ox, oy]]), segs) > 1e-6)
     e = segs[:, 1] - segs[:, 0]
+    # no degenerate segment: a world refuses walls shorter than 1e-12 m, and an edge 1e-30 m
+    # long has no direction to cast against
+    assume(np.hypot(e[:, 0], e[:, 1]).min() > 1e-9)
     line = np.abs(e[:, 0] * (oy - segs[:, 0, 1]) - e[:, 1] * (ox - segs[:, 0, 0])) / np.hypot(e[:, 0], e[:, 1])
     assume(line.min() > 1e-6)
     heading = draw(st.floats(-4, 4))
