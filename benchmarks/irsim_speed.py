@@ -69,9 +69,14 @@ def closed_loop_rate(world: str, limit: float = 300.0) -> float:
 def main() -> None:
     steps = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
     repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 3
+    from arbiter_core.errors import ArbiterInputError
     from arbiter_irsim.extra import require_irsim
 
-    irsim = require_irsim()           # quietly: IR-SIM prints the matplotlib backends it tries
+    try:
+        irsim = require_irsim()           # quietly: IR-SIM prints the matplotlib backends it tries
+    except ArbiterInputError as exc:
+        print(json.dumps({"bench": "irsim_speed", "skipped": str(exc)}))
+        return
 
     closed_loop_rate("irsim:M1", 5.0)           # imports and first-use costs
     out = {"bench": "irsim_speed", "irsim": irsim.__version__, "steps": steps, "repeats": repeats,
