@@ -2,7 +2,8 @@
 
     python examples/compare_simulators.py results/paper results/paper-irsim [--names maze,IR-SIM]
 
-Rows are matched by stage and system (the worlds' names may differ: M1 and irsim:M1). For
+Rows are matched by stage and system (the worlds' names may differ: M1 and irsim:M1; a system
+run in one directory only shows "-" for the other). For
 each row: mean T, sigma and F (Eqs. 16-17, phi from each directory's own stage), the share of
 runs completed, Table 6's significance level of each system against the reference in each
 directory, and the two-sided Welch p of "the two simulators give the same mean" with its
@@ -69,17 +70,18 @@ def main() -> None:
     args = ap.parse_args()
     na, nb = args.names.split(",")
     (ra, refa), (rb, refb) = load(Path(args.a)), load(Path(args.b))
-    keys = [k for k in ra if k in rb]
+    keys = list(ra) + [k for k in rb if k not in ra]       # a system in only one (stage 2's "best") too
+    both = [k for k in keys if k in ra and k in rb]
     tests = {(k, m): float(stats.ttest_ind(ra[k][m], rb[k][m], equal_var=False).pvalue)
-             for k in keys for m in METRICS if np.ptp(ra[k][m] + rb[k][m]) > 0}
+             for k in both for m in METRICS if np.ptp(ra[k][m] + rb[k][m]) > 0}
     adjusted = dict(zip(tests, holm(list(tests.values()))))
     print(f"| Stage | System | T {na} | T {nb} | σ {na} | σ {nb} | F {na} | F {nb} | Done % {na} | Done % {nb} "
           f"| p (T, σ, F) | Holm p (T, σ, F) |")
     print("|---|---|" + "---:|" * 10)
     for k in keys:
-        a, b = ra[k], rb[k]
-        cells = [fmt(np.mean(x[m]), 1 if m == "stalls" else 0) for m in METRICS for x in (a, b)]
-        done = [fmt(100 * np.mean(x["done"])) for x in (a, b)]
+        a, b = ra.get(k), rb.get(k)
+        cells = [fmt(None if x is None else np.mean(x[m]), 1 if m == "stalls" else 0) for m in METRICS for x in (a, b)]
+        done = [fmt(None if x is None else 100 * np.mean(x["done"])) for x in (a, b)]
         p = ", ".join(fmt(tests.get((k, m)), 3) for m in METRICS)
         h = ", ".join(fmt(adjusted.get((k, m)), 3) for m in METRICS)
         print(f"| {k[0]} | {k[1]} | " + " | ".join(cells + done) + f" | {p} | {h} |")
@@ -88,15 +90,19 @@ def main() -> None:
     print()
     print("| Stage | System | T | σ | F |")
     print("|---|---|---:|---:|---:|")
+    def level(rows: dict, ref: str, k: tuple, m: str) -> str:
+        if k not in rows or (k[0], ref) not in rows:
+            return "-"
+        return fmt(significance(rows[k][m], rows[(k[0], ref)][m]), 1)
+
     for k in keys:
-        if k[1] in (refa, refb) or (k[0], refa) not in ra or (k[0], refb) not in rb:
+        if k[1] in (refa, refb):
             continue
-        cells = [f"{fmt(significance(ra[k][m], ra[(k[0], refa)][m]), 1)} / "
-                 f"{fmt(significance(rb[k][m], rb[(k[0], refb)][m]), 1)}" for m in METRICS]
+        cells = [f"{level(ra, refa, k, m)} / {level(rb, refb, k, m)}" for m in METRICS]
         print(f"| {k[0]} | {k[1]} | " + " | ".join(cells) + " |")
     print()
-    for stage in sorted({k[0] for k in keys}):
-        systems = [k[1] for k in keys if k[0] == stage]
+    for stage in sorted({k[0] for k in both}):
+        systems = [k[1] for k in both if k[0] == stage]
         fa = [np.mean(ra[(stage, s)]["F"]) for s in systems]
         fb = [np.mean(rb[(stage, s)]["F"]) for s in systems]
         rank = lambda f: ", ".join(s for _, s in sorted(zip(f, systems)))  # noqa: E731
