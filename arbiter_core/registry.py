@@ -142,7 +142,8 @@ class Registry:
 
     def add_world_format(self, suffix: str, loader: Callable[..., Any], description: str = "") -> None:
         """Register a loader for world files ending in ``suffix`` (e.g. ``".world"``):
-        ``loader(path, **options)`` returns a fresh Simulation."""
+        ``loader(path, **options)`` returns a fresh Simulation. A ``suffix`` ending in
+        ``":"`` is a scheme instead: a world ``"irsim:M1"`` calls ``loader("M1", **options)``."""
         self._add("world_format", suffix.lower(), loader, description)
 
     def add_choice_rule(self, name: str, logits: Callable[..., Any], description: str = "") -> None:
@@ -191,6 +192,11 @@ class Registry:
             factory = self._entries["world"][key].obj
             check_params(f"world {key!r}", factory, options)
             return factory(**options)
+        scheme, sep, inner = key.partition(":")
+        if sep and len(scheme) > 1 and f"{scheme.lower()}:" in self._entries["world_format"]:
+            loader = self._entries["world_format"][f"{scheme.lower()}:"].obj
+            check_params(f"world {key!r}", loader, options)
+            return loader(inner, **options)
         suffix = Path(key).suffix.lower()
         if suffix and suffix in self._entries["world_format"]:
             path = Path(key)
@@ -198,11 +204,12 @@ class Registry:
                 raise ArbiterInputError(f"{key}: world file not found")
             loader = self._entries["world_format"][suffix].obj
             return loader(path, **options)
-        formats = ", ".join(self.names("world_format")) or "none"
+        formats = ", ".join(n for n in self.names("world_format") if not n.endswith(":")) or "none"
+        schemes = "".join(f"; or {n}<world>" for n in self.names("world_format") if n.endswith(":"))
         raise ArbiterInputError(
             f"unknown world {key!r}{did_you_mean(key, self._entries['world'])} "
             f"(expected a registered world: {', '.join(self.names('world')) or 'none'}; "
-            f"or a world file ending in {formats}){self.failure_note()}")
+            f"or a world file ending in {formats}{schemes}){self.failure_note()}")
 
     # -- observer hooks -------------------------------------------------------
     def observed(self, hook: str) -> bool:

@@ -7,7 +7,7 @@ defaults of an experiment's ``report.confidence`` and ``report.bootstrap``.
 """
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -29,11 +29,13 @@ def fitness(T: np.ndarray, stalls: np.ndarray, phi: float) -> np.ndarray:
     return (np.asarray(T, float) + phi * np.asarray(stalls, float)) / 2.0
 
 
-def system_means(records: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, float]]:
-    """Per system label, the mean T, sigma and F of one stage's records (F with the stage's phi)."""
+def system_means(records: Sequence[Mapping[str, Any]], baselines: Iterable[str] = ()) -> dict[str, dict[str, float]]:
+    """Per system label, the mean T, sigma and F of one stage's records (F with the stage's phi,
+    which the runs of ``baselines`` do not enter)."""
     T = np.array([float(r["T"]) for r in records])
     S = np.array([float(r["stalls"]) for r in records])
-    F = fitness(T, S, phi_of(T, S))
+    pool = np.array([r["system"] not in set(baselines) for r in records], dtype=bool)
+    F = fitness(T, S, phi_of(T[pool], S[pool]))
     out: dict[str, dict[str, float]] = {}
     for label in dict.fromkeys(r["system"] for r in records):
         idx = [i for i, r in enumerate(records) if r["system"] == label]

@@ -89,22 +89,30 @@ def _pair(ci: tuple[float, float] | None, scale: float = 1.0) -> list[float] | N
 
 def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | None = None, *,
                   seed: int = 0, confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
-                  phi: float | None = None, intervals: bool = True) -> dict[str, Any]:
+                  phi: float | None = None, intervals: bool = True,
+                  baselines: Iterable[str] = ()) -> dict[str, Any]:
     """phi, F per run, good/bad runs and the per-system means of one stage's records,
     each mean and share with its interval (``<key>_ci``: ``[low, high]`` or None);
     without ``intervals`` no ``_ci`` key (and no bootstrap) for callers that need the means only.
 
     ``phi`` (Eq. 17) defaults to the one of these records; a sweep pooling its cells
-    passes the stage's phi over all cells instead, so that F compares across cells."""
-    records = list(records)
+    passes the stage's phi over all cells instead, so that F compares across cells.
+    The records are taken in run-id order, so the numbers do not depend on the order given.
+    Runs of ``baselines`` (fixed policies, not competitors) are scored with the others'
+    phi, mean F and bad threshold and do not enter them."""
+    records = sorted(records, key=lambda r: str(r["run_id"]))
     T = np.array([float(r["T"]) for r in records])
     S = np.array([float(r["stalls"]) for r in records])
+    pool = np.array([r["system"] not in set(baselines) for r in records], dtype=bool)
     if phi is None:
-        phi = phi_of(T, S)
+        phi = phi_of(T[pool], S[pool])
     F = fitness(T, S, phi)
-    mean_F = float(F.mean()) if F.size else float("nan")
+    mean_F = float(F[pool].mean()) if pool.any() else float("nan")
     good = F < mean_F
-    bad = bad_mask(F)
+    if pool.all():
+        bad = bad_mask(F)
+    else:
+        bad = F >= float(F[pool][bad_mask(F[pool])].min()) if pool.any() else np.zeros(len(F), bool)
     labels = list(order) if order else []
     for r in records:
         if r["system"] not in labels:
@@ -128,6 +136,7 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
             "idiotypic_difference_free_pct": _pct(_mean(r.get("idiotypic_difference_free") for r in rs)),
             "antibody_usage": np.sum([r.get("antibody_usage") or [] for r in rs], axis=0).tolist()
             if all(r.get("antibody_usage") for r in rs) else None,
+            "statistics": arbiter_statistics(rs),
         }
         if not intervals:
             continue
@@ -151,6 +160,13 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
         "runs": [{"run_id": r["run_id"], "system": r["system"], "F": float(f), "good": bool(g), "bad": bool(b)}
                  for r, f, g, b in zip(records, F, good, bad)],
     }
+
+
+def arbiter_statistics(records: Sequence[Mapping[str, Any]]) -> dict[str, float | None]:
+    """The mean over ``records`` of each figure their arbiter's ``statistics()`` reported
+    (the names each record lists under ``statistics``; runs where it is None skipped)."""
+    names = dict.fromkeys(n for r in records for n in r.get("statistics") or ())
+    return {n: _mean(r.get(n) for r in records) for n in names}
 
 
 def welch_p(x: Sequence[float], ref: Sequence[float]) -> float | None:
@@ -190,15 +206,17 @@ def _column(runs: Sequence[Mapping[str, Any]], key: str, F_of: Mapping[str, floa
 
 def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str, str]] | None = None,
             reference: str | None = None, order: Sequence[str] | None = None, seed: int = 0,
-            confidence: float = CONFIDENCE, n_boot: int = N_BOOT) -> dict[str, Any]:
-    """Metrics of every stage, and Tables 5 and 6 as lists of rows.
+            confidence: float = CONFIDENCE, n_boot: int = N_BOOT, baselines: Iterable[str] = ()) -> dict[str, Any]:
+    """Metrics of every stage, and Tables 5 and 6 as lists of rows (``baselines``: systems
+    marked ``baseline`` in both tables, out of phi, mean F and Table 6's Holm family).
 
     ``stages`` is ``[(stage, world), ...]`` in order (default: as first seen in the
     records); ``reference`` the system Table 6 compares against (default: the
     first system of the first stage); ``order`` the preferred order of systems;
     ``seed``, ``confidence`` and ``n_boot`` set the intervals (see :func:`stage_metrics`).
+    Records are taken in run-id order, whatever order they come in.
     """
-    records = list(records)
+    records = sorted(records, key=lambda r: str(r["run_id"]))
     if stages is None:
         seen: dict[str, str] = {}
         for r in records:
@@ -211,15 +229,17 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
         rs = [r for r in records if r["stage"] == stage]
         if not rs:
             continue
-        m = stage_metrics(rs, order, seed=seed, confidence=confidence, n_boot=n_boot)
+        base = set(baselines)
+        m = stage_metrics(rs, order, seed=seed, confidence=confidence, n_boot=n_boot, baselines=base)
         if reference is None:
             reference = next(iter(m["systems"]))
         m.update(stage=stage, world=world)
         out_stages.append(m)
         for label, s in m["systems"].items():
-            row5 = {"stage": stage, "world": world, "system": label, "n": s["n"]}
+            row5 = {"stage": stage, "world": world, "system": label, "n": s["n"], "baseline": label in base}
             for key in (*MEAN_KEYS, *SHARE_KEYS):
                 row5[key], row5[f"{key}_ci"] = s[key], s[f"{key}_ci"]
+            row5["statistics"] = s["statistics"]
             table5.append(row5)
         if reference not in m["systems"]:
             continue
@@ -232,14 +252,17 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
                 continue
             sys_rs = [r for r in rs if r["system"] == label]
             row = {"stage": stage, "world": world, "system": label, "reference": reference,
-                   "n": len(sys_rs), "n_reference": len(ref_rs)}
+                   "n": len(sys_rs), "n_reference": len(ref_rs), "baseline": label in base}
             for key in METRICS6:
                 p = welch_p(_column(sys_rs, key, F_of), _column(ref_rs, key, F_of))
                 row[key] = _level(p)
-                pvalues[key].append(p)
+                if label in base:
+                    row[f"{key}_holm"] = None
+                else:
+                    pvalues[key].append(p)
             rows6.append(row)
-        for key in METRICS6:  # Holm across this stage's systems, one family per metric
-            for row, p in zip(rows6, holm(pvalues[key])):
+        for key in METRICS6:  # Holm across this stage's competitors, one family per metric
+            for row, p in zip([r for r in rows6 if not r["baseline"]], holm(pvalues[key])):
                 row[f"{key}_holm"] = _level(p)
         table6.extend(rows6)
     return {"reference": reference, "ttest": TTEST_VARIANT, "multiple_tests": HOLM_VARIANT,

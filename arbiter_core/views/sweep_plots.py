@@ -27,6 +27,7 @@ from arbiter_core.results.intervals import bootstrap_mean_ci, wilson_ci
 from arbiter_core.views.plotting import colors_for, figure, safe_name
 from arbiter_core.results.stats import CONFIDENCE, N_BOOT, ci_seed
 from arbiter_core.experiments.sweep import format_value
+from arbiter_core.views.textfit import wrap_to
 
 METRIC_LABELS = {
     "completed_pct": "completed (%)", "T": "T (s)", "stalls": "σ (stalls)", "F": "F = (T + φσ)/2",
@@ -53,17 +54,18 @@ def band(metric: str, sample: Mapping[str, Any], *, confidence: float = CONFIDEN
 def sweep_figures(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
                   samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS), *,
                   confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
-                  plot_axes: Sequence[str] | None = None) -> dict[str, Any]:
+                  plot_axes: Sequence[str] | None = None, labels: Mapping[str, str] | None = None) -> dict[str, Any]:
     """A figure per metric of ``metrics`` (default: all) that applies to some row, by
     its file name (``plots/sweep_<metric>.png``); ``confidence`` and ``n_boot`` set
-    the bands of the lines; ``plot_axes`` names the axes drawn first (one: lines)."""
+    the bands of the lines; ``plot_axes`` names the axes drawn first (one: lines);
+    ``labels`` override metrics' labels."""
     chosen = list(plot_axes or ())
     lines_only = len(chosen) == 1
     axes = sorted(axes, key=lambda a: chosen.index(a["name"]) if a["name"] in chosen else len(chosen))
     systems = list(dict.fromkeys(r["system"] for r in rows))
     figures = {}
     for metric in metrics:
-        label = METRIC_LABELS[metric]
+        label = (labels or {}).get(metric, METRIC_LABELS[metric])
         if all(r[metric] is None for r in rows):
             continue
         if len(axes) == 1 or lines_only:
@@ -77,11 +79,11 @@ def sweep_figures(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str,
 def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
                 samples: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRIC_LABELS), *,
                 confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
-                plot_axes: Sequence[str] | None = None) -> list[str]:
+                plot_axes: Sequence[str] | None = None, labels: Mapping[str, str] | None = None) -> list[str]:
     """Write :func:`sweep_figures` under ``out``; return their paths relative to ``out``."""
     (out / "plots").mkdir(exist_ok=True)
     figures = sweep_figures(axes, rows, samples, metrics, confidence=confidence, n_boot=n_boot,
-                            plot_axes=plot_axes)
+                            plot_axes=plot_axes, labels=labels)
     for name, fig in figures.items():
         fig.savefig(out / name)
     return list(figures)
@@ -102,6 +104,7 @@ def _lines(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
     index = {format_value(v): i for i, v in enumerate(values)}
     stages = list(dict.fromkeys((r["stage"], r["world"]) for r in rows))
     fig = figure(max(4.5, 4.2 * len(stages)), 4.0)
+    fig.set_layout_engine("constrained")
     for k, (stage, world) in enumerate(stages, 1):
         ax = fig.add_subplot(1, len(stages), k)
         series = dict.fromkeys((r["system"], *(format_value(r[a["name"]]) for a in further))
@@ -128,13 +131,14 @@ def _lines(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]],
                             color=None if one_system and further else colors[system], label=name)
             ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.18, lw=0)
         ax.set_xticks(xs, [format_value(v) for v in values], fontsize=8)
-        ax.set_xlabel(f"{axis['name']} ({axis['path']})", fontsize=8)
-        ax.set_ylabel(label, fontsize=8)
-        ax.set_title(f"{stage} in {world}", fontsize=9)
+        panel = fig.get_figwidth() / len(stages) - 0.7
+        ax.set_xlabel(wrap_to(f"{axis['name']} ({axis['path']})", panel, 8), fontsize=8)
+        ax.set_ylabel(wrap_to(label, 2.6, 8), fontsize=8)
+        ax.set_title(wrap_to(f"{stage} in {world}", panel, 9), fontsize=9)
         if ax.lines:
             ax.legend(fontsize=7)
-    fig.suptitle(f"{label}: mean per cell, {100 * confidence:g} % band", fontsize=10)
-    fig.tight_layout()
+    fig.suptitle(wrap_to(f"{label}: mean per cell, {100 * confidence:g} % band", fig.get_figwidth() - 0.2, 10),
+                 fontsize=10)
     return fig
 
 
@@ -159,6 +163,7 @@ def _heatmaps(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any
     cell_w = 0.55 * len(i1) + 1.6
     cell_h = 0.4 * len(i0) + 1.4
     fig = figure(max(4.0, cols * cell_w + 1.2), nrows * cell_h + 0.6)
+    fig.set_layout_engine("constrained")
     finite = np.concatenate([g[np.isfinite(g)] for g in panels.values()])
     vmin, vmax = float(finite.min()), float(finite.max())
     im = None
@@ -175,9 +180,10 @@ def _heatmaps(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any
         ax.set_xlabel(a1["name"], fontsize=8)
         ax.set_ylabel(a0["name"], fontsize=8)
         extra = ", ".join(f"{a['name']}={v}" for a, v in zip(further, key[3:]))
-        ax.set_title(f"{key[2]} in {key[1]} ({key[0]}){', ' + extra if extra else ''}", fontsize=8)
-    fig.suptitle(f"{label}: mean per cell ({a0['name']} = {a0['path']}, {a1['name']} = {a1['path']})", fontsize=9)
-    fig.tight_layout()
+        ax.set_title(wrap_to(f"{key[2]} in {key[1]} ({key[0]}){', ' + extra if extra else ''}",
+                             fig.get_figwidth() / cols - 0.5, 8), fontsize=8)
+    fig.suptitle(wrap_to(f"{label}: mean per cell ({a0['name']} = {a0['path']}, {a1['name']} = {a1['path']})",
+                         fig.get_figwidth() - 0.2, 9), fontsize=9)
     if im is not None:
         fig.colorbar(im, ax=fig.axes, fraction=0.03, pad=0.02)
     return fig

@@ -1,0 +1,30 @@
+"""``arbiter compare A B [C ...]``: several results directories side by side."""
+from __future__ import annotations
+
+import argparse
+
+from arbiter_core.cli.options import add_no_plots, add_out
+from arbiter_core.views.compare import write_comparison
+
+NAME = "compare"
+HELP = "compare results directories per (cell, stage, world, system): means, intervals, Welch and Mann-Whitney"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("dirs", nargs="+", metavar="DIR",
+                        help="two or more output directories of 'arbiter run' (the first is the baseline)")
+    add_out(parser, "directory for compare.md, compare.csv and compare.png", "compare")
+    add_no_plots(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Match the directories on the (cell, stage, world, system) they share and write compare.md,
+    compare.csv and compare.png: each one's means of T and sigma with 95 % bootstrap intervals,
+    and each later one's difference from the first with two-sided Welch t and Mann-Whitney U
+    tests, Holm-adjusted over the rows; the keys not in every directory are listed."""
+    result = write_comparison(args.dirs, args.out or "compare", plot=not args.no_plots)
+    print(f"{len(result['shared'])} (cell, stage, world, system) shared by {len(result['labels'])} directories"
+          + (f", {len(result['unmatched'])} not in all (listed in compare.md)" if result["unmatched"] else ""))
+    for path in result["files"]:
+        print(f"  {path}")
+    return 0
