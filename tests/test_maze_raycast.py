@@ -181,6 +181,11 @@ def test_dense_cast_matches_reference(scene):
     rc = RayCaster(two_sided(segs))
     angles = heading + bearings[::5]
     exact = brute(segs, ox, oy, angles, R)
-    assert np.all(np.abs(rc.cast(ox, oy, angles, R) - exact) < 1e-9)
+    # rays through a vertex count as hits (raycast.EPS_BEAM), where the reference's answer
+    # hinges on rounding: compare the rays that pass no vertex within 1e-7 m, as above
+    ends = segs.reshape(-1, 2) - (ox, oy)
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    clean = ~np.any((u @ ends.T > 0) & (np.abs(u[:, :1] * ends[:, 1] - u[:, 1:] * ends[:, 0]) < 1e-7), axis=1)
+    assert np.all(np.abs(rc.cast(ox, oy, angles, R) - exact)[clean] < 1e-9)
     per_ray = rc.cast_from(np.full(len(angles), complex(ox, oy)), angles, R)
-    assert np.all(np.abs(per_ray - exact) < 1e-9)
+    assert np.all(np.abs(per_ray - exact)[clean] < 1e-9)
