@@ -120,3 +120,25 @@ def test_the_command_line(dirs, tmp_path, capsys, monkeypatch):
         _, err = capsys.readouterr()
         assert code == 2 and err.startswith("arbiter compare: error: ") and part in err
         assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_a_world_matched_under_another_name(dirs, tmp_path, capsys):
+    """--world NAME=AS pairs the same maze run under two names (two simulators)."""
+    import json
+    from arbiter_core.cli import app
+    tmp, a, b, _ = dirs
+    renamed = tmp_path / "renamed"
+    renamed.mkdir()
+    (renamed / "experiment.json").write_text((b / "experiment.json").read_text())
+    lines = [json.loads(x) for x in (b / RUNS_FILE).read_text().splitlines()]
+    (renamed / RUNS_FILE).write_text("".join(json.dumps({**r, "world": "sim2:" + r["world"]}) + "\n" for r in lines))
+    with pytest.raises(ArbiterInputError, match="no \\(cell, stage, world, system\\) in common"):
+        compare([a, renamed])
+    plain = compare([a, b])
+    aliased = compare([a, renamed], worlds={"sim2:fake-line": "fake-line"})
+    assert aliased["shared"] == plain["shared"]
+    assert [r["mean"] for r in aliased["rows"]] == [r["mean"] for r in plain["rows"]]
+    assert app.main(["compare", str(a), str(renamed), "--world", "sim2:fake-line=fake-line",
+                     "-o", str(tmp_path / "c"), "--no-plots"]) == 0
+    assert app.main(["compare", str(a), str(renamed), "--world", "nonsense"]) == 2
+    assert "--world nonsense: expected NAME=AS" in capsys.readouterr().err

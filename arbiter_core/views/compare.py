@@ -47,13 +47,16 @@ def _cell_of(record: Mapping[str, Any], config: Mapping[str, Any]) -> str:
     return ", ".join(f"{k}={cell[k]}" for k in sorted(cell)) if isinstance(cell, dict) else str(cell)
 
 
-def _samples(out: Path) -> dict[Key, list[Mapping[str, Any]]]:
-    """A directory's records by key, the keys in the config's order of stages and systems."""
+def _samples(out: Path, worlds: Mapping[str, str] | None = None) -> dict[Key, list[Mapping[str, Any]]]:
+    """A directory's records by key, the keys in the config's order of stages and systems;
+    a world named in ``worlds`` is matched under the name it maps to (``irsim:M1`` as ``M1``)."""
+    worlds = worlds or {}
     meta, records = load_output(out)
     config = meta.get("config") or {}
     by_key: dict[Key, list[Mapping[str, Any]]] = {}
     for r in records:  # read_runs gives them in run-id order
-        key = (_cell_of(r, config), str(r.get("stage")), str(r.get("world")), str(r.get("system")))
+        world = str(r.get("world"))
+        key = (_cell_of(r, config), str(r.get("stage")), worlds.get(world, world), str(r.get("system")))
         by_key.setdefault(key, []).append(r)
     base = config.get("cells", [{}])[0].get("config", config) if "sweep" in config else config
     stages = [s.get("name") for s in base.get("stages") or []]
@@ -100,14 +103,14 @@ def mann_whitney(x: Sequence[float], y: Sequence[float]) -> float | None:
 
 
 def compare(dirs: Sequence[str | os.PathLike], *, confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
-            seed: int = 0) -> dict[str, Any]:
+            seed: int = 0, worlds: Mapping[str, str] | None = None) -> dict[str, Any]:
     """The comparison of two or more results directories (see the module docstring):
     ``{"directories", "shared", "unmatched", "rows"}``, ``rows`` one per key, metric
     and directory in :data:`CSV_COLUMNS`."""
     paths = [Path(d) for d in dirs]
     if len(paths) < 2:
         raise ArbiterInputError(f"expected at least two results directories, got {len(paths)}")
-    samples = [_samples(p) for p in paths]
+    samples = [_samples(p, worlds) for p in paths]
     labels = _labels(paths)
     shared = [k for k in samples[0] if all(k in s for s in samples[1:])]
     if not shared:
@@ -232,9 +235,10 @@ def compare_figure(result: Mapping[str, Any]) -> Any:
 
 
 def write_comparison(dirs: Sequence[str | os.PathLike], out_dir: str | os.PathLike, *,
-                     plot: bool = True) -> dict[str, Any]:
-    """Compare ``dirs`` and write compare.md, compare.csv (and compare.png) into ``out_dir``."""
-    result = compare(dirs)
+                     plot: bool = True, worlds: Mapping[str, str] | None = None) -> dict[str, Any]:
+    """Compare ``dirs`` and write compare.md, compare.csv (and compare.png) into ``out_dir``;
+    ``worlds`` maps world names to the names they are matched under (see :func:`compare`)."""
+    result = compare(dirs, worlds=worlds)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ArbiterInputError(f"{out}: exists and is not a directory; -o expects a directory")
