@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from arbiter_core.doors import crosses_line
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.protocols import MarkerSighting, WorldMap
 
@@ -56,25 +57,6 @@ def _positive(name: str, value: object) -> float:
     if not (out > 0 and math.isfinite(out)):
         raise ArbiterInputError(f"{name}: expected a positive number, got {value!r}")
     return out
-
-
-def _side(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-    return (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
-
-
-def crosses(p: tuple[float, float], q: tuple[float, float],
-            a: tuple[float, float], b: tuple[float, float]) -> bool:
-    """True if the move p -> q takes the point from one side of the segment a-b to the other
-    through it; a point on the line counts as on its right (so touching it is one crossing)."""
-    if (_side(p, a, b) > 0.0) == (_side(q, a, b) > 0.0):
-        return False
-    d1x, d1y = q[0] - p[0], q[1] - p[1]
-    d2x, d2y = b[0] - a[0], b[1] - a[1]
-    den = d1x * d2y - d1y * d2x
-    if den == 0.0:
-        return False
-    u = ((a[0] - p[0]) * d1y - (a[1] - p[1]) * d1x) / den
-    return 0.0 <= u <= 1.0
 
 
 def distance_to_segment(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
@@ -226,7 +208,7 @@ class IRSimWorld:
         for i, (a, b) in enumerate(self._doors):
             if self._closed[i]:
                 continue
-            if crosses(p, q, a, b):
+            if crosses_line(p, q, a, b):
                 self._transit[i] = not self._transit[i]
             if self._transit[i] and distance_to_segment(q, a, b) >= self.robot_radius:
                 self.close_door(i)

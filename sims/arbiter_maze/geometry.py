@@ -88,29 +88,6 @@ def segments_cross(p: tuple[float, float], q: tuple[float, float],
     return 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0
 
 
-def crosses_line(p: tuple[float, float], q: tuple[float, float],
-                 a: tuple[float, float], b: tuple[float, float]) -> bool:
-    """Whether moving from ``p`` to ``q`` takes a point from one side of segment a-b to
-    the other through the segment. A point on the line counts as being on its right, so
-    a move that ends on the line and a move that starts there are one crossing, not two."""
-    sp = side_of(p, a, b) > 0.0
-    sq = side_of(q, a, b) > 0.0
-    if sp == sq:
-        return False
-    d1x, d1y = q[0] - p[0], q[1] - p[1]
-    d2x, d2y = b[0] - a[0], b[1] - a[1]
-    den = d1x * d2y - d1y * d2x
-    if den == 0.0:
-        return False
-    u = ((a[0] - p[0]) * d1y - (a[1] - p[1]) * d1x) / den     # position along a-b
-    return 0.0 <= u <= 1.0
-
-
-def side_of(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-    """Cross product sign: > 0 when ``p`` is left of the directed line a->b."""
-    return (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
-
-
 def dist_point_segment(px: float, py: float, a: tuple[float, float], b: tuple[float, float]) -> float:
     """Scalar point-to-segment distance (a square root, correctly rounded everywhere,
     rather than ``math.hypot``, whose algorithm differs between Python and numba)."""

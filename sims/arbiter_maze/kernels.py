@@ -152,7 +152,7 @@ def dist_point_segment(px, py, ax, ay, bx, by):
 
 @jit
 def _crosses_line(p0, p1, q0, q1, a0, a1, b0, b1):
-    """geometry.crosses_line."""
+    """arbiter_core.doors.crosses_line (the protocol's door rule), compiled."""
     sp = (b0 - a0) * (p1 - a1) - (b1 - a1) * (p0 - a0) > 0.0
     sq = (b0 - a0) * (q1 - a1) - (b1 - a1) * (q0 - a0) > 0.0
     if sp == sq:

@@ -23,12 +23,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from arbiter_core.doors import crosses_line
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.kernels import COMPILED
 from arbiter_core.protocols import MarkerSighting, WorldMap
 
 from . import kernels
-from .geometry import SegmentGrid, crosses_line, dist_point_segment, end_caps, two_sided
+from .geometry import SegmentGrid, dist_point_segment, end_caps, two_sided
 from .raycast import RayCaster
 from .world import MazeWorld
 
