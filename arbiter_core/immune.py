@@ -25,6 +25,10 @@ from .validation import check_index, check_number
 DOMINANT_WEIGHT = 2.0
 #: G's value for every other presenting antigen (Eq. 3).
 PRESENTING_WEIGHT = 0.25
+#: The readings of Eq. 8's stimulation term: ``complement`` compares alpha's idiotope with
+#: 1 - P[i, p] (Eq. 8 as printed), ``paratope`` with P[i, p] (the idiotope matched to the
+#: paratope directly). Their codes (the index here) are what the kernel takes.
+STIMULATIONS = ("complement", "paratope")
 
 
 def antigen_array(paratope: np.ndarray, presentation: Presentation) -> np.ndarray:
@@ -72,16 +76,17 @@ class IdiotypicStep(NamedTuple):
 
 def idiotypic_step(network: ImmuneNetwork, presentation: Presentation,
                    b: float, k1: float, k2: float, *, h: float = 1.0,
-                   total: float | None = None) -> IdiotypicStep:
+                   total: float | None = None, stimulation: str = "complement") -> IdiotypicStep:
     """One step of the idiotypic network (Eqs. 6-13); does not modify ``network``.
 
     Eq. 11 is integrated with step ``h``: C(t+1) = C(t) + h (b Sg(t) - k2 C(t)).
     After Eq. 13 the concentrations are scaled to sum to ``total`` (N when None;
     1 is Eq. 13 literally). S2 and S3 use the concentrations from before this step.
+    ``stimulation`` is the reading of Eq. 8 (:data:`STIMULATIONS`).
     :func:`network_step` computes it (its oracle, :func:`network_step_numpy`, is the
     equations line by line).
     """
-    out, alpha, beta, memory = _step(network, presentation, b, k1, k2, h, total)
+    out, alpha, beta, memory = _step(network, presentation, b, k1, k2, h, total, stimulation)
     S1 = out[0]
     H = S1 > 0                                           # competing antibodies: nonzero match ...
     H[alpha] = False                                     # ... other than alpha
@@ -99,21 +104,29 @@ class Choice(NamedTuple):
 
 def idiotypic_choice(network: ImmuneNetwork, presentation: Presentation,
                      b: float, k1: float, k2: float, *, h: float = 1.0,
-                     total: float | None = None) -> Choice:
+                     total: float | None = None, stimulation: str = "complement") -> Choice:
     """:func:`idiotypic_step`'s alpha, beta, concentrations and memory, without the other
     intermediates."""
-    out, alpha, beta, memory = _step(network, presentation, b, k1, k2, h, total)
+    out, alpha, beta, memory = _step(network, presentation, b, k1, k2, h, total, stimulation)
     return Choice(alpha, beta, out[4], memory)
 
 
+def stimulation_code(stimulation: str) -> int:
+    """The kernels' code of a reading of Eq. 8 (its index in :data:`STIMULATIONS`)."""
+    if stimulation not in STIMULATIONS:
+        raise ArbiterInputError(f"stimulation: expected one of {', '.join(STIMULATIONS)}, got {stimulation!r}")
+    return STIMULATIONS.index(stimulation)
+
+
 def _step(network: ImmuneNetwork, presentation: Presentation, b: float, k1: float, k2: float,
-          h: float, total: float | None) -> tuple[np.ndarray, int, int, float]:
+          h: float, total: float | None, stimulation: str) -> tuple[np.ndarray, int, int, float]:
     P = network.paratope
     N = P.shape[0]
     out = np.empty((5, N))
     alpha, beta, memory, ok = network_step(P, network.idiotope, network.concentrations, presentation.dominant,
                                            _others(presentation), float(b), float(k1), float(k2), float(h),
-                                           float(N if total is None else total), out)
+                                           float(N if total is None else total), stimulation_code(stimulation),
+                                           out)
     if not ok:
         raise ArbiterInputError(
             "idiotypic step: concentrations became NaN or inf; expected finite paratope, "
@@ -121,22 +134,33 @@ def _step(network: ImmuneNetwork, presentation: Presentation, b: float, k1: floa
     return out, alpha, beta, memory
 
 
+def network_terms(P: np.ndarray, I: np.ndarray, C: np.ndarray, S1: np.ndarray, alpha: int, k1: float,
+                  stimulation: int, out: np.ndarray) -> None:
+    """Eqs. 7-9 given S1 and alpha into ``out`` = [S2, S3, Sg] (three rows of N), with the
+    concentrations C before the step; ``stimulation`` the code of Eq. 8's reading
+    (:func:`stimulation_code`). :func:`network_step_numpy`'s middle, and what ``arbiter
+    analyze`` recomputes from a trace."""
+    H = S1 > 0                                           # competing antibodies: nonzero match ...
+    H[alpha] = False                                     # ... other than alpha
+    cc = H * (C * C[alpha])                              # H_i C(x_i) C(x_alpha)
+    out[0] = row_sums(I * P[alpha]) * cc                 # Eq. 7: sum_m P[alpha, m] I[i, m] H_i C_i C_alpha
+    Q = P if stimulation else 1.0 - P                    # Eq. 8 as printed: 1 - P[i, p]; or P[i, p]
+    out[1] = row_sums(Q * I[alpha]) * cc                 # Eq. 8: sum_p Q[i, p] I[alpha, p] H_i C_i C_alpha
+    out[2] = S1 - k1 * out[0] + out[1]                   # Eq. 9
+
+
 def network_step_numpy(P: np.ndarray, I: np.ndarray, C: np.ndarray, dominant: int, others: np.ndarray,
-                       b: float, k1: float, k2: float, h: float, total: float,
+                       b: float, k1: float, k2: float, h: float, total: float, stimulation: int,
                        out: np.ndarray) -> tuple[int, int, float, bool]:
     """Eqs. 6-13 into ``out`` = [S1, S2, S3, Sg, C(t+1)]: (alpha, beta, memory, ok), ok False
     when the concentrations became NaN or inf. ``others``: the presenting antigens other
-    than ``dominant``, ascending. The oracle of :func:`network_step`."""
+    than ``dominant``, ascending; ``stimulation``: Eq. 8's reading (0 as printed, 1 the
+    paratope itself; :func:`stimulation_code`). The oracle of :func:`network_step`."""
     N = P.shape[0]
     S1, C_next = out[0], out[4]
     match.oracle(P, dominant, others, S1)                # Eq. 6 (with G of Eq. 3)
     alpha = _argmax(S1)                                  # Eq. 6: alpha, lowest index on ties
-    H = S1 > 0                                           # competing antibodies: nonzero match ...
-    H[alpha] = False                                     # ... other than alpha
-    cc = H * (C * C[alpha])                              # H_i C(x_i) C(x_alpha)
-    out[1] = row_sums(I * P[alpha]) * cc                 # Eq. 7: sum_m P[alpha, m] I[i, m] H_i C_i C_alpha
-    out[2] = row_sums((1.0 - P) * I[alpha]) * cc         # Eq. 8: sum_p (1 - P[i, p]) I[alpha, p] H_i C_i C_alpha
-    out[3] = S1 - k1 * out[1] + out[2]                   # Eq. 9
+    network_terms(P, I, C, S1, alpha, k1, stimulation, out[1:4])   # Eqs. 7-9
     C_next[:] = C + (h * b) * out[3] - (h * k2) * C      # Eq. 11 with step h: C + h (b Sg - k2 C)
     np.maximum(C_next, 0.0, out=C_next)                  # a concentration cannot be negative
     grown = total_of(C_next)
@@ -153,7 +177,7 @@ def network_step_numpy(P: np.ndarray, I: np.ndarray, C: np.ndarray, dominant: in
 
 
 @kernel(oracle=network_step_numpy)
-def network_step(P, I, C, dominant, others, b, k1, k2, h, total, out):
+def network_step(P, I, C, dominant, others, b, k1, k2, h, total, stimulation, out):
     """:func:`network_step_numpy` one antibody at a time, in the same order of operations."""
     N, L = P.shape
     S1, S2, S3, Sg, C_next = out[0], out[1], out[2], out[3], out[4]
@@ -164,10 +188,10 @@ def network_step(P, I, C, dominant, others, b, k1, k2, h, total, out):
     for i in range(N):
         cc = C[i] * C[alpha] if (S1[i] > 0 and i != alpha) else 0.0
         a2 = I[i, 0] * P[alpha, 0]
-        a3 = (1.0 - P[i, 0]) * I[alpha, 0]
+        a3 = (P[i, 0] if stimulation else 1.0 - P[i, 0]) * I[alpha, 0]
         for m in range(1, L):
             a2 += I[i, m] * P[alpha, m]
-            a3 += (1.0 - P[i, m]) * I[alpha, m]
+            a3 += (P[i, m] if stimulation else 1.0 - P[i, m]) * I[alpha, m]
         S2[i], S3[i] = a2 * cc, a3 * cc
         Sg[i] = S1[i] - k1 * S2[i] + S3[i]
         c = C[i] + hb * Sg[i] - hk2 * C[i]

@@ -21,9 +21,10 @@ from arbiter_idiotypic import IdiotypicArbiter
 REL = 1e-9
 
 
-def reference_step(P, I, C, presenting, dominant, b, k1, k2):
+def reference_step(P, I, C, presenting, dominant, b, k1, k2, stimulation="complement"):
     """Steps 1-6 (G; S1 and alpha; H; S2, S3 and Sg; C; beta) to the letter; returns
-    (S1, alpha, H, S2, S3, Sg, C_next, beta)."""
+    (S1, alpha, H, S2, S3, Sg, C_next, beta). ``stimulation``: Eq. 8 as printed
+    (``complement``, 1 - P) or with the paratope itself (``paratope``)."""
     N, L = len(P), len(P[0])
     # 1. G: dominant column 2 where P > 0 else 0; other presenting 0.25; the rest 0
     G = [[0.0] * L for _ in range(N)]
@@ -49,7 +50,8 @@ def reference_step(P, I, C, presenting, dominant, b, k1, k2):
     for i in range(N):
         for m in range(L):
             S2[i] += P[alpha][m] * I[i][m] * H[i] * C[i] * C[alpha]
-            S3[i] += (1.0 - P[i][m]) * I[alpha][m] * H[i] * C[i] * C[alpha]
+            q = P[i][m] if stimulation == "paratope" else 1.0 - P[i][m]
+            S3[i] += q * I[alpha][m] * H[i] * C[i] * C[alpha]
     Sg = [S1[i] - k1 * S2[i] + S3[i] for i in range(N)]
     # 5. Eq. 11, clamp, rescale to N (all zero: reset to ones)
     Cn = [C[i] + b * Sg[i] - k2 * C[i] for i in range(N)]
@@ -78,6 +80,7 @@ params = st.fixed_dictionaries({
     "b": st.one_of(st.just(80.0), st.floats(1e-3, 200.0)),
     "k1": st.one_of(st.just(0.65), st.floats(0.0, 3.0)),
     "k2": st.one_of(st.just(0.05), st.floats(0.0, 0.99)),
+    "stimulation": st.sampled_from(["complement", "paratope"]),
 })
 
 

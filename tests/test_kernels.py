@@ -19,7 +19,7 @@ import arbiter_core as ac
 from arbiter_core import kernels
 from arbiter_core.doors import update_doors
 from arbiter_core.geometry import dist_point_segment, wrap
-from arbiter_core.immune import match, network_step
+from arbiter_core.immune import STIMULATIONS, match, network_step, stimulation_code
 from arbiter_maze import kernels as maze_kernels
 from arbiter_maze.geometry import two_sided
 from arbiter_maze.raycast import RayCaster
@@ -172,7 +172,8 @@ def networks(draw):
     presenting = draw(st.sets(st.integers(0, L - 1), min_size=1))
     dominant = draw(st.sampled_from(sorted(presenting)))
     params = draw(st.tuples(st.floats(0.1, 200.0), st.floats(0.0, 2.0), st.floats(0.0, 0.9),
-                            st.floats(0.05, 1.0), st.one_of(st.none(), st.floats(0.5, 20.0))))
+                            st.floats(0.05, 1.0), st.one_of(st.none(), st.floats(0.5, 20.0)),
+                            st.sampled_from(STIMULATIONS)))
     return ac.ImmuneNetwork(P, I, C), ac.Presentation(presenting, dominant), params
 
 
@@ -180,12 +181,13 @@ def networks(draw):
 @settings(max_examples=300, deadline=None)
 @given(networks())
 def test_idiotypic_step_is_bit_identical(case):
-    net, pres, (b, k1, k2, h, total) = case
+    """For every reading of Eq. 8 (``stimulation``) as well."""
+    net, pres, (b, k1, k2, h, total, stimulation) = case
     P, I, C = net.paratope, net.idiotope, net.concentrations
     N = P.shape[0]
     args = (P, I, C, pres.dominant, others(pres), b, k1, k2, h, float(N if total is None else total),
-            np.zeros((5, N)))
-    fast, slow, (out_fast,), (out_slow,) = same(network_step, *args, copy=(10,))
+            stimulation_code(stimulation), np.zeros((5, N)))
+    fast, slow, (out_fast,), (out_slow,) = same(network_step, *args, copy=(11,))
     assert fast == slow and [type(x) for x in fast] == [type(x) for x in slow]
     assert np.array_equal(out_fast, out_slow)
     *_, (S1_fast,), (S1_slow,) = same(match, P, pres.dominant, others(pres), np.zeros(N), copy=(3,))

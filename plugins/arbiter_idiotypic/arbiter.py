@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
-from arbiter_core.immune import check_presentation, idiotypic_choice
-from arbiter_core.validation import check_number
+from arbiter_core.immune import STIMULATIONS, check_presentation, idiotypic_choice, network_terms, stimulation_code
+from arbiter_core.validation import check_choice, check_number
 
 
 #: Largest accepted b: beyond it b * Sg can overflow a float (the paper's optimum is 40-160).
@@ -22,7 +22,9 @@ class IdiotypicArbiter(Arbiter):
     step h of Eq. 11, C(t+1) = C(t) + h (b Sg - k2 C), in (0, 1] (default 1, Eq. 11
     as printed); ``total`` the sum the concentrations are scaled to after Eq. 13
     (default None: N, the number of antibodies; 1 is Eq. 13 literally), and the sum
-    they start from, in equal shares (1.00 each by default).
+    they start from, in equal shares (1.00 each by default); ``stimulation`` the reading
+    of Eq. 8: ``complement`` (default, as printed: alpha's idiotope against 1 - P[i, p]) or
+    ``paratope`` (against P[i, p], the idiotope matched to the paratope directly).
 
     :meth:`statistics` reports ``concentration_memory``: the mean over the
     episode's steps of :attr:`~arbiter_core.immune.IdiotypicStep.memory`, the share
@@ -33,12 +35,13 @@ class IdiotypicArbiter(Arbiter):
     uses_concentrations = True
 
     def __init__(self, b: float = 80.0, k1: float = 0.65, k2: float = 0.05, step: float = 1.0,
-                 total: float | None = None):
+                 total: float | None = None, stimulation: str = "complement"):
         self.b = check_number("b", b)
         self.k1 = check_number("k1", k1)
         self.k2 = check_number("k2", k2)
         self.step = check_number("step", step)
         self.total = None if total is None else check_number("total", total)
+        self.stimulation = check_choice("stimulation", stimulation, STIMULATIONS)
         if not 0 < self.b <= MAX_B:
             raise ArbiterInputError(f"b: expected a number in (0, {MAX_B:g}], got {b!r}")
         if self.k1 < 0:
@@ -55,8 +58,7 @@ class IdiotypicArbiter(Arbiter):
 
     def reset(self, network: ImmuneNetwork, rng: np.random.Generator | None = None) -> None:
         """All concentrations begin equal, summing to ``total``: 1.00 each by default (Section 3)."""
-        N = network.n_antibodies
-        network.concentrations = np.ones(N) if self.total is None else np.full(N, self.total / N)
+        network.concentrations = self.start_concentrations(network.n_antibodies)
         self._memory_sum = 0.0
         self._steps = 0
 
@@ -67,11 +69,26 @@ class IdiotypicArbiter(Arbiter):
         The choice is deterministic, so ``rng`` is optional and never drawn from.
         """
         check_presentation(network, presentation)
-        step = idiotypic_choice(network, presentation, self.b, self.k1, self.k2, h=self.step, total=self.total)
+        step = idiotypic_choice(network, presentation, self.b, self.k1, self.k2, h=self.step, total=self.total,
+                                stimulation=self.stimulation)
         network.concentrations = step.concentrations
         self._memory_sum += step.memory
         self._steps += 1
         return Selection(step.alpha, step.beta)
+
+    def start_concentrations(self, n: int) -> np.ndarray:
+        """The concentrations :meth:`reset` starts an episode of ``n`` antibodies from."""
+        return np.ones(n) if self.total is None else np.full(n, self.total / n)
+
+    def global_match(self, paratope: np.ndarray, idiotope: np.ndarray, concentrations: np.ndarray,
+                     S1: np.ndarray, alpha: int) -> dict[str, np.ndarray]:
+        """S2, S3 and Sg (Eqs. 7-9) of one step with this arbiter's ``k1`` and ``stimulation``,
+        given S1, alpha and the concentrations before the step: what ``arbiter analyze``
+        recomputes from a trace (:func:`arbiter_core.immune.network_terms`)."""
+        out = np.empty((3, len(S1)))
+        network_terms(np.asarray(paratope, float), np.asarray(idiotope, float), np.asarray(concentrations, float),
+                      np.asarray(S1, float), int(alpha), self.k1, stimulation_code(self.stimulation), out)
+        return {"S2": out[0], "S3": out[1], "Sg": out[2]}
 
     def statistics(self) -> dict[str, float | None]:
         """``concentration_memory``: the mean carried share of this episode's steps (None before any)."""
