@@ -108,3 +108,36 @@ def test_a_run_record_counts_its_lockins_from_the_trace():
     assert lockin_fields(tr) == {"lockins": 1, "lockin_iterations": 1738}
     assert lockin_fields(None) == {"lockins": None, "lockin_iterations": None}
     assert lockin_fields({k: v for k, v in tr.items() if k != "S1"})["lockins"] is None
+
+
+def test_the_diagnostic_shows_the_locked_antibody_held_up_by_s3():
+    """On the pinned run: the recomputed network terms reproduce the traced concentrations
+    through Eqs. 11 and 13, and the locked antibody's Sg beats alpha's only through S3."""
+    from arbiter_core.network import TABLE3_IDIOTOPE
+    from arbiter_core.results.analysis import replay_paratope
+    from arbiter_core.results.lockins import LockinGroup, lockin_markdown
+    from arbiter_idiotypic import IdiotypicArbiter
+    tr = pinned()
+    arb = IdiotypicArbiter(b=80, k1=0.65, k2=0.05, step=1.0)
+    P = replay_paratope(tr["initial_paratope"], tr["chosen"].astype(int), tr["dominant"].astype(int),
+                        tr["tau"].astype(float))
+    C = tr["concentrations"].astype(float)
+    for t in (1, 1500, 2999):                                       # Eq. 11 with the recomputed Sg, then Eq. 13
+        Sg = arb.global_match(P[t], TABLE3_IDIOTOPE, C[t - 1], tr["S1"][t], int(tr["alpha"][t]))["Sg"]
+        grown = np.maximum(C[t - 1] + 80 * Sg - 0.05 * C[t - 1], 0)
+        np.testing.assert_allclose(16 * grown / grown.sum(), C[t], rtol=1e-5, atol=1e-5)
+    group = LockinGroup()
+    group.add("pinned", tr, paratopes=P, idiotope=TABLE3_IDIOTOPE, arbiter=arb,
+              start_concentrations=arb.start_concentrations(16))
+    res = group.result([f"ab{i}" for i in range(16)], [f"ag{j}" for j in range(8)])
+    assert (res["count"], res["iterations"], res["runs_with"]) == (1, 1738, 1)
+    assert res["by_antibody_antigen"][0] == {"antibody": 4, "antibody_name": "ab4", "antigen": 5,
+                                                  "antigen_name": "ag5", "count": 1, "iterations": 1738}
+    lo, alt = res["network"]["locked"], res["network"]["alternative"]
+    assert lo["S1"] < 0.5 < 2.0 < alt["S1"]                         # the locked antibody hardly matches ...
+    assert lo["C"] > alt["C"] and lo["Sg"] > alt["Sg"]               # ... yet it leads on C and Sg
+    assert lo["S3"] > 1.0 and lo["S3"] > alt["Sg"] - lo["S1"] + 0.65 * lo["S2"]   # S3 is what holds it there
+    assert alt["S3"] == 0.0                                          # the best alternative is alpha: no network term
+    assert res["locked_is_alpha_share"] == 0.0 and res["stalled_share"] > 0.8
+    text = " ".join(lockin_markdown({"lockins": res}))
+    assert "1 in 1 of 1 runs, 1738 iterations" in text and "ab4 with ag5 dominant" in text and "S3" in text
