@@ -55,6 +55,8 @@ def run(args: argparse.Namespace) -> int:
     if summary:
         if summary.get("sweep"):
             return print_sweep(summary, out)
+        if "per_replication" in summary:
+            return print_replications(summary, out)
         print_tables(summary, f"Table 5 ({out})")
     print(f"results in {out}")
     return 0
@@ -70,6 +72,19 @@ def print_tables(summary: dict[str, Any], title: str = "Table 5") -> None:
     print(table5_markdown(summary["table5"]))
     print(f"Table 6: {summary['ttest']}\n")
     print(table6_markdown(summary["table6"]))
+
+
+def print_replications(summary: dict[str, Any], out: Path) -> int:
+    """A replications run: the rank distribution and Tables 5 and 6 pooled over the replications."""
+    print(f"{len(summary['replications_run'])} replications ({out / 'report.md'}: the rank distribution, "
+          f"the power of the design, each replication's tables)\n")
+    for r in summary["ranks"]:
+        print(f"  {r['stage']} {r['system']}: best in {r['best']} of {r['replications']}, "
+              f"median rank {r['median_rank']:g}")
+    print(f"\nTable 5 pooled over the replications\n\n{table5_markdown(summary['table5'])}")
+    print(f"Table 6 pooled over the replications\n\n{table6_markdown(summary['table6'])}")
+    print(f"results in {out}")
+    return 0
 
 
 def print_sweep(summary: dict[str, Any], out: Path) -> int:

@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from arbiter_core.cli.options import add_set
 from arbiter_core.experiments.loading import load_experiment
+from arbiter_core.experiments.replications import Replications
 from arbiter_core.experiments.sweep import Sweep, cell_id
 
 NAME = "validate"
@@ -28,17 +30,27 @@ def plural(n: int, word: str) -> str:
 def run(args: argparse.Namespace) -> int:
     """Load and validate the file (every component created, every world opened); print what it plans."""
     exp = load_experiment(args.config, overrides=args.overrides or ())
+    if isinstance(exp, Replications):
+        print(f"{args.config}: ok: {plural(exp.count, 'replication')} of experiment {exp.name!r} from seed "
+              f"{exp.base_seed}, {plural(exp.total_runs, 'run')} in all; {WORLDS_CHECKED.format(robot=exp.base.robot)}")
+        show_stages(exp.base)
+        return 0
     if isinstance(exp, Sweep):
         return show_sweep(args.config, exp)
     print(f"{args.config}: ok: experiment {exp.name!r}, {plural(exp.total_runs, 'run')} in "
           f"{plural(len(exp.stages), 'stage')}; {WORLDS_CHECKED.format(robot=exp.robot)}")
+    show_stages(exp)
+    return 0
+
+
+def show_stages(exp: Any) -> None:
+    """One line per stage: its world, systems, runs and time limit."""
     for st in exp.stages:
         systems = ", ".join(e if isinstance(e, str) else f"best of {{{', '.join(e.among)}}} in {e.stage} by {e.by}"
                             for e in st.systems)
         runs = ", ".join(f"{n} from {p}" for p, n in st.runs.items())
         print(f"  {st.name} in {st.world}: {systems}; {runs} each; time limit "
               f"{'world default' if st.time_limit is None else f'{st.time_limit:g} s'}")
-    return 0
 
 
 def show_sweep(config: str, sweep: Sweep) -> int:

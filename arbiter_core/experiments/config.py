@@ -45,7 +45,7 @@ from arbiter_core.errors import ArbiterInputError, did_you_mean
 
 TOP_KEYS = ("name", "description", "seed", "robot", "time_limit", "delta", "p_max", "plugins",
             "components", "paratopes", "idiotope", "systems", "reference", "stages", "executor", "report",
-            "sweep")
+            "sweep", "replications")
 STAGE_KEYS = ("name", "world", "systems", "runs", "time_limit", "world_options")
 SYSTEM_KEYS = ("arbiter", "params", "description")
 BEST_KEYS = ("best", "in", "by")

@@ -17,6 +17,7 @@ from arbiter_core.registry import Registry
 from arbiter_core.experiments.addressing import apply_overrides
 from arbiter_core.experiments.config import experiment_from_data
 from arbiter_core.experiments.model import Experiment
+from arbiter_core.experiments.replications import replications_from_data
 from arbiter_core.experiments.report_keys import no_sweep_report_keys
 from arbiter_core.experiments.schema import ConfigError, culprit, parse_yaml, strip_where
 from arbiter_core.experiments.sweep import Sweep, sweep_from_data
@@ -52,6 +53,9 @@ def parse_experiment(text: str, *, filename: str = "<config>", base_dir: Path | 
     options = dict(base_dir=base_dir, default_name=default_name, registry=registry, check=check, path=path)
 
     def build(d: Any) -> Any:
+        if isinstance(d, dict) and d.get("replications") is not None:
+            no_sweep_report_keys(src, {k: v for k, v in d.items() if k != "sweep"})
+            return replications_from_data(d, src, **options)
         if isinstance(d, dict) and d.get("sweep") is not None:
             return sweep_from_data(d, src, **options)
         no_sweep_report_keys(src, d)

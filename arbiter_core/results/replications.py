@@ -42,8 +42,15 @@ def by_replication(records: Iterable[Mapping[str, Any]]) -> dict[int, list[Mappi
     """The records of each replication, by its index, in ascending order."""
     out: dict[int, list[Mapping[str, Any]]] = {}
     for r in records:
-        out.setdefault(int(r["replication"]), []).append(r)
+        out.setdefault(replication_of(r), []).append(r)
     return dict(sorted(out.items()))
+
+
+def replication_of(record: Mapping[str, Any]) -> int:
+    """The replication a record belongs to: its ``replication``, or its cell's."""
+    if "replication" in record:
+        return int(record["replication"])
+    return int((record.get("cell") or {})["replication"])
 
 
 def replication_tables(reps: Mapping[int, Sequence[Mapping[str, Any]]], seeds: Mapping[int, int], *,
@@ -106,7 +113,7 @@ def pooled_table5(rows: Sequence[Mapping[str, Any]], stages: Sequence[tuple[str,
             if not srs:
                 continue
             row: dict[str, Any] = {"stage": stage, "world": world, "system": label, "n": len(srs),
-                                   "replications": len({r["replication"] for r in srs}), "baseline": label in base}
+                                   "replications": len({replication_of(r) for r in srs}), "baseline": label in base}
             for key, values, scale in (("T", [r["T"] for r in srs], 1.0), ("stalls", [r["stalls"] for r in srs], 1.0),
                                        ("F", [r["F"] for r in srs], 1.0), ("mu_pct", [r["mu_rate"] for r in srs], 100.0)):
                 vals = np.array(values, float)
@@ -173,7 +180,7 @@ def comparators(rows: Sequence[Mapping[str, Any]], stage: str, reference: str,
     rs = [r for r in rows if r["stage"] == stage and r["system"] != reference and r["system"] not in base]
     per_rep: dict[int, set[str]] = {}
     for r in rs:
-        per_rep.setdefault(int(r["replication"]), set()).add(r["system"])
+        per_rep.setdefault(replication_of(r), set()).add(r["system"])
     if len({frozenset(v) for v in per_rep.values()}) > 1:
         return {BEST_OF_EARLIER: rs}
     return {label: [r for r in rs if r["system"] == label] for label in sorted({r["system"] for r in rs})}
@@ -217,13 +224,13 @@ def claims(tables: Mapping[int, Mapping[str, Any]], rows: Sequence[Mapping[str, 
         if not comp or not mine:
             continue
         ref = {m: [float(r[m]) for r in mine] for m in METRICS6}
-        out.append({"claim": f"{reference} has the lowest mean F of the learners in {world}", "stage": stage,
+        out.append({"claim": f"{reference} has the lowest mean F of the learners in {stage} ({world})", "stage": stage,
                     "world": world, "system": reference, "metric": "F", "kind": "best",
                     "held": _best_held(tables, stage, reference, base),
                     "data": {"reference": ref["F"], "others": [[float(r["F"]) for r in rs] for rs in comp.values()]}})
         for label, rs in comp.items():
             for m in METRICS6:
-                out.append({"claim": f"{label} worse than {reference} on {m} in {world} at {CLAIM_LEVEL:g} %",
+                out.append({"claim": f"{label} worse than {reference} on {m} in {stage} ({world}) at {CLAIM_LEVEL:g} %",
                             "stage": stage, "world": world, "system": label, "metric": m, "kind": "worse",
                             "held": _table6_held(tables, stage, label, m, reference),
                             "data": {"reference": ref[m], "other": [float(r[m]) for r in rs]}})

@@ -45,6 +45,10 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
     out = Path(out_dir)
     meta, records = load_output(out)
     config = meta.get("config") or {}
+    if "replications" in config:
+        from arbiter_core.views.replication_report import build_replication_report  # builds on the results layer
+        return build_replication_report(out, meta, records, run_wall_time=run_wall_time,
+                                        runs_this_session=runs_this_session)
     if "sweep" in config:
         from arbiter_core.views.sweep_report import build_sweep_report  # the sweep layer builds on this module
         return build_sweep_report(out, meta, records, plots=plots, run_wall_time=run_wall_time,
