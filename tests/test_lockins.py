@@ -141,3 +141,24 @@ def test_the_diagnostic_shows_the_locked_antibody_held_up_by_s3():
     assert res["locked_is_alpha_share"] == 0.0 and res["stalled_share"] > 0.8
     text = " ".join(lockin_markdown({"lockins": res}))
     assert "1 in 1 of 1 runs, 1738 iterations" in text and "ab4 with ag5 dominant" in text and "S3" in text
+
+
+def test_arbiter_analyze_reports_the_pinned_lockin(tmp_path):
+    """``arbiter analyze`` on a results directory holding the pinned run (its record and the
+    paper's configuration, trimmed to I_D in M2): the group's lock-ins, with Sg, in both files."""
+    import shutil
+    from arbiter_core.cli import app as cli
+    out = tmp_path / "paper"
+    (out / "traces").mkdir(parents=True)
+    record = json.loads(FIXTURE.with_suffix(".json").read_text())
+    shutil.copy(FIXTURE, out / record["trace"])
+    shutil.copy(FIXTURE.parent / "experiment.json", out / "experiment.json")
+    (out / "runs.jsonl").write_text(json.dumps(record) + "\n")
+    assert cli.main(["analyze", str(out), "--no-plots"]) == 0
+    group = json.loads((out / "analysis.json").read_text())["groups"][0]
+    lk = group["lockins"]
+    assert (group["world"], group["system"], lk["count"], lk["iterations"]) == ("M2", "I_D", 1, 1738)
+    assert lk["by_antibody_antigen"][0]["antibody_name"] == "fast-left-15"
+    assert lk["network"]["locked"]["Sg"] > lk["network"]["alternative"]["Sg"]
+    text = (out / "analysis.md").read_text()
+    assert "**Lock-ins**" in text and "fast-left-15 with stalled dominant: 1 (1738 iterations)" in text

@@ -36,6 +36,7 @@ import numpy as np
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.results.intervals import wilson_ci
 from arbiter_core.results.learning import LearningGroup, learning_markdown, world_map_of
+from arbiter_core.results.lockins import LockinGroup, lockin_markdown
 from arbiter_core.network import TABLE3_IDIOTOPE
 from arbiter_core.results.reader import load_output
 from arbiter_core.experiments.output import RUNS_FILE, run_cell, run_config
@@ -293,56 +294,106 @@ def analysis_of(out_dir: str | os.PathLike, *, registry: Any = None) -> dict[str
     """The analysis of the traces in ``out_dir`` (what analysis.json holds).
 
     One group per world and system, and per cell in a sweep's directory: each run is read
-    with its own configuration (:func:`~arbiter_core.experiments.output.run_config`)."""
-    from arbiter_core.experiments.components import experiment_registry
+    with its own configuration (:func:`~arbiter_core.experiments.output.run_config`). A
+    replications directory's runs are pooled over the replications (one group per world
+    and system). Each group also has its ``lockins`` (:mod:`arbiter_core.results.lockins`)."""
     out = Path(out_dir)
     meta, records = load_output(out)
     records = [r for r in records if r.get("trace")]
     if not records:
         raise ArbiterInputError(f"{out / RUNS_FILE}: no runs with traces; run with report: {{traces: true}}")
-    swept = "cells" in (meta.get("config") or {})
-    order = {str(c["id"]): k for k, c in enumerate(meta["config"]["cells"])} if swept else {}
-    registries: dict[tuple[str, ...], Any] = {}
-    settings: dict[str, tuple[np.ndarray | None, float, Any]] = {}    # per cell id: actions, p_max, config
+    config = meta.get("config") or {}
+    swept = "cells" in config and "replications" not in config
+    order = {str(c["id"]): k for k, c in enumerate(config["cells"])} if swept else {}
+    cells: dict[str, _CellSettings] = {}
+    registries: dict[tuple[str, ...], Any] = {}                       # per plugins list
     groups: dict[tuple[str, str, str], _Group] = {}
     learning: dict[tuple[str, str, str], LearningGroup] = {}
-    idiotopes: dict[str, np.ndarray] = {}
+    lockins: dict[tuple[str, str, str], LockinGroup] = {}
     for rec in records:
-        config = run_config(meta, rec)
-        cell = str(run_cell(meta["config"], rec)["id"]) if swept else ""
-        if cell not in settings:
-            plugins = tuple(config.get("plugins") or ())
-            if registry is None and plugins not in registries:
-                registries[plugins] = experiment_registry(plugins)
-            reg = registry or registries[plugins]
-            settings[cell] = (_action_rows(meta, config, reg), float(config.get("p_max", 1.0)), config, reg)
-        actions, p_max, config, reg = settings[cell]
-        path = out / rec["trace"]
-        try:
-            with np.load(path) as npz:
-                tr = {k: npz[k] for k in npz.files}
-        except FileNotFoundError:
-            raise ArbiterInputError(f"{path}: trace of run {rec['run_id']!r} not found") from None
-        except (ValueError, OSError) as exc:
-            raise ArbiterInputError(f"{path}: not a readable trace ({exc})") from None
-        if "S1" not in tr:
-            raise ArbiterInputError(f"{path}: trace has no S1 column; rerun the experiment with this "
-                                    f"version of arbiter (--force) to record it")
+        cell = str(run_cell(config, rec)["id"]) if swept else ""
+        if cell not in cells:
+            cells[cell] = _CellSettings(meta, run_config(meta, rec), registry, registries)
+        cs = cells[cell]
+        tr = _read_trace(out, rec)
         n = tr["S1"].shape[1]
-        if cell not in idiotopes:
-            idiotopes[cell] = _idiotope(meta, config, (n, tr["final_paratope"].shape[1]))
+        idiotope = cs.idiotope(meta, (n, tr["final_paratope"].shape[1]))
         key = (cell, rec["world"], rec["system"])
         if key not in groups:
             groups[key] = _Group(rec["world"], rec["system"], rec.get("arbiter", rec["system"]), n, cell or None)
-            learning[key] = LearningGroup(n, tr["final_paratope"].shape[1], p_max,
-                                          world_map_of(reg, config, rec.get("stage"), rec["world"]))
-        groups[key].add(tr, actions, idiotopes[cell], p_max)
+            learning[key] = LearningGroup(n, tr["final_paratope"].shape[1], cs.p_max,
+                                          world_map_of(cs.registry, cs.config, rec.get("stage"), rec["world"]))
+            lockins[key] = LockinGroup()
+        groups[key].add(tr, cs.actions, idiotope, cs.p_max)
         learning[key].add(tr, float(rec["T"]), int(rec.get("doors_crossed", 0)))
-    result = {"source": str(out), "experiment": meta.get("name"),
-              "antibodies": meta.get("antibodies", []), "antigens": meta.get("antigens", []),
-              "groups": [{**g.result(), **learning[k].result()}
-                         for k, g in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
-    return result
+        arbiter = cs.arbiter(rec)
+        lockins[key].add(rec["run_id"], tr, idiotope=idiotope, arbiter=arbiter,
+                         start_concentrations=_start(arbiter, n),
+                         paratopes=lambda t=tr: replay_paratope(t["initial_paratope"], t["chosen"].astype(int),
+                                                                t["dominant"].astype(int), t["tau"].astype(float),
+                                                                cs.p_max))
+    names = (meta.get("antibodies", []), meta.get("antigens", []))
+    return {"source": str(out), "experiment": meta.get("name"),
+            "antibodies": meta.get("antibodies", []), "antigens": meta.get("antigens", []),
+            "groups": [{**g.result(), **learning[k].result(), "lockins": lockins[k].result(*names)}
+                       for k, g in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
+
+
+class _CellSettings:
+    """What the runs of one cell (or of a whole experiment) share: their configuration, the
+    registry of its plugins, the antibodies' actions, p_max, the idiotope and the arbiters."""
+
+    def __init__(self, meta: Mapping[str, Any], config: Mapping[str, Any], registry: Any,
+                 registries: dict[tuple[str, ...], Any]):
+        from arbiter_core.experiments.components import experiment_registry
+        self.config = config
+        plugins = tuple(config.get("plugins") or ())
+        if registry is None and plugins not in registries:
+            registries[plugins] = experiment_registry(plugins)
+        self.registry = registry or registries[plugins]
+        self.actions = _action_rows(meta, config, self.registry)
+        self.p_max = float(config.get("p_max", 1.0))
+        self._idiotope: np.ndarray | None = None
+        self._arbiters: dict[str, Any] = {}
+
+    def idiotope(self, meta: Mapping[str, Any], shape: tuple[int, int]) -> np.ndarray:
+        if self._idiotope is None:
+            self._idiotope = _idiotope(meta, self.config, shape)
+        return self._idiotope
+
+    def arbiter(self, rec: Mapping[str, Any]) -> Any:
+        """The run's arbiter as its system configured it (None if it cannot be made here)."""
+        label = rec["system"]
+        if label not in self._arbiters:
+            spec = (self.config.get("systems") or {}).get(label) or {}
+            try:
+                self._arbiters[label] = self.registry.create("arbiter", rec.get("arbiter") or spec.get("arbiter"),
+                                                             **dict(spec.get("params") or {}))
+            except (ArbiterInputError, KeyError, TypeError):
+                self._arbiters[label] = None
+        return self._arbiters[label]
+
+
+def _start(arbiter: Any, n: int) -> np.ndarray | None:
+    """The concentrations the arbiter starts an episode from, where it says (``start_concentrations``)."""
+    start = getattr(arbiter, "start_concentrations", None)
+    return None if start is None else np.asarray(start(n), float)
+
+
+def _read_trace(out: Path, rec: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """A record's trace, with S1 (a one-line error when missing or unreadable)."""
+    path = out / rec["trace"]
+    try:
+        with np.load(path) as npz:
+            tr = {k: npz[k] for k in npz.files}
+    except FileNotFoundError:
+        raise ArbiterInputError(f"{path}: trace of run {rec['run_id']!r} not found") from None
+    except (ValueError, OSError) as exc:
+        raise ArbiterInputError(f"{path}: not a readable trace ({exc})") from None
+    if "S1" not in tr:
+        raise ArbiterInputError(f"{path}: trace has no S1 column; rerun the experiment with this "
+                                f"version of arbiter (--force) to record it")
+    return tr
 
 
 # -- the summary -------------------------------------------------------------------------------
@@ -366,6 +417,7 @@ def markdown(result: Mapping[str, Any], images: Sequence[Sequence[str]] = ()) ->
                   f"of stall iterations ({r['stall']['differing']} of {r['stall']['iterations']}) and "
                   f"{_pct(r['free']['rate'])} of free ones ({r['free']['differing']} of "
                   f"{r['free']['iterations']}); {_pct(r['all']['rate'])} overall.", ""]
+        lines += lockin_markdown(g)
         parts = []
         for s in SPLITS:
             h = g["rank_histogram"][s]

@@ -45,17 +45,23 @@ class LockinGroup:
         self.runs = self.iterations = 0
         self.found: list[dict[str, Any]] = []
 
-    def add(self, run_id: str, tr: Mapping[str, np.ndarray], *, paratopes: np.ndarray | None = None,
+    def add(self, run_id: str, tr: Mapping[str, np.ndarray], *, paratopes: Any = None,
             idiotope: np.ndarray | None = None, arbiter: Any = None,
             start_concentrations: np.ndarray | None = None) -> None:
-        """One run's trace; ``paratopes`` (P at each iteration's start, iterations x N x L),
-        ``idiotope``, ``arbiter`` and ``start_concentrations`` give Sg (see the module)."""
+        """One run's trace; ``paratopes`` (P at each iteration's start, iterations x N x L, or a
+        function giving it, called only when the run has a lock-in), ``idiotope``, ``arbiter``
+        and ``start_concentrations`` give Sg (see the module)."""
         chosen, tau, S1 = tr["chosen"].astype(int), tr["tau"].astype(float), tr["S1"].astype(float)
         self.runs += 1
         self.iterations += len(chosen)
         conc = tr.get("concentrations")
         match = getattr(arbiter, "global_match", None)
-        for st in lockin_stretches(chosen, tau, S1, self.min_length):
+        found = lockin_stretches(chosen, tau, S1, self.min_length)
+        if found and callable(paratopes) and conc is not None and match is not None:
+            paratopes = paratopes()
+        elif callable(paratopes):
+            paratopes = None
+        for st in found:
             span = slice(st.start, st.start + st.length)
             dominant = tr["dominant"][span].astype(int)
             item = {"run_id": run_id, "start": st.start, "length": st.length, "antibody": st.antibody,

@@ -24,9 +24,12 @@ from typing import Any
 
 import numpy as np
 
-from arbiter_core.results.intervals import bootstrap_mean_ci, holm, wilson_ci
+from arbiter_core.results.intervals import ci_seed, holm, mean_interval, wilson_ci
 from arbiter_core.results.stall_effect import stall_effect
-from arbiter_core.results.stats import METRICS6, analyse, ci_seed, lockin_totals, welch_p
+from arbiter_core.results.stats import METRICS6, analyse, lockin_totals, welch_p
+
+#: The stage coordinate of the pooled intervals' seeds (:func:`~arbiter_core.results.intervals.ci_seed`).
+POOLED = "replications/{stage}"
 
 #: The share of resamples at which a claim counts as holding reliably (80 %).
 POWER_GOAL = 0.8
@@ -118,8 +121,8 @@ def pooled_table5(rows: Sequence[Mapping[str, Any]], stages: Sequence[tuple[str,
                                        ("F", [r["F"] for r in srs], 1.0), ("mu_pct", [r["mu_rate"] for r in srs], 100.0)):
                 vals = np.array(values, float)
                 row[key] = scale * float(vals.mean())
-                ci = bootstrap_mean_ci(vals, confidence=confidence, n_boot=n_boot,
-                                       seed=ci_seed(seed, stage, label, f"pooled:{key}"))
+                ci = mean_interval(vals, seed, POOLED.format(stage=stage), label, key, confidence=confidence,
+                                   n_boot=n_boot)
                 row[f"{key}_ci"] = None if ci is None else [scale * ci[0], scale * ci[1]]
             for key, flags in (("good_pct", [r["good"] for r in srs]), ("bad_pct", [r["bad"] for r in srs]),
                                ("completed_pct", [r["completed"] for r in srs])):
@@ -131,7 +134,7 @@ def pooled_table5(rows: Sequence[Mapping[str, Any]], stages: Sequence[tuple[str,
                 vals = [float(r[field]) for r in srs if r.get(field) is not None]
                 row[key] = 100.0 * float(np.mean(vals)) if vals else None
             row.update(stall_effect(srs, confidence=confidence, n_boot=n_boot,
-                                    seed=ci_seed(seed, stage, label, "pooled:stall_ratio")))
+                                    seed=ci_seed(seed, POOLED.format(stage=stage), label, "stall_ratio")))
             row.update(lockin_totals(srs))
             out.append(row)
     return out
