@@ -114,7 +114,7 @@ def test_the_diagnostic_shows_the_locked_antibody_held_up_by_s3():
     """On the pinned run: the recomputed network terms reproduce the traced concentrations
     through Eqs. 11 and 13, and the locked antibody's Sg beats alpha's only through S3."""
     from arbiter_core.network import TABLE3_IDIOTOPE
-    from arbiter_core.results.analysis import replay_paratope
+    from arbiter_core.results.run_traces import replay_paratope
     from arbiter_core.results.lockins import LockinGroup, lockin_markdown
     from arbiter_idiotypic import IdiotypicArbiter
     tr = pinned()
@@ -162,3 +162,21 @@ def test_arbiter_analyze_reports_the_pinned_lockin(tmp_path):
     assert lk["network"]["locked"]["Sg"] > lk["network"]["alternative"]["Sg"]
     text = (out / "analysis.md").read_text()
     assert "**Lock-ins**" in text and "fast-left-15 with stalled dominant: 1 (1738 iterations)" in text
+
+
+def test_analyze_lockins_only_writes_the_lockins_alone(tmp_path):
+    import shutil
+    from arbiter_core.cli import app as cli
+    out = tmp_path / "paper"
+    (out / "traces").mkdir(parents=True)
+    record = json.loads(FIXTURE.with_suffix(".json").read_text())
+    shutil.copy(FIXTURE, out / record["trace"])
+    shutil.copy(FIXTURE.parent / "experiment.json", out / "experiment.json")
+    (out / "runs.jsonl").write_text(json.dumps(record) + "\n")
+    assert cli.main(["analyze", str(out), "--lockins-only"]) == 0
+    assert not (out / "analysis.json").exists()
+    got = json.loads((out / "lockins.json").read_text())["groups"]
+    assert [(g["world"], g["system"], g["lockins"]["count"], g["lockins"]["iterations"]) for g in got] == [
+        ("M2", "I_D", 1, 1738)]
+    text = (out / "lockins.md").read_text()
+    assert "|  | M2 | I_D | 1 | 1 | 1 | 57.9 |" in text and "**Lock-ins**" in text

@@ -33,13 +33,11 @@ from typing import Any
 
 import numpy as np
 
-from arbiter_core.errors import ArbiterInputError
 from arbiter_core.results.intervals import wilson_ci
 from arbiter_core.results.learning import LearningGroup, learning_markdown, world_map_of
 from arbiter_core.results.lockins import LockinGroup, lockin_markdown
-from arbiter_core.network import TABLE3_IDIOTOPE
 from arbiter_core.results.reader import load_output
-from arbiter_core.experiments.output import RUNS_FILE, run_cell, run_config
+from arbiter_core.results.run_traces import replay_paratope, run_traces
 from arbiter_core.numeric import standardize
 from arbiter_core.registry import get_registry
 
@@ -68,18 +66,6 @@ def alternative_rank(S1: np.ndarray, alpha: int, chosen: int) -> int:
     ahead = (S1 > s) | ((S1 == s) & (np.arange(len(S1)) < chosen))
     ahead[alpha] = False
     return 2 + int(ahead.sum())
-
-
-def replay_paratope(initial: np.ndarray, chosen: np.ndarray, dominant: np.ndarray, tau: np.ndarray,
-                    p_max: float = 1.0) -> np.ndarray:
-    """P at the start of every iteration (iterations x N x L), replayed from the initial
-    paratope through Eq. 14: P[chosen, d] <- min(p_max, max(0, P[chosen, d] + tau))."""
-    P = np.array(initial, dtype=float)
-    out = np.empty((len(chosen),) + P.shape)
-    for t, (c, d, r) in enumerate(zip(chosen.tolist(), dominant.tolist(), tau.tolist())):
-        out[t] = P
-        P[c, d] = min(p_max, max(0.0, P[c, d] + r))
-    return out
 
 
 def iterations_since_run(chosen: np.ndarray, n: int) -> np.ndarray:
@@ -260,140 +246,35 @@ def _spearman(x: np.ndarray, y: np.ndarray) -> float | None:
 
 # -- the results directory -------------------------------------------------------------------
 
-def _action_rows(meta: Mapping[str, Any], config: Mapping[str, Any], registry: Any) -> np.ndarray | None:
-    """Antibodies' Table 2 speeds (angular, linear), each axis scaled by its range
-    over the antibodies; a variable angular speed counts as 0 (its turn law is symmetric)."""
-    comps = config.get("components") or {}
-    rows = []
-    for name in meta.get("antibodies", []):
-        try:
-            ab = registry.create("antibody", name, **dict(comps.get(name, {})))
-        except ArbiterInputError:
-            return None
-        rows.append(ab.nominal_action())
-    if not rows or all(a is None and v is None for a, v in rows):
-        return None
-    arr = np.array([[0.0 if a is None else a, 0.0 if v is None else v] for a, v in rows], dtype=float)
-    span = arr.max(axis=0) - arr.min(axis=0)
-    span[span == 0] = 1.0
-    return arr / span
-
-
-def _idiotope(meta: Mapping[str, Any], config: Mapping[str, Any], shape: tuple[int, int]) -> np.ndarray:
-    from arbiter_core.experiments.paratopes import read_matrix
-    spec = config.get("idiotope")
-    if spec:
-        path = Path(spec["source"])
-        if not path.is_absolute() and meta.get("config_file"):
-            path = Path(meta["config_file"]).parent / path
-        return read_matrix(path)
-    return TABLE3_IDIOTOPE if shape == TABLE3_IDIOTOPE.shape else np.zeros(shape)
-
-
 def analysis_of(out_dir: str | os.PathLike, *, registry: Any = None) -> dict[str, Any]:
     """The analysis of the traces in ``out_dir`` (what analysis.json holds).
 
-    One group per world and system, and per cell in a sweep's directory: each run is read
-    with its own configuration (:func:`~arbiter_core.experiments.output.run_config`). A
-    replications directory's runs are pooled over the replications (one group per world
-    and system). Each group also has its ``lockins`` (:mod:`arbiter_core.results.lockins`)."""
-    out = Path(out_dir)
-    meta, records = load_output(out)
-    records = [r for r in records if r.get("trace")]
-    if not records:
-        raise ArbiterInputError(f"{out / RUNS_FILE}: no runs with traces; run with report: {{traces: true}}")
-    config = meta.get("config") or {}
-    swept = "cells" in config and "replications" not in config
-    order = {str(c["id"]): k for k, c in enumerate(config["cells"])} if swept else {}
-    cells: dict[str, _CellSettings] = {}
-    registries: dict[tuple[str, ...], Any] = {}                       # per plugins list
+    One group per world and system, and per cell in a sweep's directory (:func:`run_traces`:
+    each run read with its own configuration; a replications directory pooled over its
+    replications). Each group also has its ``lockins`` (:mod:`arbiter_core.results.lockins`)."""
+    meta = load_output(out_dir)[0]
     groups: dict[tuple[str, str, str], _Group] = {}
     learning: dict[tuple[str, str, str], LearningGroup] = {}
     lockins: dict[tuple[str, str, str], LockinGroup] = {}
-    for rec in records:
-        cell = str(run_cell(config, rec)["id"]) if swept else ""
-        if cell not in cells:
-            cells[cell] = _CellSettings(meta, run_config(meta, rec), registry, registries)
-        cs = cells[cell]
-        tr = _read_trace(out, rec)
+    order: dict[str, int] = {}
+    for run in run_traces(out_dir, registry=registry):
+        rec, tr, cs = run.record, run.trace, run.settings
         n = tr["S1"].shape[1]
-        idiotope = cs.idiotope(meta, (n, tr["final_paratope"].shape[1]))
-        key = (cell, rec["world"], rec["system"])
+        key = (run.cell, rec["world"], rec["system"])
+        order.setdefault(run.cell, run.cell_index)
         if key not in groups:
-            groups[key] = _Group(rec["world"], rec["system"], rec.get("arbiter", rec["system"]), n, cell or None)
+            groups[key] = _Group(rec["world"], rec["system"], rec.get("arbiter", rec["system"]), n, run.cell or None)
             learning[key] = LearningGroup(n, tr["final_paratope"].shape[1], cs.p_max,
                                           world_map_of(cs.registry, cs.config, rec.get("stage"), rec["world"]))
             lockins[key] = LockinGroup()
-        groups[key].add(tr, cs.actions, idiotope, cs.p_max)
+        groups[key].add(tr, cs.actions, run.idiotope, cs.p_max)
         learning[key].add(tr, float(rec["T"]), int(rec.get("doors_crossed", 0)))
-        arbiter = cs.arbiter(rec)
-        lockins[key].add(rec["run_id"], tr, idiotope=idiotope, arbiter=arbiter,
-                         start_concentrations=_start(arbiter, n),
-                         paratopes=lambda t=tr: replay_paratope(t["initial_paratope"], t["chosen"].astype(int),
-                                                                t["dominant"].astype(int), t["tau"].astype(float),
-                                                                cs.p_max))
+        run.add_lockins(lockins[key])
     names = (meta.get("antibodies", []), meta.get("antigens", []))
-    return {"source": str(out), "experiment": meta.get("name"),
+    return {"source": str(out_dir), "experiment": meta.get("name"),
             "antibodies": meta.get("antibodies", []), "antigens": meta.get("antigens", []),
             "groups": [{**g.result(), **learning[k].result(), "lockins": lockins[k].result(*names)}
                        for k, g in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
-
-
-class _CellSettings:
-    """What the runs of one cell (or of a whole experiment) share: their configuration, the
-    registry of its plugins, the antibodies' actions, p_max, the idiotope and the arbiters."""
-
-    def __init__(self, meta: Mapping[str, Any], config: Mapping[str, Any], registry: Any,
-                 registries: dict[tuple[str, ...], Any]):
-        from arbiter_core.experiments.components import experiment_registry
-        self.config = config
-        plugins = tuple(config.get("plugins") or ())
-        if registry is None and plugins not in registries:
-            registries[plugins] = experiment_registry(plugins)
-        self.registry = registry or registries[plugins]
-        self.actions = _action_rows(meta, config, self.registry)
-        self.p_max = float(config.get("p_max", 1.0))
-        self._idiotope: np.ndarray | None = None
-        self._arbiters: dict[str, Any] = {}
-
-    def idiotope(self, meta: Mapping[str, Any], shape: tuple[int, int]) -> np.ndarray:
-        if self._idiotope is None:
-            self._idiotope = _idiotope(meta, self.config, shape)
-        return self._idiotope
-
-    def arbiter(self, rec: Mapping[str, Any]) -> Any:
-        """The run's arbiter as its system configured it (None if it cannot be made here)."""
-        label = rec["system"]
-        if label not in self._arbiters:
-            spec = (self.config.get("systems") or {}).get(label) or {}
-            try:
-                self._arbiters[label] = self.registry.create("arbiter", rec.get("arbiter") or spec.get("arbiter"),
-                                                             **dict(spec.get("params") or {}))
-            except (ArbiterInputError, KeyError, TypeError):
-                self._arbiters[label] = None
-        return self._arbiters[label]
-
-
-def _start(arbiter: Any, n: int) -> np.ndarray | None:
-    """The concentrations the arbiter starts an episode from, where it says (``start_concentrations``)."""
-    start = getattr(arbiter, "start_concentrations", None)
-    return None if start is None else np.asarray(start(n), float)
-
-
-def _read_trace(out: Path, rec: Mapping[str, Any]) -> dict[str, np.ndarray]:
-    """A record's trace, with S1 (a one-line error when missing or unreadable)."""
-    path = out / rec["trace"]
-    try:
-        with np.load(path) as npz:
-            tr = {k: npz[k] for k in npz.files}
-    except FileNotFoundError:
-        raise ArbiterInputError(f"{path}: trace of run {rec['run_id']!r} not found") from None
-    except (ValueError, OSError) as exc:
-        raise ArbiterInputError(f"{path}: not a readable trace ({exc})") from None
-    if "S1" not in tr:
-        raise ArbiterInputError(f"{path}: trace has no S1 column; rerun the experiment with this "
-                                f"version of arbiter (--force) to record it")
-    return tr
 
 
 # -- the summary -------------------------------------------------------------------------------

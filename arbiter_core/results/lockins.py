@@ -17,12 +17,15 @@ does); S1 and C are read from the trace as they are (float32).
 """
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from arbiter_core.lockins import MIN_LENGTH, lockin_stretches
+from arbiter_core.results.reader import load_output
+from arbiter_core.results.run_traces import run_traces
 
 #: The per-antibody figures compared between the locked antibody and the best alternative.
 TERMS = ("S1", "S2", "S3", "Sg", "C")
@@ -171,3 +174,36 @@ def _pct(x: float | None) -> str:
 
 def _num(x: float | None) -> str:
     return "n/a" if x is None else f"{x:.2f}"
+
+
+def lockins_of(out_dir: str | os.PathLike, *, registry: Any = None) -> dict[str, Any]:
+    """The lock-ins alone of every group (world, system, cell) of ``out_dir``: what
+    ``arbiter analyze --lockins-only`` writes (much faster than the whole analysis)."""
+    meta = load_output(out_dir)[0]
+    groups: dict[tuple[str, str, str], LockinGroup] = {}
+    order: dict[str, int] = {}
+    for run in run_traces(out_dir, registry=registry):
+        key = (run.cell, run.record["world"], run.record["system"])
+        order.setdefault(run.cell, run.cell_index)
+        run.add_lockins(groups.setdefault(key, LockinGroup()))
+    names = (meta.get("antibodies", []), meta.get("antigens", []))
+    return {"source": str(out_dir), "experiment": meta.get("name"),
+            "groups": [{**({"cell": k[0]} if k[0] else {}), "world": k[1], "system": k[2], "lockins": g.result(*names)}
+                       for k, g in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
+
+
+def lockins_report(result: Mapping[str, Any]) -> str:
+    """lockins.md: a line per group with lock-ins and without, then each group's paragraph."""
+    lines = [f"# Lock-ins in {result.get('experiment') or result['source']}", "",
+             "| Cell | World | System | Runs | Lock-ins | Runs with one | Iterations in them (%) |",
+             "|---|---|---|---:|---:|---:|---:|"]
+    for g in result["groups"]:
+        lk = g["lockins"]
+        share = "n/a" if lk["share"] is None else f"{100 * lk['share']:.1f}"
+        lines.append(f"| {g.get('cell', '')} | {g['world']} | {g['system']} | {lk['runs']} | {lk['count']} | "
+                     f"{lk['runs_with']} | {share} |")
+    lines.append("")
+    for g in result["groups"]:
+        lines += [f"## {g['system']} in {g['world']}" + (f", cell {g['cell']}" if g.get("cell") else ""), "",
+                  *lockin_markdown(g)]
+    return "\n".join(lines) + "\n"

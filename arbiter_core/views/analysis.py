@@ -18,19 +18,30 @@ import numpy as np
 
 from arbiter_core.results.analysis import MEASURES, SPLITS, analysis_of, group_slug, group_title, markdown
 from arbiter_core.results.files import write_text
+from arbiter_core.results.lockins import lockins_of, lockins_report
 from arbiter_core.views.plotting import figure
 
 #: Output files, relative to the results directory.
 JSON_FILE = "analysis.json"
 MD_FILE = "analysis.md"
+LOCKINS_JSON = "lockins.json"
+LOCKINS_MD = "lockins.md"
 ANALYSIS_PREFIX = "plots/analysis_"
 LANDSCAPE_PREFIX = "plots/landscape_"
 
 
-def analyze(out_dir: str | os.PathLike, *, plots: bool = True, registry: Any = None) -> dict[str, Any]:
+def analyze(out_dir: str | os.PathLike, *, plots: bool = True, registry: Any = None,
+            lockins_only: bool = False) -> dict[str, Any]:
     """Analyze the traces in ``out_dir``; write analysis.json, analysis.md and (with ``plots``)
-    each group's figures; return the analysis (what analysis.json holds)."""
+    each group's figures; return the analysis (what analysis.json holds). With
+    ``lockins_only``, only the lock-ins (:func:`arbiter_core.results.lockins.lockins_of`),
+    into lockins.json and lockins.md."""
     out = Path(out_dir)
+    if lockins_only:
+        found = lockins_of(out, registry=registry)
+        write_text(out / LOCKINS_JSON, json.dumps(found, indent=2) + "\n")
+        write_text(out / LOCKINS_MD, lockins_report(found))
+        return found
     result = analysis_of(out, registry=registry)
     images: list[list[str]] = [[] for _ in result["groups"]]
     if plots:
