@@ -22,6 +22,19 @@ def pinned() -> dict[str, np.ndarray]:
         return {k: z[k] for k in z.files}
 
 
+def pinned_results(tmp_path: Path) -> Path:
+    """A results directory holding the pinned run: its record, its trace and the paper's
+    configuration trimmed to I_D in M2."""
+    import shutil
+    out = tmp_path / "paper"
+    (out / "traces").mkdir(parents=True)
+    record = json.loads(FIXTURE.with_suffix(".json").read_text())
+    shutil.copy(FIXTURE, out / record["trace"])
+    shutil.copy(FIXTURE.parent / "experiment.json", out / "experiment.json")
+    (out / "runs.jsonl").write_text(json.dumps(record) + "\n")
+    return out
+
+
 def arrays(chosen, tau, others=1.0, n=4):
     """S1 where the chosen antibody matches 0.5 and every other antibody ``others``."""
     chosen = np.asarray(chosen)
@@ -146,14 +159,8 @@ def test_the_diagnostic_shows_the_locked_antibody_held_up_by_s3():
 def test_arbiter_analyze_reports_the_pinned_lockin(tmp_path):
     """``arbiter analyze`` on a results directory holding the pinned run (its record and the
     paper's configuration, trimmed to I_D in M2): the group's lock-ins, with Sg, in both files."""
-    import shutil
     from arbiter_core.cli import app as cli
-    out = tmp_path / "paper"
-    (out / "traces").mkdir(parents=True)
-    record = json.loads(FIXTURE.with_suffix(".json").read_text())
-    shutil.copy(FIXTURE, out / record["trace"])
-    shutil.copy(FIXTURE.parent / "experiment.json", out / "experiment.json")
-    (out / "runs.jsonl").write_text(json.dumps(record) + "\n")
+    out = pinned_results(tmp_path)
     assert cli.main(["analyze", str(out), "--no-plots"]) == 0
     group = json.loads((out / "analysis.json").read_text())["groups"][0]
     lk = group["lockins"]
@@ -165,14 +172,8 @@ def test_arbiter_analyze_reports_the_pinned_lockin(tmp_path):
 
 
 def test_analyze_lockins_only_writes_the_lockins_alone(tmp_path):
-    import shutil
     from arbiter_core.cli import app as cli
-    out = tmp_path / "paper"
-    (out / "traces").mkdir(parents=True)
-    record = json.loads(FIXTURE.with_suffix(".json").read_text())
-    shutil.copy(FIXTURE, out / record["trace"])
-    shutil.copy(FIXTURE.parent / "experiment.json", out / "experiment.json")
-    (out / "runs.jsonl").write_text(json.dumps(record) + "\n")
+    out = pinned_results(tmp_path)
     assert cli.main(["analyze", str(out), "--lockins-only"]) == 0
     assert not (out / "analysis.json").exists()
     got = json.loads((out / "lockins.json").read_text())["groups"]
