@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -19,88 +18,8 @@ from .immune import check_presentation, reinforce, strength_of_match
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
 from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as_matrix
 from .protocols import DoorStates
+from .records import EpisodeInfo, EpisodeResult, IterationRecord
 from .registry import Registry, check_params, get_registry
-
-
-@dataclass(frozen=True)
-class EpisodeInfo:
-    """What an observer hook is told about the episode it is watching."""
-
-    world: str
-    arbiter: str
-    robot: str
-    seed: int
-    run_id: str | None = None
-    antibodies: tuple[str, ...] = ()
-    antigens: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True, slots=True)
-class IterationRecord:
-    """One iteration, as it happened."""
-
-    index: int
-    time: float                      # simulated time at the iteration's start (s)
-    pose: tuple[float, float, float]  # pose at the iteration's start
-    presenting: tuple[int, ...]
-    dominant: int
-    alpha: int
-    chosen: int
-    tau: float
-    collided: bool
-    stalled: bool                    # a stall antigen presented in this iteration
-    concentrations: tuple[float, ...] | None
-    S1: tuple[float, ...] | None = None  # Eq. 6 for every antibody, before this iteration's Eq. 14
-    doors_closed: tuple[bool, ...] | None = None  # at the iteration's start, where the world tells (DoorStates)
-
-
-@dataclass
-class EpisodeResult:
-    """The outcome of one episode.
-
-    ``T`` is the task time (the time the last door was crossed, or the time
-    limit), ``stalls`` is sigma (the number of stall episodes), ``mu_count`` the
-    number of iterations with chosen != alpha. The trace holds one
-    :class:`IterationRecord` per iteration when recorded. ``arbiter_statistics``
-    holds the arbiter's own per-episode figures (:meth:`Arbiter.statistics`).
-    """
-
-    world: str
-    arbiter: str
-    seed: int
-    T: float
-    stalls: int
-    completed: bool
-    iterations: int
-    mu_count: int
-    stall_iterations: int
-    stall_differences: int
-    collisions: int
-    doors_crossed: int
-    antibody_usage: list[int]
-    final_paratope: np.ndarray
-    initial_paratope: np.ndarray | None = None
-    trace: list[IterationRecord] = field(default_factory=list)
-    arbiter_statistics: dict[str, float | None] = field(default_factory=dict)
-    #: The end state: the pose when the episode ended and, where the world tells, its closed doors.
-    final_pose: tuple[float, float, float] | None = None
-    final_doors_closed: tuple[bool, ...] | None = None
-
-    @property
-    def mu_rate(self) -> float:
-        """Share of iterations with chosen != alpha."""
-        return self.mu_count / self.iterations if self.iterations else 0.0
-
-    @property
-    def difference_rate_stall(self) -> float | None:
-        """Share of stall iterations with chosen != alpha (None without any)."""
-        return self.stall_differences / self.stall_iterations if self.stall_iterations else None
-
-    @property
-    def difference_rate_free(self) -> float | None:
-        """Share of iterations without a stall antigen with chosen != alpha."""
-        free = self.iterations - self.stall_iterations
-        return (self.mu_count - self.stall_differences) / free if free else None
 
 
 def _seed_streams(seed: int) -> dict[str, np.random.Generator]:

@@ -20,20 +20,53 @@ Observation
     live-plotting plugin implements them. They run in the process that runs the
     episode (a worker process with the local or Dask executor, which loads the same
     entry points). They must not change what they are given.
+
+    They are called through pluggy, so everything pluggy offers works: ``tryfirst``
+    and ``trylast`` order the implementations, and a wrapper
+    (``@hookimpl(wrapper=True)``, a generator that yields once) runs around all the
+    others, e.g. to time them. An implementation that raises stops the run with a
+    :class:`~arbiter_core.PluginError` naming its plugin.
 """
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
 
 import pluggy
+
+from .catalog import Registry
+from .records import EpisodeInfo, EpisodeResult, IterationRecord
 
 PROJECT = "arbiter"
 hookspec = pluggy.HookspecMarker(PROJECT)
 hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
+@runtime_checkable
+class ExperimentInfo(Protocol):
+    """What the experiment hooks may read of the validated experiment they are given
+    (an :class:`arbiter_core.experiments.model.Experiment`, from a layer above the core,
+    so described here by the attributes an observer can rely on)."""
+
+    #: The experiment's ``name``.
+    name: str
+    #: The config file, or None for a config given as text.
+    path: Path | None
+    #: The experiment's master seed.
+    seed: int
+    #: The registered robot every run drives.
+    robot: str
+    #: The sweep cell this experiment is (axis name -> value); empty outside a sweep.
+    cell: dict[str, Any]
+
+    @property
+    def total_runs(self) -> int:
+        """Runs planned over all stages."""
+
+
 @hookspec
-def arbiter_register(register: Any) -> None:
+def arbiter_register(register: Registry) -> None:
     """Add your components to ``register``. Called once per process, when the
     registry is first built.
 
@@ -44,8 +77,9 @@ def arbiter_register(register: Any) -> None:
     returning a :class:`~arbiter_core.protocols.Simulation`,
     ``add_world_format(suffix, loader)`` a callable ``loader(path, **options)`` for
     world files ending in ``suffix``, and ``add_choice_rule(name, logits)`` an arbiter's
-    rule for choosing alternatives, which ``arbiter analyze`` fits to a system's choices. A name another plugin already registered for
-    the same kind is an error that names both plugins.
+    rule for choosing alternatives, which ``arbiter analyze`` fits to a system's choices.
+    A name another plugin already registered for the same kind is an error that names
+    both plugins.
 
     Example::
 
@@ -56,30 +90,32 @@ def arbiter_register(register: Any) -> None:
 
 
 @hookspec
-def arbiter_experiment_start(experiment: Any) -> None:
+def arbiter_experiment_start(experiment: ExperimentInfo) -> None:
     """Called once before the first run of an experiment, in the process that
     drives it. ``experiment`` is the validated :class:`~arbiter_core.experiments.model.Experiment`
     (for a sweep: once per cell, each cell an ``Experiment`` with its ``cell``)."""
 
 
 @hookspec
-def arbiter_experiment_end(experiment: Any, summary: dict) -> None:
+def arbiter_experiment_end(experiment: ExperimentInfo, summary: Mapping[str, Any]) -> None:
     """Called once after the last run of an experiment, with the summary that
-    was written to ``summary.json``."""
+    was written to ``summary.json`` (JSON values)."""
 
 
 @hookspec
-def arbiter_episode_start(episode: Any) -> None:
+def arbiter_episode_start(episode: EpisodeInfo) -> None:
     """Called at the start of every episode, after the world, robot and arbiter
-    are reset and before the first iteration."""
+    are reset and before the first iteration. The same ``episode`` is passed to
+    the episode's other hooks."""
 
 
 @hookspec
-def arbiter_iteration(episode: Any, record: Any) -> None:
+def arbiter_iteration(episode: EpisodeInfo, record: IterationRecord) -> None:
     """Called after every iteration with what happened in it: the presentation,
-    alpha, the chosen antibody, tau, the pose, collisions and concentrations."""
+    alpha, the chosen antibody, tau, the pose, collisions and concentrations.
+    ``record`` is the same object as the episode's trace holds."""
 
 
 @hookspec
-def arbiter_episode_end(episode: Any, result: Any) -> None:
+def arbiter_episode_end(episode: EpisodeInfo, result: EpisodeResult) -> None:
     """Called when an episode ends (completed or out of time) with its result."""

@@ -50,6 +50,15 @@ def test_plugins_lists_components_by_kind_with_their_plugin(capsys):
     assert {"kind": "executor", "name": "local"}.items() <= next(r for r in rows if r["name"] == "local").items()
 
 
+def test_plugins_shows_whole_first_sentences(capsys):
+    code, out, _ = run_cli(capsys, "plugins")
+    line = next(row for row in out.splitlines() if row.split()[:1] == ["track-blobs"])
+    assert line.endswith("turning toward the tracked (largest) marker's bearing; "
+                         "straight ahead when no marker is in view."), line
+    memory = next(row for row in out.splitlines() if row.split()[:2] == ["memory", "memory"])
+    assert memory.endswith("Alpha by S1 (Eq. 6), or an alternative drawn by S1, use-memory and similarity."), memory
+
+
 def test_validate_runs_nothing(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     cfg = write(tmp_path, fakes.CONFIG)

@@ -12,6 +12,7 @@ import inspect
 import math
 import re
 import types
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -283,6 +284,95 @@ def test_observer_hook_that_raises_is_reported_by_name():
         run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", registry=corridor_registry(Faulty()))
 
 
+class Wrapper:
+    """A ``wrapper=True`` observer: runs around the plain ones, sees what they saw."""
+
+    def __init__(self):
+        self.records, self.order = [], []
+
+    @hookimpl(wrapper=True)
+    def arbiter_iteration(self, episode, record):
+        self.order.append("before")
+        result = yield
+        self.order.append("after")
+        self.records.append(record)
+        return result
+
+
+class OldStyleWrapper:
+    """A ``hookwrapper=True`` observer (pluggy's older wrapper form)."""
+
+    def __init__(self):
+        self.ends = []
+
+    @hookimpl(hookwrapper=True)
+    def arbiter_episode_end(self, episode, result):
+        outcome = yield
+        outcome.get_result()
+        self.ends.append(result)
+
+
+def test_wrapper_observers_see_every_iteration():
+    wrapper, old, plain = Wrapper(), OldStyleWrapper(), Observer()
+    result = run_episode("corridor", "idiotypic", P0, seed=3, robot="corridor-bot",
+                         registry=corridor_registry(plain, wrapper, old))
+    assert result.iterations > 1
+    assert wrapper.records == result.trace
+    assert wrapper.order == ["before", "after"] * result.iterations
+    assert old.ends == [result]
+    assert [e[2] for e in plain.events if e[0] == "iteration"] == result.trace
+
+
+def test_a_wrapper_alone_is_an_observer():
+    wrapper = Wrapper()
+    result = run_episode("corridor", "idiotypic", P0, seed=1, robot="corridor-bot",
+                         registry=corridor_registry(wrapper), record_trace=False)
+    assert len(wrapper.records) == result.iterations > 0
+
+
+class Failing:
+    """An observer that raises at iteration ``at``: two instances share one code object."""
+
+    def __init__(self, name, at=None):
+        self.__name__, self.at = name, at
+
+    @hookimpl
+    def arbiter_iteration(self, episode, record):
+        if record.index == self.at:
+            raise RuntimeError(f"{self.__name__} broke")
+
+
+@pytest.mark.parametrize("failing", ["second", "first"])
+def test_the_plugin_that_raised_is_named_among_instances_of_one_class_and_wrappers(failing):
+    plugins = [Failing("first", at=2 if failing == "first" else None), Wrapper(),
+               Failing("second", at=2 if failing == "second" else None)]
+    with pytest.raises(ac.PluginError, match=rf"^plugin '{failing}' failed in arbiter_iteration: "
+                                              rf"RuntimeError: {failing} broke$"):
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", registry=corridor_registry(*plugins))
+
+
+def test_a_wrapper_that_raises_is_named():
+    class Breaking:
+        __name__ = "breaking_wrapper"
+
+        @hookimpl(wrapper=True)
+        def arbiter_episode_start(self, episode):
+            yield
+            raise ValueError("after the others")
+
+    with pytest.raises(ac.PluginError, match="plugin 'breaking_wrapper' failed in arbiter_episode_start: ValueError"):
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot",
+                    registry=corridor_registry(Observer(), Breaking()))
+
+
+def test_a_registration_hook_that_takes_no_argument_is_called():
+    called = []
+    mod = types.ModuleType("argless_plugin")
+    mod.arbiter_register = hookimpl(lambda: called.append(True))
+    corridor_registry(mod)
+    assert called == [True]
+
+
 def test_experiment_hooks(tmp_path):
     from arbiter_core.executor import Executor
     from arbiter_core.experiments import parse_experiment, run_experiment
@@ -322,6 +412,7 @@ def test_experiment_hooks(tmp_path):
     assert kinds[0] == "experiment_start" and kinds[-1] == "experiment_end"
     assert kinds.count("start") == kinds.count("end") == 2
     assert observer.events[0][1] is exp and observer.events[-1][1] is exp
+    assert isinstance(exp, hookspecs.ExperimentInfo)   # what the hook's type promises
     assert observer.events[-1][2] == summary
 
 
@@ -356,6 +447,14 @@ def test_every_hook_has_a_test():
 
 def signature_text(name, fn):
     return f"{name}({', '.join(inspect.signature(fn).parameters)})"
+
+
+@pytest.mark.parametrize("name", sorted(hookspec_functions()))
+def test_every_hook_parameter_is_typed(name):
+    fn = hookspec_functions()[name]
+    hints = typing.get_type_hints(fn)
+    params = list(inspect.signature(fn).parameters)
+    assert params and all(hints.get(p, typing.Any) is not typing.Any for p in params), (name, hints)
 
 
 @pytest.mark.parametrize("name", sorted(hookspec_functions()))

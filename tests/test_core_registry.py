@@ -8,8 +8,10 @@ import pluggy
 import pytest
 
 import arbiter_core as ac
+import arbiter_core.discovery as discovery
 import arbiter_core.registry as registry_mod
 from arbiter_core import hookimpl
+from arbiter_core.executor import Executor
 from arbiter_core.errors import DuplicateComponentError, PluginError, UnknownComponentError
 from arbiter_core.registry import (DISTRIBUTION, build_registry, make_plugin_manager,
                                    registry_from_plugins)
@@ -94,8 +96,11 @@ def test_every_add_method():
         def command(self, readings):
             return (0.0, 0.0)
 
-    class E:
+    class E(Executor):
         name = "e"
+
+        def map_unordered(self, fn, tasks, keys=None):
+            return map(fn, tasks)
 
     def arbiter_register(register):
         register.add_arbiter(ConstantArbiter)
@@ -272,13 +277,13 @@ def fake_entry_points(monkeypatch):
         assert group == "arbiter"
         return list(eps)
 
-    monkeypatch.setattr(registry_mod, "metadata", types.SimpleNamespace(entry_points=entry_points))
+    monkeypatch.setattr(discovery, "metadata", types.SimpleNamespace(entry_points=entry_points))
     return eps
 
 
 def names_loaded():
     pm = make_plugin_manager()
-    registry_mod.load_entry_point_plugins(pm)
+    discovery.load_entry_point_plugins(pm)
     reg = build_registry(pm)
     return reg.names("arbiter"), {n for n, _ in pm.list_name_plugin()}
 
@@ -299,7 +304,7 @@ def test_disable_autoload_skips_third_party_plugins(fake_entry_points, monkeypat
 def test_explicit_autoload_argument_wins(fake_entry_points, monkeypatch):
     monkeypatch.setenv("ARBITER_DISABLE_PLUGIN_AUTOLOAD", "1")
     pm = make_plugin_manager()
-    registry_mod.load_entry_point_plugins(pm, autoload=True)
+    discovery.load_entry_point_plugins(pm, autoload=True)
     assert build_registry(pm).names("arbiter") == ["constant", "idiotypic"]
 
 
@@ -346,3 +351,68 @@ def test_get_registry_is_built_from_entry_points_and_can_be_replaced():
     finally:
         ac.set_registry(original)
     assert ac.get_registry() is original
+
+
+def test_an_entry_point_that_fails_half_way_leaves_nothing_behind(fake_entry_points, monkeypatch):
+    monkeypatch.delenv("ARBITER_DISABLE_PLUGIN_AUTOLOAD", raising=False)
+
+    def arbiter_register(register):
+        register.add_arbiter(OtherConstant)      # registered, then the hook fails
+        raise RuntimeError("half-installed")
+
+    fake_entry_points[0] = FakeEntryPoint("third", "someone-elses-plugin",
+                                          plugin("third_module", arbiter_register=arbiter_register))
+    pm = make_plugin_manager()
+    loaded = discovery.load_entry_point_plugins(pm)
+    with pytest.warns(UserWarning, match="plugin 'third' \\(from someone-elses-plugin\\) failed"):
+        reg = build_registry(pm, tolerate=loaded)
+    assert reg.names("arbiter") == ["idiotypic"]
+    assert [(f.plugin, f.dist) for f in reg.failures] == [("third", "someone-elses-plugin")]
+    assert "arbiter_register raised RuntimeError: half-installed" in reg.failures[0].error
+    assert pm.get_plugin("third") is None             # unregistered: its observers do not run either
+    with pytest.raises(UnknownComponentError, match="plugin 'third'.*may provide it"):
+        reg.get("arbiter", "constant")
+
+
+def test_an_executor_must_derive_from_the_executor_base():
+    class NotAnExecutor:
+        name = "nope"
+
+    with pytest.raises(PluginError, match="'lazy_plugin': add_executor expects a subclass of Executor"):
+        registry_from_plugins([registering("lazy_plugin", NotAnExecutor, kind="executor")])
+
+
+def test_one_registry_cache_for_the_entry_points_and_for_extra_plugins():
+    from arbiter_core.experiments import experiment_registry
+    extra = registering("cached_extra_plugin", type("Cached", (ConstantArbiter,), {"name": "cached-constant"}))
+    original = ac.get_registry()
+    with_extra = ac.get_registry([extra])
+    assert with_extra is ac.get_registry([extra]) and with_extra is not original
+    assert "cached-constant" in with_extra.names("arbiter") and "cached-constant" not in original.names("arbiter")
+    assert experiment_registry() is original
+    try:
+        ac.set_registry(None)                           # forgets every registry
+        assert ac.get_registry([extra]) is not with_extra
+    finally:
+        ac.set_registry(original)
+    assert ac.get_registry() is original
+
+
+def test_the_registry_keeps_its_failures_to_itself():
+    reg = registry_from_plugins([])
+    assert reg.failures == ()
+    with pytest.raises(AttributeError):
+        reg.failures = []
+
+
+@pytest.mark.parametrize("doc,shown", [
+    ("One line.", "One line."),
+    ("A sentence that runs\n    over two lines. And a second one.", "A sentence that runs over two lines."),
+    ("Alpha by S1 (Eq. 6), e.g. 0.5 m/s; no stop", "Alpha by S1 (Eq. 6), e.g. 0.5 m/s; no stop"),
+    ("First paragraph\nwithout a stop\n\nSecond paragraph.", "First paragraph without a stop"),
+    (None, ""),
+])
+def test_a_description_is_the_docstrings_first_sentence(doc, shown):
+    cls = type("Described", (ConstantArbiter,), {"name": "described", "__doc__": doc})
+    reg = registry_from_plugins([registering("described_plugin", cls)])
+    assert reg.entry("arbiter", "described").description == shown

@@ -10,32 +10,23 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from arbiter_core.registry import Registry, get_registry, registry_from_plugins
+from arbiter_core.registry import Registry, get_registry
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.experiments.executors import check_executor, executor_options
 from arbiter_core.experiments.model import Experiment, StageSpec
 from arbiter_core.experiments.paratopes import draw_generated
 from arbiter_core.experiments.schema import Path_, Source, fail_unknown
 
-_PLUGIN_REGISTRIES: dict[tuple[tuple[str, ...], str | None], Registry] = {}
-
 
 def experiment_registry(plugins: Iterable[str] = (), base_dir: str | os.PathLike | None = None) -> Registry:
     """The registry an experiment's runs use: the entry points plus its ``plugins``
-    modules. Built once per process and per set of plugin modules.
+    modules (:func:`~arbiter_core.registry.get_registry`, built once per process and per
+    set of plugin modules).
 
     A module not importable from ``sys.path`` is looked for in ``base_dir`` (the
     config file's directory), which is then appended to ``sys.path``.
     """
-    names = tuple(plugins)
-    if not names:
-        return get_registry()
-    key = (names, None if base_dir is None else str(base_dir))
-    reg = _PLUGIN_REGISTRIES.get(key)
-    if reg is None:
-        mods = [import_plugin(i, name, base_dir) for i, name in enumerate(names)]
-        reg = _PLUGIN_REGISTRIES[key] = registry_from_plugins(mods, entry_points=True)
-    return reg
+    return get_registry(import_plugin(i, name, base_dir) for i, name in enumerate(plugins))
 
 
 def import_plugin(i: int, name: str, base_dir: str | os.PathLike | None) -> Any:
