@@ -5,7 +5,6 @@ half a second later), i.e. ``delta / dt`` physics steps of the world.
 """
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -20,6 +19,7 @@ from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as
 from .protocols import DoorStates
 from .records import EpisodeInfo, EpisodeResult, IterationRecord
 from .registry import Registry, check_params, get_registry
+from .validation import check_integer, check_number, is_finite_number
 
 
 def _seed_streams(seed: int) -> dict[str, np.random.Generator]:
@@ -53,14 +53,13 @@ class Episode:
         spec: RobotSpec = reg.get("robot", robot)
         components = dict(components or {})
         delta = spec.delta if delta is None else delta
-        _check_positive("delta", delta)
+        check_number("delta", delta, low=0.0, strict_low=True)
         if time_limit is not None:
-            _check_positive("time_limit", time_limit)
-        seed = _check_seed(seed)
+            check_number("time_limit", time_limit, low=0.0, strict_low=True)
+        seed = check_integer("seed", seed, low=0)
 
         sim, world_name = open_world(reg, world, spec, time_limit, world_options)
-        dt = float(sim.dt)
-        _check_positive("dt", dt)
+        dt = check_number("dt", sim.dt, low=0.0, strict_low=True)
         steps = delta / dt
         if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
             raise ArbiterInputError(f"delta: expected a multiple of the world's dt={dt:g} s, got {delta:g}")
@@ -273,8 +272,7 @@ def check_statistics(arbiter: str, statistics: Any) -> dict[str, float | None]:
         if not isinstance(key, str) or not key.isidentifier():
             raise ArbiterInputError(f"{where}: expected names as keys, got {key!r}")
         if value is not None:
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
-                    or not math.isfinite(value):
+            if not is_finite_number(value):
                 raise ArbiterInputError(f"{where}: {key}: expected a finite number or None, got {value!r}")
             value = float(value)
         out[key] = value
@@ -299,18 +297,3 @@ def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, **
     kernels.check()
     check_params("run_episode", Episode.__init__, options)
     return Episode(world, arbiter, paratope, seed, **options).run()
-
-
-def _check_positive(name: str, value: Any) -> None:
-    try:
-        ok = float(value) > 0 and math.isfinite(float(value))
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
-        raise ArbiterInputError(f"{name}: expected a positive number, got {value!r}")
-
-
-def _check_seed(seed: Any) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ArbiterInputError(f"seed: expected a non-negative integer, got {seed!r}")
-    return int(seed)

@@ -24,10 +24,7 @@ class UnknownComponentError(ArbiterInputError, KeyError):
     def __init__(self, kind: str, name: str, available: Iterable[str], note: str = ""):
         self.kind, self.name = kind, name
         self.available = sorted(available)
-        close = difflib.get_close_matches(name, self.available, n=1, cutoff=0.6)
-        sep = f"; did you mean {close[0]!r}? " if close else "; "
-        listing = ", ".join(self.available) if self.available else "none"
-        super().__init__(f"unknown {kind} {name!r}{sep}available: {listing}{note}")
+        super().__init__(unknown(kind, name, self.available) + note)
 
     def __str__(self) -> str:  # KeyError would otherwise quote the message
         return self.args[0]
@@ -51,6 +48,13 @@ def did_you_mean(word: str, choices: Iterable[str]) -> str:
     """Return ``"; did you mean 'x'?"`` for the closest choice, or an empty string."""
     close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
     return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def unknown(what: str, name: str, choices: Iterable[str]) -> str:
+    """``unknown arbiter 'x'; did you mean 'y'? available: a, b`` (the choices sorted; ``none``
+    when there are none): the one wording of a name nobody registered or defined."""
+    available = sorted(choices)
+    return f"unknown {what} {name!r}{did_you_mean(name, available) or ';'} available: {', '.join(available) or 'none'}"
 
 
 class RunError(ArbiterError):

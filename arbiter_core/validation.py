@@ -19,16 +19,36 @@ import numpy as np
 from arbiter_core.errors import ArbiterInputError
 
 
+def kind_of(value: Any) -> str:
+    """What ``value`` is, for a message: ``a string``, ``an empty mapping``, ``null``, ..."""
+    if value is None:
+        return "null"
+    if isinstance(value, (str, list, dict)) and not value:
+        return {str: "an empty string", list: "an empty list", dict: "an empty mapping"}[type(value)]
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
+
+
 def is_number(value: Any) -> bool:
     """Whether ``value`` is a real number: an int, float or numpy number, not a bool or a string."""
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def is_finite_number(value: Any) -> bool:
+    """Whether ``value`` is a real number (:func:`is_number`) that is neither NaN nor infinite."""
+    return is_number(value) and math.isfinite(value)
+
+
+def is_integer(value: Any) -> bool:
+    """Whether ``value`` is an integer (a Python or numpy int), not a bool, a float or a string."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
 
 
 def check_number(name: str, value: Any, *, low: float | None = None, high: float | None = None,
                  strict_low: bool = False) -> float:
     """``value`` as a finite float within [low, high] (or (low, high] with ``strict_low``)."""
     if not is_number(value):
-        raise ArbiterInputError(f"{name}: expected a number, got {type(value).__name__} {value!r}")
+        raise ArbiterInputError(f"{name}: expected a finite number, got {kind_of(value)} {value!r}")
     out = float(value)
     if not math.isfinite(out):
         raise ArbiterInputError(f"{name}: expected a finite number, got {value!r}")
@@ -39,16 +59,23 @@ def check_number(name: str, value: Any, *, low: float | None = None, high: float
     return out
 
 
-def check_count(name: str, value: Any, low: int = 1) -> int:
-    """``value`` as an int >= ``low`` (booleans are not counts)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
+def check_integer(name: str, value: Any, *, low: int | None = None) -> int:
+    """``value`` as an int (booleans, floats and strings are not integers), >= ``low`` if given."""
+    if not is_integer(value):
+        raise ArbiterInputError(f"{name}: expected an integer, got {kind_of(value)} {value!r}")
+    if low is not None and value < low:
         raise ArbiterInputError(f"{name}: expected an integer >= {low}, got {value!r}")
     return int(value)
 
 
+def check_count(name: str, value: Any, low: int = 1) -> int:
+    """``value`` as an int >= ``low`` (1 by default): a count of things."""
+    return check_integer(name, value, low=low)
+
+
 def check_index(name: str, value: Any, size: int, what: str = "index") -> int:
     """``value`` as an index in 0..size-1 (an integer, not a bool)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not 0 <= value < size:
+    if not is_integer(value) or not 0 <= value < size:
         raise ArbiterInputError(f"{name}: {what} {value!r} out of range, expected 0..{size - 1}")
     return int(value)
 
@@ -56,7 +83,7 @@ def check_index(name: str, value: Any, size: int, what: str = "index") -> int:
 def check_flag(name: str, value: Any) -> bool:
     """``value`` as a bool; only true or false (not 0, 1 or a string) is a flag."""
     if not isinstance(value, (bool, np.bool_)):
-        raise ArbiterInputError(f"{name}: expected true or false, got {value!r}")
+        raise ArbiterInputError(f"{name}: expected true or false, got {kind_of(value)} {value!r}")
     return bool(value)
 
 
@@ -75,7 +102,7 @@ def check_antigen_indices(name: str, value: Any, *, allow_empty: bool = True) ->
         raise ArbiterInputError(f"{name}: expected a {qualifier}list of antigen indices, got {value!r}")
     out = []
     for k, j in enumerate(value):
-        if isinstance(j, (bool, np.bool_)) or not isinstance(j, numbers.Integral) or j < 0:
+        if not is_integer(j) or j < 0:
             raise ArbiterInputError(f"{name}[{k}]: expected an antigen index (integer >= 0), got {j!r}")
         out.append(int(j))
     return frozenset(out)
@@ -87,7 +114,7 @@ def check_indices(name: str, value: Any, what: str = "antibody") -> frozenset[in
         raise ArbiterInputError(f"{name}: expected a list of {what} indices, got {value!r}")
     items = list(value)
     for k, j in enumerate(items):
-        if isinstance(j, (bool, np.bool_)) or not isinstance(j, numbers.Integral) or j < 0:
+        if not is_integer(j) or j < 0:
             raise ArbiterInputError(f"{name}[{k}]: expected {what} index (integer >= 0), got {j!r}")
     return frozenset(int(j) for j in items)
 

@@ -140,7 +140,7 @@ def test_glob_config_runs_every_member(tmp_path):
     ("{count: 2}", "{D1: 1}", r"paratopes\.G\.random: missing required key 'seed'"),
     ("{count: 2, seed: x}", "{D1: 1}", r"paratopes\.G\.random\.seed: expected an integer, got a string 'x'"),
     ("{count: 2, seed: -3}", "{D1: 1}", r"paratopes\.G\.random\.seed: expected an integer >= 0, got -3"),
-    ("{count: 2, seed: 1, low: -0.1}", "{D1: 1}", r"paratopes\.G\.random\.low: expected a number >= 0.0, got -0.1"),
+    ("{count: 2, seed: 1, low: -0.1}", "{D1: 1}", r"paratopes\.G\.random\.low: expected a number >= 0, got -0.1"),
     ("{count: 2, seed: 1, low: 0.7, high: 0.6}", "{D1: 1}", r"paratopes\.G\.random\.high: expected a number >= 0.7, got 0.6"),
     ("{count: 2, seed: 1, high: 1.5}", "{D1: 1}", r"paratopes\.G\.random\.high: expected a number <= p_max = 1, got 1.5"),
     ("{count: 2, seed: 1, hihg: 0.7}", "{D1: 1}", r"paratopes\.G\.random\.hihg: unknown key 'hihg'; did you mean 'high'\?"),

@@ -108,7 +108,7 @@ def test_a_good_world(tmp_path):
     (("size: [0.4, 0.4]", "size: [0.4, -1]"), r"obstacles\[0\].size\[1\]: expected a positive number"),
     (("[[0.5, 2], [1.2, 2], [0.8, 2.6]]", "[[0.5, 2], [1.2, 2.8], [1.2, 2], [0.5, 2.4]]"), r"crosses itself"),
     (("line: [[2, 1.0], [2, 2.2]]", "line: [[2, 1.0], [2, 1.0]]"), r"doors\[0\].line: the door line has zero length"),
-    (("start: [1, 1, 0]", "start: [1, one, 0]"), r"w.yaml:2: start\[1\]: expected a number, got 'one'"),
+    (("start: [1, 1, 0]", "start: [1, one, 0]"), r"w.yaml:2: start\[1\]: expected a finite number, got a string 'one'"),
     (("name: tiny", "name: tiny\n  bad: [indent"), r"w.yaml:\d+: not valid YAML"),
 ])
 def test_validation_errors_name_file_line_and_path(tmp_path, change, message):

@@ -27,7 +27,7 @@ def test_registered_and_conformant_with_the_hand_policy():
 
 
 def test_the_table_decides_and_alternates_by_the_iteration():
-    arb = TableArbiter(policy={"0": 6, 5: [14, 15], 3: 11})
+    arb = TableArbiter(policy={0: 6, 5: [14, 15], 3: 11})
     net = network()
     arb.reset(net)
     chosen = [arb.select(net, Presentation({d}, d)).chosen for d in (0, 5, 3, 5, 5, 0, 5)]
@@ -57,11 +57,12 @@ def test_no_learning_the_choices_ignore_the_paratope():
 
 @pytest.mark.parametrize("policy, message", [
     ("hand", r"^policy: expected a mapping of antigen -> antibody"),
-    ({-1: 3}, r"^policy: antigen: expected an index >= 0, got -1$"),
-    ({0: "fast"}, r"^policy.0: expected an index >= 0, got 'fast'$"),
+    ({-1: 3}, r"^policy key -1: expected an integer >= 0, got -1$"),
+    ({0: "fast"}, r"^policy.0: expected an integer, got a string 'fast'$"),
     ({0: []}, r"^policy.0: expected an antibody or a non-empty list"),
-    ({0: True}, r"^policy.0: expected an index >= 0, got True$"),
-    ({0: 1, "0": 2}, r"^policy: antigen 0 is given twice$"),
+    ({0: True}, r"^policy.0: expected an integer, got a boolean True$"),
+    ({"0": 2}, r"^policy key '0': expected an integer, got a string '0'$"),   # a digit string is no index
+    ({0: "6"}, r"^policy.0: expected an integer, got a string '6'$"),
 ])
 def test_bad_policies_are_one_line_errors(policy, message):
     with pytest.raises(ArbiterInputError, match=message):

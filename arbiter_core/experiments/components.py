@@ -16,6 +16,7 @@ from arbiter_core.experiments.executors import check_executor, executor_options
 from arbiter_core.experiments.model import Experiment, StageSpec
 from arbiter_core.experiments.paratopes import draw_generated
 from arbiter_core.experiments.schema import Path_, Source, fail_unknown
+from arbiter_core.validation import is_finite_number
 
 
 def experiment_registry(plugins: Iterable[str] = (), base_dir: str | os.PathLike | None = None) -> Registry:
@@ -128,7 +129,7 @@ def check_delta(src: Source, delta: float, sim: Any, explicit: bool, i: int, st:
     """The iteration length must be a whole number (>= 1) of the world's physics steps,
     as :class:`~arbiter_core.episode.Episode` requires; located at what set it."""
     dt = getattr(sim, "dt", None)
-    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not dt > 0:
+    if not is_finite_number(dt) or not dt > 0:
         return
     steps = delta / float(dt)
     if abs(steps - round(steps)) <= 1e-9 and round(steps) >= 1:

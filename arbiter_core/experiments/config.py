@@ -39,8 +39,9 @@ from arbiter_core.experiments.model import METRICS, BestOf, Experiment, StageSpe
 from arbiter_core.experiments.paratopes import (BUILTIN_PARATOPES, expand_glob, generated_set, is_glob,
                                                 load_builtin_paratope, matrix_hash, natural_key, read_matrix)
 from arbiter_core.experiments.report_keys import report_section
-from arbiter_core.experiments.schema import (Path_, Source, fail_unknown, integer_field, kind_of, mapping_field,
+from arbiter_core.experiments.schema import (Path_, Source, fail_unknown, integer_field, mapping_field,
                                              name_field, number_field, params_field, string_field)
+from arbiter_core.validation import is_number, kind_of
 from arbiter_core.errors import ArbiterInputError, did_you_mean
 
 TOP_KEYS = ("name", "description", "seed", "robot", "time_limit", "delta", "p_max", "plugins",
@@ -53,9 +54,9 @@ BEST_KEYS = ("best", "in", "by")
 
 def p_max_field(src: Source, value: Any, path: Path_) -> float:
     """The upper clamp of Eq. 14: a number in (0, 1], or ``.inf`` for Eq. 14 as printed (no clamp)."""
-    if isinstance(value, float) and value == math.inf:
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 1:
+    if is_number(value) and value == math.inf:
+        return float(value)
+    if not is_number(value) or not 0 < value <= 1:
         src.fail(path, f"expected a number in (0, 1] or .inf, got {kind_of(value)} {value!r}")
     return float(value)
 

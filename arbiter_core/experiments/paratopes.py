@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import fnmatch
 import hashlib
+import math
 import re
 from collections.abc import Iterable
 from importlib import resources
@@ -18,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from arbiter_core.errors import ArbiterInputError, did_you_mean
+from arbiter_core.errors import ArbiterInputError, unknown
 from arbiter_core.experiments.model import Experiment, fingerprint
 from arbiter_core.experiments.schema import Source, integer_field, mapping_field, name_field, number_field
 
@@ -69,8 +70,7 @@ def builtin_paratope_path(name: str) -> Path:
 def load_builtin_paratope(name: str) -> np.ndarray:
     """One of the shipped initial paratopes D1, D2, D3 (16 x 8, values in [0.50, 0.75])."""
     if name not in BUILTIN_PARATOPES:
-        raise ArbiterInputError(f"unknown paratope {name!r}{did_you_mean(name, BUILTIN_PARATOPES) or ';'} "
-                                f"available: {', '.join(BUILTIN_PARATOPES)}")
+        raise ArbiterInputError(unknown("paratope", name, BUILTIN_PARATOPES))
     return read_matrix(builtin_paratope_path(name))
 
 
@@ -92,6 +92,9 @@ def read_matrix(path: Path) -> np.ndarray:
             rows.append([float(c) for c in cells])
         except ValueError:
             raise ArbiterInputError(f"{path}:{lineno}: expected numbers separated by commas, got {line!r}") from None
+        for column, (cell, value) in enumerate(zip(cells, rows[-1]), 1):
+            if not math.isfinite(value):
+                raise ArbiterInputError(f"{path}:{lineno}: column {column}: expected a finite number, got {cell!r}")
         if rows and len(rows[-1]) != len(rows[0]):
             raise ArbiterInputError(f"{path}:{lineno}: expected {len(rows[0])} values per row "
                                     f"like the first row, got {len(rows[-1])}")

@@ -8,16 +8,19 @@ of several changes (``--set`` overrides, sweep axis values) alone causes an erro
 from __future__ import annotations
 
 import copy
-import math
 import re
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any, NoReturn, TypeVar
 
 import yaml
 
-from arbiter_core.errors import ArbiterInputError, did_you_mean
+from arbiter_core.errors import ArbiterInputError, did_you_mean, unknown
+from arbiter_core.validation import check_flag, check_integer, check_number, is_number, kind_of
 
+T = TypeVar("T")
 NAME_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
+#: A flow-mapping entry written without the space after its colon (``{D1:1}``), read as one key.
+MISSING_SPACE = re.compile(r"^[^\s:]+:[^\s:]+$")
 
 
 class ConfigError(ArbiterInputError):
@@ -35,6 +38,8 @@ class Source:
         self.filename = filename
         self.marks: dict[Path_, tuple[int, int]] = {}
         self.key_marks: dict[Path_, tuple[int, int]] = {}
+        #: Hints for keys the YAML likely did not mean, added to an error at or just above them.
+        self.hints: dict[Path_, str] = {}
 
     def where(self, path: Path_, *, key: bool = False) -> str:
         marks = self.key_marks if key and path in self.key_marks else self.marks
@@ -48,7 +53,13 @@ class Source:
 
     def fail(self, path: Path_, message: str, *, key: bool = False) -> NoReturn:
         label = format_path(path)
-        raise ConfigError(f"{self.where(path, key=key)}{label + ': ' if label else ''}{message}")
+        raise ConfigError(f"{self.where(path, key=key)}{label + ': ' if label else ''}{message}{self.hint(path)}")
+
+    def hint(self, path: Path_) -> str:
+        """``"; hint: ..."`` for a key at ``path`` or directly under it that YAML likely misread."""
+        p = tuple(path)
+        found = [h for hp, h in self.hints.items() if hp == p or hp[:-1] == p]
+        return f"; hint: {found[0]}" if found else ""
 
 
 def format_path(path: Iterable[Any]) -> str:
@@ -68,6 +79,11 @@ YamlLoader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$|^[-+]?\.[0-9_]+[eE][-+]?[0-9]+$"),
     list("-+0123456789."))
+
+
+def is_empty(node: yaml.Node) -> bool:
+    """Whether ``node`` is an implicit null: a key given no value at all."""
+    return isinstance(node, yaml.ScalarNode) and node.tag == "tag:yaml.org,2002:null" and node.value == ""
 
 
 def parse_yaml(text: str, filename: str = "<config>") -> tuple[Any, Source]:
@@ -102,6 +118,10 @@ def parse_yaml(text: str, filename: str = "<config>") -> tuple[Any, Source]:
                     src.key_marks[path + (key,)] = (knode.start_mark.line, knode.start_mark.column)
                     src.fail(path + (key,), f"duplicate key {key!r}", key=True)
                 src.key_marks[path + (key,)] = (knode.start_mark.line, knode.start_mark.column)
+                if isinstance(key, str) and MISSING_SPACE.match(key) and is_empty(vnode):
+                    name, _, value = key.partition(":")
+                    src.hints[path + (key,)] = (f"YAML reads {key!r} as one key with no value; put a space after "
+                                                f"the colon: {{{name}: {value}}}")
                 out[key] = build(vnode, path + (key,))
             return out
         if isinstance(n, yaml.SequenceNode):
@@ -127,7 +147,7 @@ def mapping_field(src: Source, value: Any, path: Path_, allowed: Iterable[str],
         if not isinstance(key, str):
             src.fail(path + (key,), f"expected a string key, got {kind_of(key)} {key!r}", key=True)
         if key not in allowed:
-            src.fail(path + (key,), f"unknown key {key!r}{did_you_mean(key, allowed)} "
+            src.fail(path + (key,), f"unknown key {key!r}{did_you_mean(key, allowed) or ';'} "
                      f"expected one of: {', '.join(allowed)}", key=True)
     for key in required:
         if key not in value:
@@ -135,32 +155,26 @@ def mapping_field(src: Source, value: Any, path: Path_, allowed: Iterable[str],
     return value
 
 
-def kind_of(value: Any) -> str:
-    if value is None:
-        return "null"
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-            list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
+def checked(src: Source, path: Path_, check: Callable[..., T], value: Any, *args: Any, **kwargs: Any) -> T:
+    """``check(name, value, ...)`` from :mod:`arbiter_core.validation`, named by ``path``, its
+    error turned into a positioned :class:`ConfigError` (``FILE:LINE:COL: path: ...``)."""
+    try:
+        return check(format_path(path), value, *args, **kwargs)
+    except ArbiterInputError as exc:
+        raise ConfigError(f"{src.where(path)}{exc}") from None
 
 
 def integer_field(src: Source, value: Any, path: Path_, *, minimum: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        src.fail(path, f"expected an integer, got {kind_of(value)} {value!r}")
-    if minimum is not None and value < minimum:
-        src.fail(path, f"expected an integer >= {minimum}, got {value}")
-    return value
+    return checked(src, path, check_integer, value, low=minimum)
 
 
 def number_field(src: Source, value: Any, path: Path_, *, positive: bool = False,
-            minimum: float | None = None, maximum: float | None = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        src.fail(path, f"expected a finite number, got {kind_of(value)} {value!r}")
-    if positive and value <= 0:
-        src.fail(path, f"expected a number > 0, got {value}")
-    if minimum is not None and value < minimum:
-        src.fail(path, f"expected a number >= {minimum}, got {value}")
-    if maximum is not None and value > maximum:
-        src.fail(path, f"expected a number <= {maximum}, got {value}")
-    return float(value)
+                 minimum: float | None = None, maximum: float | None = None) -> float:
+    """A finite number; ``positive``: > 0, else >= ``minimum``; <= ``maximum``."""
+    if positive and minimum is not None:
+        raise ValueError("number_field: give positive or minimum, not both")
+    return checked(src, path, check_number, value, low=0.0 if positive else minimum, high=maximum,
+                   strict_low=positive)
 
 
 def string_field(src: Source, value: Any, path: Path_) -> str:
@@ -170,7 +184,7 @@ def string_field(src: Source, value: Any, path: Path_) -> str:
 
 
 def name_field(src: Source, value: Any, path: Path_) -> str:
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
+    if is_number(value):
         value = str(value)
     string_field(src, value, path)
     if not NAME_RE.match(value):
@@ -179,9 +193,7 @@ def name_field(src: Source, value: Any, path: Path_) -> str:
 
 
 def flag_field(src: Source, value: Any, path: Path_) -> bool:
-    if not isinstance(value, bool):
-        src.fail(path, f"expected true or false, got {kind_of(value)} {value!r}")
-    return value
+    return checked(src, path, check_flag, value)
 
 
 def params_field(src: Source, value: Any, path: Path_) -> dict[str, Any]:
@@ -196,9 +208,7 @@ def params_field(src: Source, value: Any, path: Path_) -> dict[str, Any]:
 
 
 def fail_unknown(src: Source, path: Path_, what: str, name: str, available: Iterable[str], note: str = "") -> NoReturn:
-    available = sorted(available)
-    src.fail(path, f"unknown {what} {name!r}{did_you_mean(name, available)}"
-             f"{';' if not did_you_mean(name, available) else ''} available: {', '.join(available) or 'none'}{note}")
+    src.fail(path, unknown(what, name, available) + note)
 
 
 def strip_where(message: str, filename: str) -> str:
@@ -208,8 +218,6 @@ def strip_where(message: str, filename: str) -> str:
     return message[m.end():] if m else message
 
 
-
-T = TypeVar("T")
 
 
 def culprit(message: str, filename: str, candidates: Sequence[T], attempt: Callable[[T], Any]) -> T | None:

@@ -11,6 +11,7 @@ from ..errors import ArbiterInputError
 from ..immune import reinforce, strength_of_match
 from ..interfaces import Arbiter
 from ..network import ImmuneNetwork, Presentation, Selection
+from ..validation import check_flag
 from .support import call_checked, resolve_component
 from .hypothesis_support import need_hypothesis, check_settings, assume, given
 from .strategies import scenarios
@@ -82,7 +83,10 @@ def check_arbiter(arbiter: str | type[Arbiter] | Arbiter, *, registry=None,
     """Check an arbiter's contract (see the package docstring); raise AssertionError on a violation."""
     need_hypothesis()
     arb, factory, label = resolve_component("arbiter", arbiter, Arbiter, registry, params)
-    assert isinstance(type(arb).uses_concentrations, bool), f"{label}: uses_concentrations must be a bool"
+    try:
+        check_flag(f"{label}: uses_concentrations", type(arb).uses_concentrations)
+    except ArbiterInputError as exc:
+        raise AssertionError(str(exc)) from None
 
     @check_settings(max_examples, settings)
     @given(scenarios(n, l))

@@ -13,7 +13,8 @@ from .support import call_checked, check_world, read_all, registry_or_default, r
 from .hypothesis_support import need_hypothesis, check_settings, given, st
 from .fakeworld import FakeWorld
 from .strategies import MAX_L, MAX_N, poses, presentations
-from .values import is_int, is_real, same
+from ..validation import is_number
+from .values import is_int, same
 
 
 def _drive(world, seconds: float, v: float, omega: float) -> tuple[bool, float, float]:
@@ -94,7 +95,7 @@ def check_antibody(antibody: str | type[Antibody] | Antibody, robot: RobotSpec |
             assert isinstance(out, (tuple, list)) and len(out) == 2, (
                 f"{label}: command() must return (v, omega), got {out!r}")
             v, omega = out
-            assert is_real(v) and is_real(omega), f"{label}: command() must return two real numbers, got {out!r}"
+            assert is_number(v) and is_number(omega), f"{label}: command() must return two real numbers, got {out!r}"
             assert math.isfinite(v) and math.isfinite(omega), f"{label}: command() returned a non-finite {out!r}"
             world.step(float(v), float(omega))
 
@@ -188,7 +189,7 @@ def check_reinforcer(reinforcer: str | type[Reinforcer] | Reinforcer, robot: Rob
             after = read_all(sens, world)
             outcome = IterationOutcome(chosen, hit, doors, dist, dur)
             tau = call_checked(label, f"score() for {pres}, {outcome}", rf.score, before, after, pres, outcome)
-            assert is_real(tau), f"{label}: score() must return a real number, got {type(tau).__name__} {tau!r}"
+            assert is_number(tau), f"{label}: score() must return a real number, got {type(tau).__name__} {tau!r}"
             assert math.isfinite(tau), f"{label}: score() returned a non-finite tau {tau!r} for {pres}, {outcome}"
             before = after
 

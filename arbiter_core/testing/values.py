@@ -1,21 +1,19 @@
-"""Value tests the checks share: int and real predicates and deep equality of readings (``same``)."""
+"""Value tests the checks share: a Python-int predicate and deep equality of readings (``same``)."""
 from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from ..validation import is_integer
+
 
 def is_int(x: Any) -> bool:
-    return isinstance(x, int) and not isinstance(x, bool)
-
-
-def is_real(x: Any) -> bool:
-    return isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_))
+    """A Python int (not a bool, not a numpy integer): what a Selection's indices must be."""
+    return isinstance(x, int) and is_integer(x)
 
 
 def same(a: Any, b: Any) -> bool:

@@ -16,7 +16,6 @@ value of the other axes.
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -27,6 +26,7 @@ from arbiter_core.results.intervals import bootstrap_mean_ci, wilson_ci
 from arbiter_core.views.plotting import colors_for, figure, safe_name
 from arbiter_core.results.stats import CONFIDENCE, N_BOOT, ci_seed
 from arbiter_core.experiments.sweep import format_value
+from arbiter_core.validation import is_finite_number
 from arbiter_core.views.textfit import wrap_to
 
 METRIC_LABELS = {
@@ -91,7 +91,7 @@ def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Map
 
 def _positions(values: Sequence[Any]) -> tuple[list[float], bool]:
     """x positions of an axis's values: the values when all are real numbers, else 0, 1, ..."""
-    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values)
+    numeric = all(is_finite_number(v) for v in values)
     return ([float(v) for v in values] if numeric else [float(i) for i in range(len(values))]), numeric
 
 

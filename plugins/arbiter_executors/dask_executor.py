@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import asyncio
 import hashlib
-import math
 import re
 import threading
 from collections.abc import Callable, Iterator, Sequence
@@ -11,6 +10,7 @@ from typing import Any
 
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.executor import Executor
+from arbiter_core.validation import check_number
 
 INSTALL_HINT = "pip install 'idiotypic-arbiter[dask]'"
 DEFAULT_TIMEOUT = 10.0
@@ -30,10 +30,7 @@ def check_address(address: Any) -> str:
 
 def check_timeout(timeout: Any) -> float:
     """``timeout`` (seconds to wait for the scheduler) as a float > 0, else :class:`ArbiterInputError`."""
-    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not (math.isfinite(timeout)
-                                                                               and timeout > 0):
-        raise ArbiterInputError(f"timeout: expected a number of seconds > 0, got {timeout!r}")
-    return float(timeout)
+    return check_number("timeout", timeout, low=0.0, strict_low=True)
 
 
 def probe_scheduler(address: str, timeout: float) -> None:

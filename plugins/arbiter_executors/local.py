@@ -11,6 +11,7 @@ from typing import Any
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.executor import Executor
 from arbiter_core.lifetime import die_with_parent
+from arbiter_core.validation import check_count
 
 
 class LocalExecutor(Executor):
@@ -28,8 +29,8 @@ class LocalExecutor(Executor):
 
     def __init__(self, *, workers: int | None = None, address: str | None = None,
                  max_restarts: int = 3, start_method: str | None = None) -> None:
-        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-            raise ArbiterInputError(f"workers: expected a positive integer, got {workers!r}")
+        if workers is not None:
+            check_count("workers", workers)
         super().__init__(workers=workers or os.cpu_count() or 1, address=address)
         self.max_restarts = max_restarts
         methods = multiprocessing.get_all_start_methods()

@@ -56,9 +56,7 @@ class ReadingAdapter:
 
 
 def _numeric(value: Any) -> np.ndarray | None:
-    if isinstance(value, bool):
-        return np.array([float(value)])
-    if isinstance(value, Real):
+    if isinstance(value, Real):                 # a bool too: it reads as 0 or 1
         return np.array([float(value)])
     if isinstance(value, (np.ndarray, list, tuple)):
         try:

@@ -15,7 +15,7 @@ from typing import Any
 
 from arbiter_core import ArbiterInputError, IterationOutcome, Readings
 from arbiter_core.errors import did_you_mean
-from arbiter_core.validation import check_number
+from arbiter_core.validation import check_number, is_integer
 
 from .detector import ANTIGENS, OBJECT_CENTRE
 
@@ -125,7 +125,7 @@ def group_of(antigen: int) -> str:
 
 def antigen_index(key: Any) -> int:
     """The antigen 0-7 a ``rules`` key names: its index, short name or Table 1 name."""
-    if isinstance(key, int) and not isinstance(key, bool) and 0 <= key < len(ANTIGENS):
+    if is_integer(key) and 0 <= key < len(ANTIGENS):
         return key
     if isinstance(key, str):
         if key.isdigit() and int(key) < len(ANTIGENS):

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import copy
 import math
-import numbers
 from bisect import bisect_right
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
@@ -40,7 +39,7 @@ import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
 from arbiter_core.immune import check_presentation, ranked, strength_of_match
-from arbiter_core.validation import check_antigen_indices
+from arbiter_core.validation import check_antigen_indices, check_number
 
 #: Cases of each condition, in the order the arbiter indexes them.
 CONDITIONS: dict[str, tuple[str, ...]] = {
@@ -63,19 +62,6 @@ def _ordinal(k: int) -> str:
     n = k + 1
     suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
     return f"{n}{suffix}"
-
-
-def _number(path: str, value: Any, low: float | None = None, high: float | None = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ArbiterInputError(f"{path}: expected a number, got {value!r}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise ArbiterInputError(f"{path}: expected a finite number, got {value!r}")
-    if low is not None and out < low:
-        raise ArbiterInputError(f"{path}: expected a number >= {low:g}, got {value!r}")
-    if high is not None and out > high:
-        raise ArbiterInputError(f"{path}: expected a number <= {high:g}, got {value!r}")
-    return out
 
 
 def _is_list(value: Any) -> bool:
@@ -107,7 +93,7 @@ def _compile_case(path: str, spec: Any) -> tuple[tuple, dict, int]:
         raise ArbiterInputError(
             f"{path}: missing {' and '.join(repr(m) for m in missing)}; expected either "
             f"{{weights: [...]}} or {{mu: <probability>, alternative: uniform|roulette}}")
-    mu = _number(f"{path}.mu", spec["mu"], 0.0, 1.0)
+    mu = check_number(f"{path}.mu", spec["mu"], low=0.0, high=1.0)
     alt = spec["alternative"]
     if alt not in ALTERNATIVES:
         raise ArbiterInputError(
@@ -121,7 +107,7 @@ def _compile_weights(wpath: str, raw: Any) -> tuple[tuple, dict, int]:
     if not _is_list(raw) or len(raw) == 0:
         raise ArbiterInputError(
             f"{wpath}: expected a non-empty list of probabilities [alpha, 2nd, 3rd, ...], got {raw!r}")
-    weights = [_number(f"{wpath}[{k}]", w) for k, w in enumerate(raw)]
+    weights = [check_number(f"{wpath}[{k}]", w) for k, w in enumerate(raw)]
     for k, w in enumerate(weights):
         if w < 0:
             raise ArbiterInputError(
@@ -150,12 +136,12 @@ def _compile_ranks(path: str, spec: Mapping[str, Any]) -> tuple[tuple, dict, int
         raise ArbiterInputError(
             f"{path}: 'ranks' goes with 'mu' alone (got {extra} besides); expected "
             f"{{mu: <probability>, ranks: [2nd, 3rd, ...]}}")
-    mu = _number(f"{path}.mu", spec["mu"], 0.0, 1.0)
+    mu = check_number(f"{path}.mu", spec["mu"], low=0.0, high=1.0)
     rpath, raw = f"{path}.ranks", spec["ranks"]
     if not _is_list(raw) or len(raw) == 0:
         raise ArbiterInputError(
             f"{rpath}: expected a non-empty list of relative weights [2nd, 3rd, ...], got {raw!r}")
-    rel = [_number(f"{rpath}[{k}]", r, 0.0) for k, r in enumerate(raw)]
+    rel = [check_number(f"{rpath}[{k}]", r, low=0.0) for k, r in enumerate(raw)]
     share = math.fsum(rel)
     if share <= 0:
         raise ArbiterInputError(f"{rpath}: expected at least one weight > 0, got {raw!r}")

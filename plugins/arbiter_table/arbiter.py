@@ -20,20 +20,13 @@ import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
 from arbiter_core.immune import check_presentation, strength_of_match
+from arbiter_core.validation import check_integer
 
 #: The Pioneer hand policy (``benchmarks/hand_policy.py``): object left -> slow right 35 (6),
 #: centre -> reverse spin 1 (0), right -> slow left 35 (7), open -> wander max (11),
 #: close -> wander min (12), stalled -> reverse 1 / reverse 2 alternating (14, 15),
 #: blocked behind -> fast centre (3), marker -> track blobs (13).
 HAND_POLICY: dict[int, Any] = {0: 6, 1: 0, 2: 7, 3: 11, 4: 12, 5: [14, 15], 6: 3, 7: 13}
-
-
-def _index(where: str, value: Any) -> int:
-    if isinstance(value, str) and value.isdigit():
-        value = int(value)
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-        raise ArbiterInputError(f"{where}: expected an index >= 0, got {value!r}")
-    return int(value)
 
 
 def parse_policy(policy: Any) -> dict[int, tuple[int, ...]]:
@@ -43,13 +36,11 @@ def parse_policy(policy: Any) -> dict[int, tuple[int, ...]]:
                                 f"got {policy!r}")
     out: dict[int, tuple[int, ...]] = {}
     for key, value in policy.items():
-        antigen = _index("policy: antigen", key)
-        if antigen in out:
-            raise ArbiterInputError(f"policy: antigen {antigen} is given twice")
+        antigen = check_integer(f"policy key {key!r}", key, low=0)
         values = value if isinstance(value, (list, tuple)) else [value]
         if not values:
             raise ArbiterInputError(f"policy.{antigen}: expected an antibody or a non-empty list of antibodies")
-        out[antigen] = tuple(_index(f"policy.{antigen}", v) for v in values)
+        out[antigen] = tuple(check_integer(f"policy.{antigen}", v, low=0) for v in values)
     return out
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,7 @@ import yaml
 
 from arbiter_core.errors import ArbiterInputError, did_you_mean
 from arbiter_core.protocols import Door, WorldMap
+from arbiter_core.validation import check_flag, check_number
 
 from .geometry import (DEG, bounds_of, ccw, point_in_polygon, point_segment_distance, polygon_edges,
                        polyline_segments, rectangle, segments_cross, signed_area, two_sided)
@@ -167,11 +168,21 @@ class _Doc:
         self.source = source
         self.lines = lines
 
+    def where(self, path: YamlPath) -> str:
+        """``file:line`` of ``path`` (the file alone where the line is unknown)."""
+        line = self.lines.get(format_path(path))
+        return f"{self.source}:{line}" if line else self.source
+
     def error(self, path: YamlPath, message: str) -> ArbiterInputError:
         p = format_path(path)
-        line = self.lines.get(p)
-        loc = f"{self.source}:{line}" if line else self.source
-        return ArbiterInputError(f"{loc}: {p}: {message}" if path else f"{loc}: {message}")
+        return ArbiterInputError(f"{self.where(path)}: {p}: {message}" if path else f"{self.where(path)}: {message}")
+
+    def checked(self, path: YamlPath, check: Callable[..., Any], value: Any, **options: Any) -> Any:
+        """``check(name, value, **options)`` of :mod:`arbiter_core.validation`, its error located."""
+        try:
+            return check(format_path(path), value, **options)
+        except ArbiterInputError as exc:
+            raise ArbiterInputError(f"{self.where(path)}: {exc}") from None
 
 
 def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
@@ -226,11 +237,8 @@ def _kind(value: Any) -> str:
 
 
 def _number(doc: _Doc, value: Any, path: YamlPath, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise doc.error(path, f"expected a number, got {_kind(value)}")
-    if positive and value <= 0:
-        raise doc.error(path, f"expected a positive number, got {value!r}")
-    return float(value)
+    """A finite number, > 0 if ``positive``."""
+    return doc.checked(path, check_number, value, low=0.0 if positive else None, strict_low=positive)
 
 
 def _numbers(doc: _Doc, value: Any, path: YamlPath, n: int, what: str) -> list[float]:
@@ -291,9 +299,7 @@ def world_from_dict(data: Any, *, source: str = "<dict>", lines: dict[str, int] 
     else:
         bounds = bounds_of([wall_arr.reshape(-1, 2), *obstacles, *(dd.line for dd in doors),
                             np.array([[sx, sy]])])
-    boundary = top.get("boundary", False)
-    if not isinstance(boundary, bool):
-        raise doc.error(("boundary",), f"expected true or false, got {_kind(boundary)}")
+    boundary = doc.checked(("boundary",), check_flag, top.get("boundary", False))
     if boundary:
         x0, y0, x1, y1 = bounds
         box = polyline_segments(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]))
