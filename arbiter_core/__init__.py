@@ -14,6 +14,7 @@ from typing import Any
 
 from .errors import (ArbiterError, ArbiterInputError, DuplicateComponentError, PluginError,
                      UnknownComponentError)
+from .episode import run_episode
 from .hookspecs import hookimpl
 from .immune import idiotypic_step, ranked, reinforce, strength_of_match
 from .interfaces import (AntigenDetector, Antibody, Arbiter, IterationOutcome, Readings,
@@ -32,12 +33,6 @@ def create_arbiter(name: str, **params: Any) -> Arbiter:
 def create(kind: str, name: str, **params: Any) -> Any:
     """Any registered component by kind ("sensor", "antibody", ...) and name."""
     return get_registry().create(kind, name, **params)
-
-
-def run_episode(*args: Any, **kwargs: Any):
-    """See :func:`arbiter_core.episode.run_episode`."""
-    from .episode import run_episode as _run
-    return _run(*args, **kwargs)
 
 
 __all__ = [

@@ -15,10 +15,10 @@ from . import kernels
 from .errors import ArbiterInputError
 from .immune import check_presentation, reinforce, strength_of_match
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
-from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as_matrix
+from .network import ImmuneNetwork, Presentation, Selection, as_matrix
 from .protocols import DoorStates
 from .records import EpisodeInfo, EpisodeResult, IterationRecord
-from .registry import Registry, check_params, get_registry
+from .registry import Registry, get_registry
 from .validation import check_integer, check_number, is_finite_number
 
 
@@ -251,13 +251,12 @@ def make_robot(reg: Registry, spec: RobotSpec, components: Mapping[str, Mapping[
 
 def make_network(paratope: Any | None, idiotope: Any | None, shape: tuple[int, int],
                  p_max: float) -> ImmuneNetwork | None:
-    """The episode's network from a copy of ``paratope`` (N x L); the idiotope defaults to
-    Table 3 for 16 x 8, else zeros. None without a paratope."""
+    """The episode's network from a copy of ``paratope`` (N x L) and ``idiotope``, by the
+    rule of :class:`~arbiter_core.network.ImmuneNetwork` (Table 3 is the default only for
+    16 x 8). None without a paratope."""
     if paratope is None:
         return None
     P0 = as_matrix("paratope", paratope, shape=shape, low=0.0, high=p_max)
-    if idiotope is None:
-        idiotope = TABLE3_IDIOTOPE if shape == TABLE3_IDIOTOPE.shape else np.zeros(shape)
     return ImmuneNetwork(P0.copy(), idiotope, p_max=p_max)
 
 
@@ -279,21 +278,30 @@ def check_statistics(arbiter: str, statistics: Any) -> dict[str, float | None]:
     return out
 
 
-def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, **options: Any) -> EpisodeResult:
-    """Run one episode of ``arbiter`` driving a robot in ``world`` to its end.
+def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *,
+                robot: str = "pioneer3dx", idiotope: Any | None = None,
+                arbiter_params: Mapping[str, Any] | None = None, time_limit: float | None = None,
+                delta: float | None = None, world_options: Mapping[str, Any] | None = None,
+                components: Mapping[str, Mapping[str, Any]] | None = None, p_max: float = 1.0,
+                record_trace: bool = True, run_id: str | None = None, registry: Registry | None = None,
+                notify: bool = True) -> EpisodeResult:
+    """Run one episode of ``arbiter`` driving ``robot`` in ``world`` to its end.
 
     ``world`` is a registered world name, a world file path or a ready Simulation;
-    ``arbiter`` a registered name (with ``arbiter_params``) or an instance.
-    ``paratope`` is the initial P (N x L, values in [0, 1]); it is copied, never
-    modified. ``idiotope`` defaults to Table 3 when the shape is 16 x 8, else zeros.
-    Keyword options: ``robot`` (default "pioneer3dx"), ``idiotope``,
-    ``arbiter_params``, ``time_limit``, ``delta`` (iteration length, a multiple of
-    the world's dt), ``world_options``, ``components`` (constructor parameters per
-    component name, e.g. ``{"laser": {"noise": 0.0}}``), ``p_max``,
-    ``record_trace``, ``run_id``, ``registry``, ``notify`` (call observer hooks).
+    ``arbiter`` a registered name (created with ``arbiter_params``) or an instance.
+    ``paratope`` is the initial P (N x L, values in [0, ``p_max``]); it is copied, never
+    modified. ``idiotope`` defaults to Table 3 for a 16 x 8 network
+    (:func:`~arbiter_core.network.default_idiotope`). ``time_limit`` overrides the world's;
+    ``delta`` is the iteration length, a multiple of the world's dt (default: the robot's);
+    ``world_options`` go to the world's factory; ``components`` are constructor parameters
+    per component name, e.g. ``{"laser": {"noise": 0.0}}``. ``record_trace`` keeps every
+    :class:`IterationRecord`; ``run_id`` names the run to observers; ``registry`` defaults
+    to the process-wide one; with ``notify`` false no observer hook is called.
     The seed fixes everything random: sensor noise, actuation noise and the
     arbiter's draws.
     """
     kernels.check()
-    check_params("run_episode", Episode.__init__, options)
-    return Episode(world, arbiter, paratope, seed, **options).run()
+    return Episode(world, arbiter, paratope, seed, robot=robot, idiotope=idiotope, arbiter_params=arbiter_params,
+                   time_limit=time_limit, delta=delta, world_options=world_options, components=components,
+                   p_max=p_max, record_trace=record_trace, run_id=run_id, registry=registry,
+                   notify=notify).run()

@@ -26,6 +26,19 @@ TABLE3_IDIOTOPE.setflags(write=False)
 del _i, _j
 
 
+def default_idiotope(shape: tuple[int, int]) -> np.ndarray:
+    """The idiotope of a network given none: a copy of Table 3 for 16 x 8 (the paper's
+    antibodies and antigens); for any other shape there is no table to assume, and silent
+    zeros would make the idiotypic arbiter RL-only, so it is an input error asking for one."""
+    if tuple(shape) != TABLE3_IDIOTOPE.shape:
+        n, l = shape
+        raise ArbiterInputError(
+            f"idiotope: required for a {n} x {l} paratope (Table 3 is the default only for 16 x 8 "
+            f"antibodies x antigens); give one: an experiment's idiotope file, or "
+            f"idiotope=numpy.zeros(({n}, {l})) for no idiotypic suppression or stimulation")
+    return TABLE3_IDIOTOPE.copy()
+
+
 def as_matrix(name: str, value: Any, shape: tuple[int, int] | None = None,
               low: float | None = None, high: float | None = None) -> np.ndarray:
     """Return ``value`` as a float 2-D array, or raise naming ``name`` and what was expected."""
@@ -59,8 +72,8 @@ class ImmuneNetwork:
     call (``None`` before the first), which is how the RL outcome of the previous
     iteration reaches any arbiter (R6 uses it).
 
-    Without ``idiotope`` a 16 x 8 paratope gets Table 3's idiotope (the Pioneer's
-    antibodies and antigens); any other shape needs one given explicitly.
+    Without ``idiotope`` the network gets :func:`default_idiotope`: Table 3 for 16 x 8
+    (the Pioneer's antibodies and antigens); any other shape needs one given explicitly.
     """
 
     __slots__ = ("paratope", "idiotope", "concentrations", "last_tau")
@@ -71,11 +84,7 @@ class ImmuneNetwork:
         if P.shape[0] < 1 or P.shape[1] < 1:
             raise ArbiterInputError(f"paratope: expected at least 1 x 1, got shape {P.shape}")
         if idiotope is None:
-            if P.shape != TABLE3_IDIOTOPE.shape:
-                raise ArbiterInputError(
-                    f"idiotope: required for a {P.shape[0]} x {P.shape[1]} paratope (Table 3 is the "
-                    f"default only for 16 x 8); pass idiotope=numpy.zeros({P.shape}) for no suppression")
-            I = TABLE3_IDIOTOPE.copy()
+            I = default_idiotope(P.shape)
         else:
             I = as_matrix("idiotope", idiotope)
             if I.shape != P.shape:

@@ -202,15 +202,15 @@ def test_render(capsys, tmp_path):
 def test_bench_prints_each_benchmarks_json(capsys, tmp_path, monkeypatch):
     (tmp_path / "b1.py").write_text("import json; print(json.dumps({'benchmark': 'b1', 'value': 1}))\n")
     (tmp_path / "b2.py").write_text("raise SystemExit('broken bench')\n")
-    monkeypatch.setattr(bench_command, "bench_dir", lambda: tmp_path)
+    monkeypatch.setattr(bench_command, "BENCHMARKS", tmp_path)
     code, out, _ = run_cli(capsys, "bench")
     rows = [json.loads(line) for line in out.splitlines()]
     assert rows[0] == {"benchmark": "b1", "value": 1}
-    assert rows[1] == {"benchmark": "b2.py", "error": "broken bench"}
+    assert rows[1] == {"benchmark": "b2.py", "error": "broken bench", "exit_code": 1}
     assert code == 1
-    monkeypatch.setattr(bench_command, "bench_dir", lambda: None)
+    monkeypatch.setattr(bench_command, "BENCHMARKS", tmp_path / "absent")
     code, _, err = run_cli(capsys, "bench")
-    assert code == 2 and "no benchmarks found" in err
+    assert code == 2 and "no benchmarks: " in err and "source checkout" in err
 
 
 # -- SIGKILL mid-experiment ---------------------------------------------------------------------------

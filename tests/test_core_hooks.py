@@ -172,6 +172,8 @@ class Progress(ac.Reinforcer):
 ROBOT = ac.RobotSpec("corridor-bot", sensors=("odo", "front"), detector="corridor",
                      antibodies=("forward", "backward", "cautious"), reinforcer="progress", radius=0.2)
 P0 = np.array([[0.9, 0.1, 0.1], [0.1, 0.5, 0.6], [0.5, 0.5, 0.5]])
+#: The tiny robot's idiotope: "backward" half-disallowed while free (Table 3 is only the Pioneer's).
+I0 = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])
 
 
 def register_corridor(register):
@@ -228,7 +230,7 @@ def test_register_hook_adds_components():
 def test_episode_hooks_see_every_iteration():
     observer = Observer()
     reg = corridor_registry(observer)
-    result = run_episode("corridor", "idiotypic", P0, seed=3, robot="corridor-bot", registry=reg, run_id="r-1")
+    result = run_episode("corridor", "idiotypic", P0, seed=3, robot="corridor-bot", idiotope=I0, registry=reg, run_id="r-1")
     assert result.completed and result.doors_crossed == 1 and result.iterations > 0
     kinds = [e[0] for e in observer.events]
     assert kinds == ["start"] + ["iteration"] * result.iterations + ["end"]
@@ -248,7 +250,7 @@ def test_episode_hooks_see_every_iteration():
 
 def test_iteration_hook_sees_iterations_without_a_recorded_trace():
     observer = Observer()
-    result = run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot",
+    result = run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0,
                          registry=corridor_registry(observer), record_trace=False)
     assert result.trace == []
     assert sum(e[0] == "iteration" for e in observer.events) == result.iterations
@@ -256,16 +258,16 @@ def test_iteration_hook_sees_iterations_without_a_recorded_trace():
 
 def test_notify_false_calls_no_hook():
     observer = Observer()
-    run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot",
+    run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0,
                 registry=corridor_registry(observer), notify=False)
     assert observer.events == []
 
 
 def test_episode_with_the_tiny_robot_is_deterministic_and_uses_the_network():
     reg = corridor_registry()
-    a = run_episode("corridor", "idiotypic", P0, seed=5, robot="corridor-bot", registry=reg,
+    a = run_episode("corridor", "idiotypic", P0, seed=5, robot="corridor-bot", idiotope=I0, registry=reg,
                     components={"front": {"noise": 0.02}})
-    b = run_episode("corridor", "idiotypic", P0, seed=5, robot="corridor-bot", registry=reg,
+    b = run_episode("corridor", "idiotypic", P0, seed=5, robot="corridor-bot", idiotope=I0, registry=reg,
                     components={"front": {"noise": 0.02}})
     assert a.trace == b.trace and np.array_equal(a.final_paratope, b.final_paratope)
     assert not np.array_equal(a.final_paratope, P0)  # reinforcement happened
@@ -281,7 +283,7 @@ def test_observer_hook_that_raises_is_reported_by_name():
             raise RuntimeError("disk full")
 
     with pytest.raises(ac.PluginError, match="faulty_logger"):
-        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", registry=corridor_registry(Faulty()))
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0, registry=corridor_registry(Faulty()))
 
 
 class Wrapper:
@@ -314,7 +316,7 @@ class OldStyleWrapper:
 
 def test_wrapper_observers_see_every_iteration():
     wrapper, old, plain = Wrapper(), OldStyleWrapper(), Observer()
-    result = run_episode("corridor", "idiotypic", P0, seed=3, robot="corridor-bot",
+    result = run_episode("corridor", "idiotypic", P0, seed=3, robot="corridor-bot", idiotope=I0,
                          registry=corridor_registry(plain, wrapper, old))
     assert result.iterations > 1
     assert wrapper.records == result.trace
@@ -325,7 +327,7 @@ def test_wrapper_observers_see_every_iteration():
 
 def test_a_wrapper_alone_is_an_observer():
     wrapper = Wrapper()
-    result = run_episode("corridor", "idiotypic", P0, seed=1, robot="corridor-bot",
+    result = run_episode("corridor", "idiotypic", P0, seed=1, robot="corridor-bot", idiotope=I0,
                          registry=corridor_registry(wrapper), record_trace=False)
     assert len(wrapper.records) == result.iterations > 0
 
@@ -348,7 +350,7 @@ def test_the_plugin_that_raised_is_named_among_instances_of_one_class_and_wrappe
                Failing("second", at=2 if failing == "second" else None)]
     with pytest.raises(ac.PluginError, match=rf"^plugin '{failing}' failed in arbiter_iteration: "
                                               rf"RuntimeError: {failing} broke$"):
-        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", registry=corridor_registry(*plugins))
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0, registry=corridor_registry(*plugins))
 
 
 def test_a_wrapper_that_raises_is_named():
@@ -361,7 +363,7 @@ def test_a_wrapper_that_raises_is_named():
             raise ValueError("after the others")
 
     with pytest.raises(ac.PluginError, match="plugin 'breaking_wrapper' failed in arbiter_episode_start: ValueError"):
-        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot",
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0,
                     registry=corridor_registry(Observer(), Breaking()))
 
 
@@ -399,9 +401,10 @@ def test_experiment_hooks(tmp_path):
     executor_plugin = types.ModuleType("inline_executor_plugin")
     executor_plugin.arbiter_register = hookimpl(lambda register: register.add_executor(Inline))
     reg = corridor_registry(executor_plugin, observer)
-    (tmp_path / "C1.csv").write_text("\n".join(",".join(str(v) for v in row) for row in P0))
+    for name, matrix in (("C1", P0), ("I0", I0)):
+        (tmp_path / f"{name}.csv").write_text("\n".join(",".join(str(v) for v in row) for row in matrix))
     exp = parse_experiment(
-        "name: tiny\nseed: 1\nrobot: corridor-bot\ntime_limit: 20\nparatopes: {C1: C1.csv}\n"
+        "name: tiny\nseed: 1\nrobot: corridor-bot\ntime_limit: 20\nparatopes: {C1: C1.csv}\nidiotope: I0.csv\n"
         "systems: {I_D: {arbiter: idiotypic}}\n"
         "stages: [{name: s1, world: corridor, systems: [I_D], runs: {C1: 2}}]\n"
         "executor: {kind: inline}\nreport: {plots: false, traces: false}\n",
@@ -518,7 +521,7 @@ def test_fake_world_is_a_simulation_that_run_episode_accepts():
     reg = corridor_registry()
     world = FakeWorld(time_limit=5.0, robot_radius=0.2)
     assert isinstance(world, Simulation)
-    result = run_episode(world, "idiotypic", P0, seed=0, robot="corridor-bot", registry=reg)
+    result = run_episode(world, "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0, registry=reg)
     assert not result.completed and result.T == pytest.approx(5.0) and result.iterations == 10
 
 
@@ -536,7 +539,7 @@ def test_fake_world_is_a_simulation_that_run_episode_accepts():
 def test_run_episode_bad_input_names_the_argument(kwargs, argument):
     kwargs = {"seed": 0, **kwargs}
     with pytest.raises(ac.ArbiterInputError) as info:
-        run_episode("corridor", "idiotypic", robot="corridor-bot", registry=corridor_registry(), **kwargs)
+        run_episode("corridor", "idiotypic", robot="corridor-bot", idiotope=I0, registry=corridor_registry(), **kwargs)
     assert str(info.value).startswith(argument), str(info.value)
 
 
@@ -545,6 +548,35 @@ def test_run_episode_unknown_names():
     with pytest.raises(ac.UnknownComponentError, match="unknown robot 'corridor-robot'; did you mean 'corridor-bot'"):
         run_episode("corridor", "idiotypic", P0, 0, robot="corridor-robot", registry=reg)
     with pytest.raises(ac.ArbiterInputError, match="unknown world 'coridor'"):
-        run_episode("coridor", "idiotypic", P0, 0, robot="corridor-bot", registry=reg)
+        run_episode("coridor", "idiotypic", P0, 0, robot="corridor-bot", idiotope=I0, registry=reg)
     with pytest.raises(ac.UnknownComponentError, match="unknown arbiter 'idiotipic'"):
-        run_episode("corridor", "idiotipic", P0, 0, robot="corridor-bot", registry=reg)
+        run_episode("corridor", "idiotipic", P0, 0, robot="corridor-bot", idiotope=I0, registry=reg)
+
+
+def test_the_tiny_robot_needs_an_idiotope_as_any_network_of_its_shape_does():
+    with pytest.raises(ac.ArbiterInputError, match=r"^idiotope: required for a 3 x 3 paratope \(Table 3 is the "
+                                                   r"default only for 16 x 8"):
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", registry=corridor_registry())
+    with pytest.raises(ac.ArbiterInputError, match=r"^idiotope: required for a 3 x 3 paratope"):
+        ac.ImmuneNetwork(P0)
+
+
+def test_an_experiment_of_the_tiny_robot_without_an_idiotope_fails_validation(tmp_path):
+    from arbiter_core.experiments import parse_experiment
+    (tmp_path / "C1.csv").write_text("\n".join(",".join(str(v) for v in row) for row in P0))
+    with pytest.raises(ac.ArbiterInputError, match=r"^tiny.yaml:2:8: robot: idiotope: required for a 3 x 3"):
+        parse_experiment("name: tiny\nrobot: corridor-bot\nparatopes: {C1: C1.csv}\n"
+                         "systems: {I_D: {arbiter: idiotypic}}\n"
+                         "stages: [{name: s1, world: corridor, systems: [I_D], runs: {C1: 1}}]\n",
+                         filename="tiny.yaml", base_dir=tmp_path, registry=corridor_registry())
+
+
+def test_run_episode_shows_its_real_signature():
+    from arbiter_core import episode
+    assert ac.run_episode is episode.run_episode
+    params = inspect.signature(ac.run_episode).parameters
+    assert list(params)[:4] == ["world", "arbiter", "paratope", "seed"]
+    assert not any(p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD) for p in params.values())
+    options = [n for n, p in inspect.signature(episode.Episode.__init__).parameters.items() if p.kind is p.KEYWORD_ONLY]
+    assert [n for n, p in params.items() if p.kind is p.KEYWORD_ONLY] == options
+    assert all(f"``{name}``" in ac.run_episode.__doc__ for name in options)

@@ -118,7 +118,6 @@ def test_arbiter_plugins_lists_softmax_with_its_plugin_name(venv):
 
 
 def test_the_softmax_arbiter_meets_the_arbiter_contract():
-    pytest.importorskip("hypothesis")
     from arbiter_core.testing import check_arbiter
     sys.path.insert(0, str(TEMPLATE))
     try:

@@ -6,7 +6,6 @@ p-value above 0.001 at the fixed seed says the frequencies match Table 4.
 from __future__ import annotations
 
 import copy
-import importlib.util
 import pickle
 import zlib
 
@@ -17,6 +16,7 @@ from scipy.stats import chisquare
 import arbiter_core as ac
 from arbiter_core import ArbiterInputError, ImmuneNetwork, Presentation, ranked, strength_of_match
 from arbiter_core.immune import antigen_array
+from arbiter_core.testing import check_arbiter
 from arbiter_probabilistic import PRESET_CLASSES, PRESETS, ProbabilisticArbiter
 
 DRAWS = 20_000
@@ -499,15 +499,10 @@ def test_presentation_out_of_range():
 
 # -- conformance ----------------------------------------------------------------------
 
-_HAS_CHECKER = importlib.util.find_spec("arbiter_core.testing") is not None
-
-
-@pytest.mark.skipif(not _HAS_CHECKER, reason="arbiter_core.testing not written yet")
 @pytest.mark.parametrize("name", ["probabilistic", *PRESET_NAMES])
 def test_check_arbiter(name):
     """The conformance kit, on the paper's N = 16 and on the smallest N the scheme
     supports (a rank beyond N - 1 is an input error by design, so N is pinned)."""
-    from arbiter_core.testing import check_arbiter
     check_arbiter(name, n=16, max_examples=25)
     check_arbiter(name, n=ac.create_arbiter(name).min_antibodies, max_examples=10)
 

@@ -10,6 +10,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
+from arbiter_core.network import default_idiotope
 from arbiter_core.registry import Registry, get_registry
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.experiments.executors import check_executor, executor_options
@@ -93,7 +94,9 @@ def check_components(exp: Experiment, src: Source | None = None,
                 else ("stages",)
             src.fail(where, f"paratope {pname} ({exp.config['paratopes'][pname]['source']}): expected a "
                      f"{N} x {L} matrix for robot {exp.robot!r}, got {mat.shape[0]} x {mat.shape[1]}")
-    if exp.idiotope is not None and exp.idiotope.shape != (N, L):
+    if exp.idiotope is None:
+        attempt(("robot",), lambda: default_idiotope((N, L)))       # Table 3 fits 16 x 8 only
+    elif exp.idiotope.shape != (N, L):
         src.fail(("idiotope",), f"expected a {N} x {L} matrix for robot {exp.robot!r}, "
                  f"got {exp.idiotope.shape[0]} x {exp.idiotope.shape[1]}")
     for label, s in exp.systems.items():
