@@ -41,8 +41,8 @@ def test_every_json_a_benchmark_prints_is_a_record_and_a_failure_says_why(tmp_pa
         {"benchmark": "tour", "world": "M1"},
         {"benchmark": "tour", "world": "M2"},
         {"benchmark": "c_text.py", "error": "printed something that is not JSON: 'median 4 us'"},
-        {"benchmark": "d_broken.py", "error": "no data", "exit_code": 1},
-        {"benchmark": "e_silent.py", "error": "exited with code 3, writing nothing on stderr", "exit_code": 3},
+        {"benchmark": "d_broken.py", "error": "no data"},
+        {"benchmark": "e_silent.py", "error": "exit code 3, nothing on stderr"},
     ]
 
 

@@ -206,7 +206,7 @@ def test_bench_prints_each_benchmarks_json(capsys, tmp_path, monkeypatch):
     code, out, _ = run_cli(capsys, "bench")
     rows = [json.loads(line) for line in out.splitlines()]
     assert rows[0] == {"benchmark": "b1", "value": 1}
-    assert rows[1] == {"benchmark": "b2.py", "error": "broken bench", "exit_code": 1}
+    assert rows[1] == {"benchmark": "b2.py", "error": "broken bench"}
     assert code == 1
     monkeypatch.setattr(bench_command, "BENCHMARKS", tmp_path / "absent")
     code, _, err = run_cli(capsys, "bench")

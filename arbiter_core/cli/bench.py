@@ -13,6 +13,7 @@ import argparse
 import ast
 import json
 import shlex
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -92,9 +93,27 @@ def json_records(name: str, text: str) -> list[dict[str, Any]]:
         records.append(record if "benchmark" in record else {"benchmark": name, **record})
 
 
+def failure_reason(proc: subprocess.CompletedProcess) -> str:
+    """Why a benchmark script failed: the last line it wrote on stderr, else how it ended
+    (its exit code, or the signal that killed it) and the last line it printed."""
+    lines = proc.stderr.strip().splitlines()
+    if lines:
+        return lines[-1]
+    code = proc.returncode
+    if code < 0:
+        try:
+            how = f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            how = f"killed by signal {-code}"
+    else:
+        how = f"exit code {code}"
+    printed = proc.stdout.strip().splitlines()
+    return f"{how}, nothing on stderr" + (f"; its last output: {printed[-1][:200]!r}" if printed else "")
+
+
 def run_benchmark(script: Path, argv: list[str], timeout: float) -> list[dict[str, Any]]:
     """Run one benchmark script and return its records; a failure is one record with an
-    ``error`` (the last line it wrote on stderr, or its exit code when it wrote none)."""
+    ``error`` saying why (:func:`failure_reason`)."""
     name = script.name
     try:
         proc = subprocess.run([sys.executable, str(script), *argv], capture_output=True, text=True,
@@ -102,9 +121,7 @@ def run_benchmark(script: Path, argv: list[str], timeout: float) -> list[dict[st
     except subprocess.TimeoutExpired:
         return [{"benchmark": name, "error": f"stopped after --timeout {timeout:g} s"}]
     if proc.returncode != 0:
-        last = (proc.stderr.strip().splitlines() or [f"exited with code {proc.returncode}, "
-                                                     f"writing nothing on stderr"])[-1]
-        return [{"benchmark": name, "error": last, "exit_code": proc.returncode}]
+        return [{"benchmark": name, "error": failure_reason(proc)}]
     try:
         return json_records(name, proc.stdout)
     except ValueError as exc:
