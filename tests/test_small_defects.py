@@ -22,7 +22,6 @@ def test_make_paratopes_help_prints_usage_and_writes_nothing(tmp_path):
 
 
 def test_a_failing_benchmark_reports_why(tmp_path):
-    import json
     d = tmp_path / "benches"
     d.mkdir()
     (d / "a_exit.py").write_text("import sys\nprint('half way')\nsys.exit(3)\n")
