@@ -34,8 +34,7 @@ CLASS_KINDS: dict[str, type] = {
     "reinforcer": Reinforcer,
     "executor": Executor,
 }
-KINDS = ("arbiter", "antibody", "detector", "sensor", "reinforcer", "robot", "world", "choice_rule",
-         "world_format", "executor")
+KINDS = ("arbiter", "antibody", "detector", "sensor", "reinforcer", "robot", "world", "world_format", "executor")
 #: Who is registering when no plugin's ``arbiter_register`` runs (a direct ``add_*`` call).
 DIRECT = "<direct>"
 #: The registration hook, which :meth:`Registry.collect` calls plugin by plugin.
@@ -179,13 +178,6 @@ class Registry:
         ``loader(path, **options)`` returns a fresh Simulation. A ``suffix`` ending in
         ``":"`` is a scheme instead: a world ``"irsim:M1"`` calls ``loader("M1", **options)``."""
         self._add("world_format", suffix.lower(), loader, description)
-
-    def add_choice_rule(self, name: str, logits: Callable[..., Any], description: str = "") -> None:
-        """Register an arbiter's rule for choosing an alternative to alpha, so that ``arbiter
-        analyze`` can fit it to another arbiter's choices: ``logits(zS, zM, d, scale, *, w,
-        temperature, recency_sign, similar)`` returns the log-weights of the candidates
-        (the memory arbiter's rule is the built-in one, ``memory``)."""
-        self._add("choice_rule", name, logits, description)
 
     # -- looking up -----------------------------------------------------------
     def names(self, kind: str) -> list[str]:

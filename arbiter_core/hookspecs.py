@@ -75,11 +75,9 @@ def arbiter_register(register: Registry) -> None:
     class with a class-level ``name``; ``add_robot(spec)`` takes a
     :class:`~arbiter_core.RobotSpec`; ``add_world(name, factory)`` takes a callable
     returning a :class:`~arbiter_core.protocols.Simulation`,
-    ``add_world_format(suffix, loader)`` a callable ``loader(path, **options)`` for
-    world files ending in ``suffix``, and ``add_choice_rule(name, logits)`` an arbiter's
-    rule for choosing alternatives, which ``arbiter analyze`` fits to a system's choices.
-    A name another plugin already registered for the same kind is an error that names
-    both plugins.
+    and ``add_world_format(suffix, loader)`` a callable ``loader(path, **options)`` for
+    world files ending in ``suffix``. A name another plugin already registered for the
+    same kind is an error that names both plugins.
 
     Example::
 

@@ -279,8 +279,9 @@ def test_choice_fit_recovers_the_parameters_of_simulated_choices():
     p = np.exp(L - L.max(axis=1, keepdims=True))
     p /= p.sum(axis=1, keepdims=True)
     y = np.array([rng.choice(M, p=row) for row in p])
-    fit = choice_fit(zS, zM, D, y)
+    rule = get_registry().get("arbiter", "memory").choice_logits      # the memory arbiter's own rule
+    fit = choice_fit(zS, zM, D, y, rule)
     assert fit["recency"] == "prefer" and fit["n"] == K
     assert 0.6 <= fit["w"] <= 0.8 and 0.4 <= fit["temperature"] <= 0.7 and 0.5 <= fit["similar"] <= 2.0
     assert fit["loglik"] > fit["loglik_without_similar"] > fit["loglik_uniform"]
-    assert choice_fit(zS[:0], zM[:0], D[:0], y[:0]) is None
+    assert choice_fit(zS[:0], zM[:0], D[:0], y[:0], rule) is None

@@ -1,4 +1,4 @@
-"""The small shared helpers: standardize (stats), check_choice / check_flag (validation),
+"""The small shared helpers: standardize (the memory arbiter's z-scores), check_choice / check_flag (validation),
 fmt_interval (report), stall_starts and normalized_concentrations (scene)."""
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis.extra.numpy import arrays
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.results.tables import fmt_ci, fmt_interval
 from arbiter_core.views.scene import normalized_concentrations, stall_starts
-from arbiter_core.numeric import standardize
+from arbiter_memory.arbiter import standardize
 from arbiter_core.validation import check_choice, check_flag
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)

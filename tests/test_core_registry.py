@@ -112,13 +112,12 @@ def test_every_add_method():
         register.add_robot(ac.RobotSpec("r", ("s",), "d", ("a",), "scripted"))
         register.add_world("w", FakeWorld, "a round room")
         register.add_world_format(".ROUND", lambda path, **o: FakeWorld(), "round files")
-        register.add_choice_rule("uniform", lambda zS, zM, d, scale, **p: 0 * zS, "every alternative alike")
 
     reg = registry_from_plugins([plugin("all_kinds", arbiter_register=arbiter_register)])
     assert {k: reg.names(k) for k in registry_mod.KINDS} == {
         "arbiter": ["constant"], "antibody": ["a"], "detector": ["d"], "sensor": ["s"],
         "reinforcer": ["scripted"], "robot": ["r"], "world": ["w"], "world_format": [".round"],
-        "executor": ["e"], "choice_rule": ["uniform"]}
+        "executor": ["e"]}
     assert isinstance(reg.open_world("w", radius=2.0), FakeWorld)
     with pytest.raises(ac.ArbiterInputError, match="not found"):
         reg.open_world("missing.round")

@@ -166,14 +166,15 @@ def test_bad_parameters_name_the_parameter(params, message):
         MemoryArbiter(**params)
 
 
-def test_analyze_fits_the_plugins_own_choice_rule_through_the_registry():
-    """One home for the choice rule: the memory plugin registers it, analyze's fit takes it
-    from the registry, and the arbiter's draws follow the same function."""
+def test_analyze_fits_the_arbiters_own_choice_rule():
+    """One home for the choice rule: the memory arbiter carries it, analyze's fit takes it
+    from the arbiter's class, and the arbiter's draws follow the same functions."""
     import arbiter_memory
-    from arbiter_core.numeric import standardize
     from arbiter_core.results.analysis import choice_fit
 
-    rule = ac.get_registry().get("choice_rule", "memory")
+    memory = ac.get_registry().get("arbiter", "memory")
+    assert memory is arbiter_memory.MemoryArbiter
+    rule = memory.choice_logits
     assert rule is arbiter_memory.arbiter.choice_logits
     rng = np.random.default_rng(3)
     net = ac.ImmuneNetwork(rng.uniform(0.5, 0.75, (16, 8)))
@@ -184,9 +185,9 @@ def test_analyze_fits_the_plugins_own_choice_rule_through_the_registry():
     S1 = ac.strength_of_match(net.paratope, pres)
     alpha = int(np.argmax(S1))
     others = np.delete(np.arange(16), alpha)
-    d = np.linalg.norm(net.idiotope[others] - net.idiotope[alpha], axis=1)
-    logit = rule(standardize(S1[others]), standardize(arb.m[others]), d, d.mean(), w=0.7, temperature=0.5,
-                 recency_sign=1.0, similar=0.5)
+    zS, zM, d = memory.choice_features(S1, arb.m, net.idiotope, alpha)
+    assert np.array_equal(d, np.linalg.norm(net.idiotope[others] - net.idiotope[alpha], axis=1))
+    logit = rule(zS, zM, d, d.mean(), w=0.7, temperature=0.5, recency_sign=1.0, similar=0.5)
     p = np.exp(logit - logit.max())
     assert np.allclose(arb.alternative_probabilities(net, S1, alpha)[others], p / p.sum(), rtol=0, atol=1e-15)
     seen = []

@@ -41,7 +41,6 @@ from arbiter_core.network import TABLE3_IDIOTOPE
 from arbiter_core.results.files import write_text
 from arbiter_core.results.reader import load_output
 from arbiter_core.experiments.output import RUNS_FILE, run_cell, run_config
-from arbiter_core.numeric import standardize
 from arbiter_core.registry import get_registry
 
 #: Output files, relative to the results directory.
@@ -99,17 +98,11 @@ def iterations_since_run(chosen: np.ndarray, n: int) -> np.ndarray:
 
 
 def choice_fit(zS: np.ndarray, zM: np.ndarray, D: np.ndarray, y: np.ndarray,
-               logits: Any = None) -> dict[str, Any] | None:
-    """Grid maximum likelihood of the choice rule on K alternatives: zS, zM, D are K x (N-1)
-    (standardised S1, standardised use-memory, idiotope distance over its mean) and y the
-    index of the chosen one among them; returns the best parameters and mean log-likelihoods.
-    The rule is the registered ``memory`` choice rule (``register.add_choice_rule``), or
-    ``logits`` with its signature; None when neither exists."""
-    if logits is None:
-        registry = get_registry()
-        if "memory" not in registry.names("choice_rule"):
-            return None
-        logits = registry.get("choice_rule", "memory")
+               logits: Any) -> dict[str, Any] | None:
+    """Grid maximum likelihood of the choice rule ``logits`` (the memory arbiter's
+    ``choice_logits``) on K alternatives: zS, zM, D are K x (N-1) (standardised S1,
+    standardised use-memory, idiotope distance over its mean) and y the index of the chosen
+    one among them; returns the best parameters and mean log-likelihoods."""
     if not len(y):
         return None
     rows = np.arange(len(y))
@@ -151,6 +144,8 @@ class _Group:
         self.mem_conc: list[np.ndarray] = []
         self.replay_error = 0.0
         self.fit: list[list[np.ndarray]] = [[], [], [], []]                 # zS, zM, D, y
+        registry = get_registry()                # the rule to fit: the memory arbiter's own
+        self.rule = registry.get("arbiter", "memory") if "memory" in registry.names("arbiter") else None
 
     def add(self, tr: Mapping[str, np.ndarray], actions: np.ndarray | None, idiotope: np.ndarray,
             p_max: float) -> None:
@@ -179,13 +174,12 @@ class _Group:
                 use *= 1.0 - FIT_DECAY
                 use[chosen[t]] += 1.0
                 continue
-            others = np.delete(np.arange(self.n), alpha[t])
-            d = np.linalg.norm(idiotope[others] - idiotope[alpha[t]], axis=1)
-            scale = d.mean()
-            for store, value in zip(self.fit, (standardize(S1[t, others]), standardize(use[others]),
-                                               d / scale if scale > 0 else d,
-                                               np.array([int(np.flatnonzero(others == chosen[t])[0])]))):
-                store.append(value)
+            if self.rule is not None:                      # the memory arbiter's features of the others
+                zS, zM, d = self.rule.choice_features(S1[t], use, idiotope, alpha[t])
+                scale = d.mean()
+                among = chosen[t] - (chosen[t] > alpha[t])   # its index among the others
+                for store, value in zip(self.fit, (zS, zM, d / scale if scale > 0 else d, np.array([among]))):
+                    store.append(value)
             use *= 1.0 - FIT_DECAY
             use[chosen[t]] += 1.0
             self.counts[split][1] += 1
@@ -247,7 +241,7 @@ class _Group:
         if not self.fit[3]:
             return None
         zS, zM, D = (np.array(x) for x in self.fit[:3])
-        return choice_fit(zS, zM, D, np.concatenate(self.fit[3]))
+        return choice_fit(zS, zM, D, np.concatenate(self.fit[3]), self.rule.choice_logits)
 
 
 def _interval(k: int, n: int) -> list[float] | None:

@@ -27,7 +27,6 @@ import numpy as np
 
 from arbiter_core import Arbiter, ImmuneNetwork, Presentation, Selection
 from arbiter_core.immune import check_presentation, strength_of_match
-from arbiter_core.numeric import standardize
 from arbiter_core.validation import check_antigen_indices, check_choice, check_flag, check_number
 
 #: I_D's difference rate in stall iterations in M1 (50 of 144), `arbiter analyze` on examples/paper.yaml.
@@ -47,6 +46,24 @@ SIMILARITY = ("idiotope", "paratope")
 DEFAULT_STALL_ANTIGENS = (5, 6)
 
 
+def standardize(x: np.ndarray) -> np.ndarray:
+    """``x`` standardised, (x - mean) / sd (population sd); zeros where ``x`` is constant
+    (all equal, or sd at most 1e-12)."""
+    x = np.asarray(x, dtype=float)
+    sd = x.std()
+    return (x - x.mean()) / sd if sd > 1e-12 and np.ptp(x) > 0 else np.zeros_like(x)
+
+
+def choice_features(S1: np.ndarray, memory: np.ndarray, rows: np.ndarray,
+                    alpha: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What the draw of an alternative to ``alpha`` weighs, for every other antibody in index
+    order: z(S1) (feature 2), z(memory) (features 1-2) and the Euclidean distance of each
+    one's row of ``rows`` to alpha's (feature 4; the idiotope or the paratope)."""
+    others = np.delete(np.arange(len(S1)), alpha)
+    return (standardize(S1[others]), standardize(memory[others]),
+            np.linalg.norm(rows[others] - rows[alpha], axis=1))
+
+
 def choice_logits(zS: np.ndarray, zM: np.ndarray, d: np.ndarray, scale: float, *, w: float,
                   temperature: float, recency_sign: float, similar: float) -> np.ndarray:
     """Features 2 and 4: the log-weight of each candidate alternative,
@@ -62,10 +79,17 @@ class MemoryArbiter(Arbiter):
     ``similar`` (feature 4, a factor >= 0; 0 is off), ``decay``, ``w``,
     ``temperature``, ``recency``, ``mu_stall``, ``mu_free``, ``mu``, ``similarity``,
     ``stall_antigens``; see the module docstring.
+
+    The choice rule is the class's own, for ``arbiter analyze`` to fit to another system's
+    alternatives: :attr:`choice_features` and :attr:`choice_logits`.
     """
 
     name = "memory"
     uses_concentrations = False
+    #: The draw's features of the alternatives to alpha (:func:`choice_features`).
+    choice_features = staticmethod(choice_features)
+    #: The draw's log-weights of those alternatives (:func:`choice_logits`).
+    choice_logits = staticmethod(choice_logits)
 
     def __init__(self, memory: bool = True, weighted: bool = True, rates: bool = True,
                  similar: float = SIMILAR, decay: float = DECAY, w: float = W, temperature: float = TEMPERATURE,
@@ -107,14 +131,13 @@ class MemoryArbiter(Arbiter):
 
     def _weights(self, network: ImmuneNetwork, S1: np.ndarray, alpha: int, others: np.ndarray) -> np.ndarray:
         none = np.zeros(len(others))
-        zS = standardize(S1[others]) if self.weighted else none
-        zM = standardize(self.m[others]) if self.weighted and self.memory else none
+        rows = network.idiotope if self.similarity == "idiotope" else network.paratope
+        zS, zM, dist = choice_features(S1, self.m, rows, alpha)
+        zS = zS if self.weighted else none
+        zM = zM if self.weighted and self.memory else none
         d, scale, similar = none, 1.0, 0.0
-        if self.similar > 0:
-            rows = network.idiotope if self.similarity == "idiotope" else network.paratope
-            dist = np.linalg.norm(rows[others] - rows[alpha], axis=1)
-            if dist.mean() > 0:
-                d, scale, similar = dist, dist.mean(), self.similar
+        if self.similar > 0 and dist.mean() > 0:
+            d, scale, similar = dist, dist.mean(), self.similar
         logit = choice_logits(zS, zM, d, scale, w=self.w if self.memory else 1.0,
                               temperature=self.temperature if self.weighted else 1.0,
                               recency_sign=1.0 if self.recency == "prefer" else -1.0, similar=similar)

@@ -1,11 +1,10 @@
-"""Entry point of the memory plugin: registers the ``memory`` arbiter and its
-choice rule (which ``arbiter analyze`` fits to other systems' alternatives)."""
+"""Entry point of the memory plugin: registers the ``memory`` arbiter (whose choice rule
+``arbiter analyze`` fits to other systems' alternatives, through the class itself)."""
 from arbiter_core import hookimpl
 
-from .arbiter import MemoryArbiter, choice_logits
+from .arbiter import MemoryArbiter
 
 
 @hookimpl
 def arbiter_register(register):
     register.add_arbiter(MemoryArbiter)
-    register.add_choice_rule("memory", choice_logits, "the memory arbiter's choice of alternatives (features 2, 4)")
