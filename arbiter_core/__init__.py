@@ -19,6 +19,7 @@ from .hookspecs import hookimpl
 from .immune import idiotypic_step, ranked, reinforce, strength_of_match
 from .interfaces import (AntigenDetector, Antibody, Arbiter, IterationOutcome, Readings,
                          Reinforcer, RobotSpec, Sensor)
+from .matching import Match, matching
 from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection
 from .registry import Registry, get_registry, registry_from_plugins, set_registry
 
@@ -40,6 +41,6 @@ __all__ = [
     "UnknownComponentError", "hookimpl", "idiotypic_step", "ranked", "reinforce",
     "strength_of_match", "AntigenDetector", "Antibody", "Arbiter", "IterationOutcome",
     "Readings", "Reinforcer", "RobotSpec", "Sensor", "TABLE3_IDIOTOPE", "ImmuneNetwork",
-    "Presentation", "Selection", "Registry", "get_registry", "registry_from_plugins",
+    "Presentation", "Selection", "Match", "matching", "Registry", "get_registry", "registry_from_plugins",
     "set_registry", "create_arbiter", "create", "run_episode",
 ]

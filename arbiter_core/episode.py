@@ -13,8 +13,9 @@ import numpy as np
 
 from . import kernels
 from .errors import ArbiterInputError
-from .immune import check_presentation, reinforce, strength_of_match
+from .immune import reinforce
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
+from .matching import matching
 from .network import ImmuneNetwork, Presentation, Selection, as_matrix
 from .protocols import DoorStates
 from .records import EpisodeInfo, EpisodeResult, IterationRecord
@@ -119,17 +120,13 @@ class Episode:
         N = len(self.antibodies)
         t0, pose0, doors0, odo0 = sim.time, sim.pose, sim.doors_crossed, sim.odometer
         closed0 = tuple(sim.doors_closed) if self._trace_doors else None
-        S1 = None
-        if self.network is not None:
-            check_presentation(self.network, presentation)
-            S1 = strength_of_match(self.network.paratope, presentation)
+        match = None if self.network is None else matching(self.network, presentation)   # Eq. 6, once
         if chosen is None:
             if self.arbiter is None:
                 raise ArbiterInputError("chosen: expected an antibody index when the episode has no arbiter")
-            selection: Selection = self.arbiter.select(self.network, presentation, self.rng)
+            selection: Selection = self.arbiter.choose(self.network, match, self.rng)
         else:
-            alpha = int(np.argmax(S1)) if S1 is not None else int(chosen)
-            selection = Selection(alpha, int(chosen))
+            selection = Selection(match.alpha if match is not None else int(chosen), int(chosen))
         chosen = selection.chosen
         if not 0 <= chosen < N:
             raise ArbiterInputError(f"arbiter {self.arbiter_name!r} chose antibody {chosen}, expected 0..{N - 1}")
@@ -171,7 +168,7 @@ class Episode:
             self.iterations - 1, t0, pose0, tuple(sorted(presentation.presenting)), presentation.dominant,
             selection.alpha, chosen, tau, collided, stalled,
             tuple(self.network.concentrations.tolist()) if self._keep_conc else None,
-            None if S1 is None else tuple(S1.tolist()), closed0)
+            None if match is None else tuple(match.S1.tolist()), closed0)
         if self.record_trace:
             self.trace.append(record)
         if self._observe:

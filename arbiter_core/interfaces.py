@@ -9,11 +9,13 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
+import warnings
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
+from .matching import Match, matching
 from .network import ImmuneNetwork, Presentation, Selection
 
 #: Sensor readings of one moment, keyed by sensor name.
@@ -105,6 +107,13 @@ class Arbiter(ABC):
     concentrations (the idiotypic one does), so that reports know whether the
     concentration trace means anything; ``baseline`` marks a reference policy that
     ``best: all`` never picks.
+
+    An arbiter implements :meth:`choose`, which the episode calls with the iteration's
+    :class:`~arbiter_core.matching.Match` (the checked presentation, S1 and alpha);
+    :meth:`select` is how anyone else asks it for a choice given a plain presentation.
+    An arbiter written against the older interface, implementing
+    ``select(network, presentation, rng)`` itself, keeps working: it is adapted, with a
+    :class:`DeprecationWarning` when its class is defined.
     """
 
     name: ClassVar[str] = ""
@@ -113,21 +122,36 @@ class Arbiter(ABC):
     #: competitor: a stage's ``best: all`` leaves it out unless it is named.
     baseline: ClassVar[bool] = False
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "select" in vars(cls) and "choose" not in vars(cls):
+            adapt_select(cls)
+
     def reset(self, network: ImmuneNetwork, rng: np.random.Generator | None = None) -> None:
         """Called at the start of every episode; forget any per-episode state."""
 
     @abstractmethod
-    def select(self, network: ImmuneNetwork, presentation: Presentation,
+    def choose(self, network: ImmuneNetwork, match: Match,
                rng: np.random.Generator | None = None) -> Selection:
-        """Called once per iteration. Return alpha (the best match, Eq. 6) and the
-        antibody chosen to run. ``network.last_tau`` holds the RL score of the
-        previous iteration (None on the first). May update ``network.concentrations``
-        in place; must not change the paratope (that is the reinforcer's job).
+        """Called once per iteration. ``match`` is the iteration's presentation, checked
+        against the network, with S1 and alpha (Eq. 6; ``match.presentation``,
+        ``match.S1``, ``match.alpha``). Return a :class:`~arbiter_core.Selection` of
+        ``match.alpha`` and the antibody chosen to run. ``network.last_tau`` holds the RL
+        score of the previous iteration (None on the first). May update
+        ``network.concentrations`` in place; must not change the paratope (that is the
+        reinforcer's job).
 
         ``rng`` is the run's generator (the episode loop always passes it). An arbiter
         that draws from it raises :class:`~arbiter_core.errors.ArbiterInputError` when it is None; one that
         draws nothing (the idiotypic arbiter) accepts None. There is no hidden
         default generator: it would make a run's choices unrepeatable."""
+
+    def select(self, network: ImmuneNetwork, presentation: Presentation,
+               rng: np.random.Generator | None = None) -> Selection:
+        """The choice for a plain ``presentation``: checks it and computes S1 and alpha
+        (:func:`~arbiter_core.matching.matching`), then :meth:`choose`. For embedding an
+        arbiter and for tests; an arbiter implements :meth:`choose`."""
+        return native_choose(type(self))(self, network, matching(network, presentation), rng)
 
     def statistics(self) -> Mapping[str, float | None]:
         """Called once when the episode ends. Return per-episode figures of the
@@ -136,6 +160,39 @@ class Arbiter(ABC):
         them into the run's record. The idiotypic arbiter reports
         ``concentration_memory``. Default: none."""
         return {}
+
+
+#: Marks the :meth:`Arbiter.choose` made for an arbiter that implements only the older ``select``.
+ADAPTED = "__arbiter_adapted_select__"
+
+
+def adapt_select(cls: type[Arbiter]) -> None:
+    """Give ``cls``, which implements ``select(network, presentation, rng)`` as arbiters did
+    before :meth:`Arbiter.choose`, a ``choose`` that calls that ``select`` with the match's
+    presentation, and warn that the form is deprecated."""
+    warnings.warn(f"{cls.__module__}.{cls.__qualname__} implements Arbiter.select(network, presentation, rng), "
+                  f"which is deprecated: implement choose(network, match, rng) instead; it is given the "
+                  f"checked presentation with S1 and alpha (match.presentation, match.S1, match.alpha)",
+                  DeprecationWarning, stacklevel=4)
+    select = vars(cls)["select"]
+
+    def choose(self: Arbiter, network: ImmuneNetwork, match: Match,
+               rng: np.random.Generator | None = None) -> Selection:
+        return select(self, network, match.presentation, rng)
+
+    choose.__doc__ = f"Calls {cls.__qualname__}.select with the match's presentation (the older interface)."
+    setattr(choose, ADAPTED, True)
+    cls.choose = choose
+
+
+def native_choose(cls: type[Arbiter]) -> Any:
+    """The :meth:`Arbiter.choose` of ``cls`` that is its own (not one adapting its ``select``,
+    so that an older ``select`` calling ``super().select`` reaches the choice it extends)."""
+    for klass in cls.__mro__:
+        found = vars(klass).get("choose")
+        if found is not None and not getattr(found, ADAPTED, False):
+            return found
+    raise TypeError(f"{cls.__qualname__} has no choose")  # pragma: no cover - Arbiter defines one
 
 
 @dataclass(frozen=True, slots=True)

@@ -14,6 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .errors import ArbiterInputError
+from .validation import check_index
 
 #: Table 3 of the paper: the fixed idiotope matrix, 16 antibodies x 8 antigens.
 TABLE3_IDIOTOPE = np.zeros((16, 8))
@@ -167,11 +168,10 @@ class Presentation:
         return cls(pres, dominant)
 
     def validate(self, n_antigens: int) -> None:
-        """Raise unless every antigen index lies in 0..L-1."""
-        bad = [j for j in self.presenting if not 0 <= j < n_antigens]
-        if bad:
-            raise ArbiterInputError(
-                f"presenting: antigen index {bad[0]} out of range, expected 0..{n_antigens - 1}")
+        """Raise unless every antigen index lies in 0..L-1: the one check of a presentation
+        against a network (:func:`arbiter_core.matching.matching` runs it every iteration)."""
+        for j in sorted(self.presenting):
+            check_index("presenting", j, n_antigens, "antigen index")
 
 
 _NO_RECORD: Mapping[str, Any] = MappingProxyType({})

@@ -24,7 +24,7 @@ import numpy as np
 
 from arbiter_core import (AntigenDetector, Antibody, Arbiter, ArbiterInputError, Presentation,
                           Reinforcer, RobotSpec, Selection, Sensor, hookimpl)
-from arbiter_core.immune import ranked, strength_of_match
+from arbiter_core.immune import ranked
 from arbiter_core.protocols import Door, WorldMap
 
 SPEEDS = [-0.15, 0.06, 0.06, 1.0, 1.0, 1.0, 0.06, 0.06, 1.0, 1.0, -0.15, 2.0, 1.0, 2.0, -0.15, -0.15]
@@ -166,8 +166,8 @@ class FakeRandomArbiter(Arbiter):
             raise ArbiterInputError(f"p: expected a number in [0, 1], got {p!r}")
         self.p = p
 
-    def select(self, network, presentation, rng):
-        order = ranked(strength_of_match(network.paratope, presentation))
+    def choose(self, network, match, rng=None):
+        order = ranked(match.S1)
         alpha = int(order[0])
         return Selection(alpha, int(order[1]) if rng.random() < self.p else alpha)
 

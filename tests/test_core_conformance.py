@@ -96,13 +96,15 @@ def alpha_of(network, presentation):
 class GoodArbiter(ac.Arbiter):
     name = "good"
 
-    def select(self, network, presentation, rng):
-        a = alpha_of(network, presentation)
-        return ac.Selection(a, a)
+    def choose(self, network, match, rng=None):
+        return ac.Selection(match.alpha, match.alpha)
 
 
 def broken(name, select, **attrs):
-    return type(name, (ac.Arbiter,), {"name": name.lower(), "select": select, **attrs})
+    """An arbiter whose choice is ``select(self, network, presentation, rng)``."""
+    def choose(self, network, match, rng=None):
+        return select(self, network, match.presentation, rng)
+    return type(name, (ac.Arbiter,), {"name": name.lower(), "choose": choose, **attrs})
 
 
 BROKEN_ARBITERS = {
@@ -134,10 +136,9 @@ class Forgetful(ac.Arbiter):
     name = "forgetful"
     count = 0
 
-    def select(self, network, presentation, rng):
+    def choose(self, network, match, rng=None):
         self.count += 1
-        a = alpha_of(network, presentation)
-        return ac.Selection(a, self.count % network.n_antibodies)
+        return ac.Selection(match.alpha, self.count % network.n_antibodies)
 
 
 BROKEN_ARBITERS["state-survives-reset"] = (Forgetful, "reset")

@@ -91,7 +91,7 @@ def test_antigen_index_out_of_range_in_select(index):
     net = ac.ImmuneNetwork(P, ac.TABLE3_IDIOTOPE)
     before = net.concentrations.copy()
     pres = ac.Presentation({3, index}, index)
-    message = raises_naming("presentation", IdiotypicArbiter().select, net, pres, np.random.default_rng(0))
+    message = raises_naming("presenting", IdiotypicArbiter().select, net, pres, np.random.default_rng(0))
     assert str(index) in message and "0..7" in message
     assert np.array_equal(net.concentrations, before)
 

@@ -23,9 +23,8 @@ class ConstantArbiter(ac.Arbiter):
 
     name = "constant"
 
-    def select(self, network, presentation, rng):
-        alpha = int(np.argmax(ac.strength_of_match(network.paratope, presentation)))
-        return ac.Selection(alpha, alpha)
+    def choose(self, network, match, rng=None):
+        return ac.Selection(match.alpha, match.alpha)
 
 
 class OtherConstant(ConstantArbiter):

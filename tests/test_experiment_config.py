@@ -274,10 +274,8 @@ def test_best_all_leaves_out_a_baseline_unless_named(tmp_path):
         name = "fixed-baseline"
         baseline = True
 
-        def select(self, network, presentation, rng=None):
-            S1 = ac.strength_of_match(network.paratope, presentation)
-            alpha = int(S1.argmax())
-            return ac.Selection(alpha, alpha)
+        def choose(self, network, match, rng=None):
+            return ac.Selection(match.alpha, match.alpha)
 
     class Plugin:
         @ac.hookimpl

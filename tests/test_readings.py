@@ -301,10 +301,9 @@ class Counting(ac.Arbiter):
     def reset(self, network, rng):
         self.n = 0
 
-    def select(self, network, presentation, rng):
+    def choose(self, network, match, rng=None):
         self.n += 1
-        a = int(np.argmax(ac.strength_of_match(network.paratope, presentation)))
-        return ac.Selection(a, a)
+        return ac.Selection(match.alpha, match.alpha)
 
     def statistics(self):
         return {"selections": self.n, **self.extra}

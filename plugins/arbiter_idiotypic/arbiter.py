@@ -3,8 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
-from arbiter_core.immune import check_presentation, idiotypic_choice
+from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Selection
+from arbiter_core.immune import idiotypic_choice
+from arbiter_core.matching import Match
 from arbiter_core.validation import check_number
 
 
@@ -60,14 +61,14 @@ class IdiotypicArbiter(Arbiter):
         self._memory_sum = 0.0
         self._steps = 0
 
-    def select(self, network: ImmuneNetwork, presentation: Presentation,
+    def choose(self, network: ImmuneNetwork, match: Match,
                rng: np.random.Generator | None = None) -> Selection:
         """Eqs. 6-13: update the concentrations in place and choose beta.
 
         The choice is deterministic, so ``rng`` is optional and never drawn from.
         """
-        check_presentation(network, presentation)
-        step = idiotypic_choice(network, presentation, self.b, self.k1, self.k2, h=self.step, total=self.total)
+        step = idiotypic_choice(network, match.presentation, self.b, self.k1, self.k2, h=self.step,
+                                total=self.total)
         network.concentrations = step.concentrations
         self._memory_sum += step.memory
         self._steps += 1

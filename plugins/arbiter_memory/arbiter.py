@@ -26,7 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from arbiter_core import Arbiter, ImmuneNetwork, Presentation, Selection
-from arbiter_core.immune import check_presentation, strength_of_match
+from arbiter_core.matching import Match
 from arbiter_core.validation import check_antigen_indices, check_choice, check_flag, check_number
 
 #: I_D's difference rate in stall iterations in M1 (50 of 144), `arbiter analyze` on examples/paper.yaml.
@@ -144,18 +144,14 @@ class MemoryArbiter(Arbiter):
         p = np.exp(logit - logit.max())
         return p / p.sum()
 
-    def select(self, network: ImmuneNetwork, presentation: Presentation,
-               rng: np.random.Generator) -> Selection:
+    def choose(self, network: ImmuneNetwork, match: Match, rng: np.random.Generator) -> Selection:
         """Alpha (Eq. 6), or with probability ``rate`` an alternative drawn by
         :meth:`alternative_probabilities`; then the use-memory is updated."""
-        check_presentation(network, presentation)
-        S1 = strength_of_match(network.paratope, presentation)
-        scores = S1.tolist()
-        alpha = scores.index(max(scores))
+        S1, alpha = match.S1, match.alpha
         chosen = alpha
-        mu = self.rate(presentation)
-        if len(scores) > 1 and mu > 0 and rng.random() < mu:
-            others = np.delete(np.arange(len(scores)), alpha)
+        mu = self.rate(match.presentation)
+        if len(S1) > 1 and mu > 0 and rng.random() < mu:
+            others = np.delete(np.arange(len(S1)), alpha)
             cum = np.cumsum(self._weights(network, S1, alpha, others))
             k = int(np.searchsorted(cum, rng.random() * cum[-1], side="right"))
             chosen = int(others[min(k, len(others) - 1)])

@@ -38,7 +38,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
-from arbiter_core.immune import check_presentation, ranked, strength_of_match
+from arbiter_core.immune import ranked
+from arbiter_core.matching import Match
 from arbiter_core.validation import check_antigen_indices, check_number
 
 #: Cases of each condition, in the order the arbiter indexes them.
@@ -55,7 +56,6 @@ WEIGHT_TOLERANCE = 1e-9
 
 _ALWAYS, _RL, _STALL = 0, 1, 2
 _RANKED, _UNIFORM, _ROULETTE = 0, 1, 2
-_VALID_CACHE_LIMIT = 4096
 
 
 def _ordinal(k: int) -> str:
@@ -230,7 +230,6 @@ class ProbabilisticArbiter(Arbiter):
         self._stall = stall
         self._min_n = min_n
         self._min_n_path = min_n_path
-        self._valid: set[tuple] = set()
         self._config = config
 
     @property
@@ -272,63 +271,47 @@ class ProbabilisticArbiter(Arbiter):
             f"{path}: the {_ordinal(need - 1)} best (rank {need - 1}) has a positive weight but the "
             f"network has N={N} antibodies (ranks 0..{N - 1}); expected at most {N} weights")
 
-    def _validate(self, network: ImmuneNetwork, presentation: Presentation, key: tuple) -> None:
-        check_presentation(network, presentation)
-        if len(self._valid) >= _VALID_CACHE_LIMIT:
-            self._valid.clear()
-        self._valid.add(key)
+    def _current(self, network: ImmuneNetwork, dominant: int) -> tuple:
+        """The compiled case of an iteration whose dominant antigen is ``dominant``, by the
+        condition: the one case function (it changes no state)."""
+        if self._condition == _ALWAYS:
+            return self._cases[0]
+        if self._condition == _STALL:
+            stall = self._stall
+            return self._cases[0 if (dominant in stall or self._prev in stall) else 1]
+        tau = network.last_tau
+        return self._first if tau is None else self._cases[0 if tau > 0 else 1]
 
     def case(self, network: ImmuneNetwork, presentation: Presentation) -> str:
-        """The case the next :meth:`select` would use (does not change any state)."""
-        if self._condition == _ALWAYS:
-            return "always"
-        if self._condition == _STALL:
-            d, prev, stall = presentation.dominant, self._prev, self._stall
-            return "stalled" if (d in stall or prev in stall) else "free"
-        tau = network.last_tau
-        c = self._first if tau is None else self._cases[0 if tau > 0 else 1]
-        return c[3]["condition"]
+        """The case the next :meth:`choose` would use (does not change any state)."""
+        return self._current(network, presentation.dominant)[3]["condition"]
 
     # -- the hot path -----------------------------------------------------------
-    def select(self, network: ImmuneNetwork, presentation: Presentation,
+    def choose(self, network: ImmuneNetwork, match: Match,
                rng: np.random.Generator | None = None) -> Selection:
-        """Alpha by Eq. 6; then alpha or an alternative, with the current case's probabilities.
+        """Alpha (Eq. 6); then alpha or an alternative, with the current case's probabilities.
 
         ``rng`` is required: every choice is drawn from it (a missing one is an error,
         not a fresh unseeded generator, so that the same seed always gives the same run).
         """
         P = network.paratope
-        N, L = P.shape
+        N = P.shape[0]
         if N < self._min_n:
             self._too_few(N)
-        d = presentation.dominant
-        key = (presentation.presenting, L)
-        if key not in self._valid:
-            self._validate(network, presentation, key)
+        d = match.dominant
         try:
             u = rng.random()
         except AttributeError:
             raise ArbiterInputError(_no_generator(self.name, rng)) from None
-        cond = self._condition
-        if cond == _ALWAYS:
-            case = self._cases[0]
-        elif cond == _STALL:
-            prev, stall = self._prev, self._stall
+        mode, cum, mu, record = self._current(network, d)
+        if self._condition == _STALL:
             self._prev = d
-            case = self._cases[0 if (d in stall or prev in stall) else 1]
-        else:
-            tau = network.last_tau
-            case = self._first if tau is None else self._cases[0 if tau > 0 else 1]
-        mode, cum, mu, record = case
-        S1 = strength_of_match(P, presentation)      # Eq. 6: 2 P[:, d] + 0.25 (other presenting)
+        a = match.alpha
         if mode == _RANKED:
             k = bisect_right(cum, u)
             if k == 0:
-                a = int(S1.argmax())
                 return Selection(a, a, record)
-            order = ranked(S1)
-            return Selection(int(order[0]), int(order[k]), record)
-        a = int(S1.argmax())
+            return Selection(a, int(ranked(match.S1)[k]), record)
         if u >= mu:
             return Selection(a, a, record)
         if mode == _ROULETTE:                        # Eq. 15 on P[:, d], alpha excluded

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
-from arbiter_core.immune import check_presentation, strength_of_match
+from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Selection
+from arbiter_core.matching import Match
 from arbiter_core.validation import check_integer
 
 #: The Pioneer hand policy (``benchmarks/hand_policy.py``): object left -> slow right 35 (6),
@@ -70,13 +70,14 @@ class TableArbiter(Arbiter):
                                             f"{N} (0..{N - 1})")
         self._iteration = 0
 
-    def select(self, network: ImmuneNetwork, presentation: Presentation,
+    def choose(self, network: ImmuneNetwork, match: Match,
                rng: np.random.Generator | None = None) -> Selection:
-        check_presentation(network, presentation)
-        alpha = int(np.argmax(strength_of_match(network.paratope, presentation)))
+        """The policy's antibody for the dominant antigen (its k-th in turn at iteration k),
+        or alpha for an antigen the policy does not name."""
+        alpha = match.alpha
         k = self._iteration
         self._iteration += 1
-        antibodies = self.policy.get(presentation.dominant)
+        antibodies = self.policy.get(match.dominant)
         if antibodies is None:
             return Selection(alpha, alpha)
         return Selection(alpha, antibodies[k % len(antibodies)])

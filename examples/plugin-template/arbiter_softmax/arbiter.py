@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
+from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Match, Presentation, Selection
 from arbiter_core import strength_of_match
 
 
@@ -39,11 +39,8 @@ class SoftmaxArbiter(Arbiter):
         p = np.exp((s1 - s1.max()) / self.temperature)   # shifted by the max: no overflow
         return p / p.sum()
 
-    def select(self, network: ImmuneNetwork, presentation: Presentation,
-               rng: np.random.Generator) -> Selection:
-        presentation.validate(network.n_antigens)
-        s1 = strength_of_match(network.paratope, presentation)
-        alpha = int(np.argmax(s1))                # lowest index on ties, as Eq. 6
-        p = self._softmax(s1)
+    def choose(self, network: ImmuneNetwork, match: Match, rng: np.random.Generator) -> Selection:
+        """Called once per iteration with the checked presentation, its S1 and alpha (Eq. 6)."""
+        p = self._softmax(match.S1)
         chosen = int(rng.choice(len(p), p=p))
-        return Selection(alpha, chosen)
+        return Selection(match.alpha, chosen)
