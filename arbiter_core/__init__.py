@@ -16,10 +16,9 @@ from .errors import (ArbiterError, ArbiterInputError, DuplicateComponentError, P
                      UnknownComponentError)
 from .episode import run_episode
 from .hookspecs import hookimpl
-from .immune import idiotypic_step, ranked, reinforce, strength_of_match
+from .immune import Match, idiotypic_step, matching, ranked, reinforce, strength_of_match
 from .interfaces import (AntigenDetector, Antibody, Arbiter, IterationOutcome, Readings,
                          Reinforcer, RobotSpec, Sensor)
-from .matching import Match, matching
 from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection
 from .registry import Registry, get_registry, registry_from_plugins, set_registry
 

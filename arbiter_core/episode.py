@@ -13,9 +13,8 @@ import numpy as np
 
 from . import kernels
 from .errors import ArbiterInputError
-from .immune import reinforce
+from .immune import matching, reinforce
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
-from .matching import matching
 from .network import ImmuneNetwork, Presentation, Selection, as_matrix
 from .protocols import DoorStates
 from .records import EpisodeInfo, EpisodeResult, IterationRecord

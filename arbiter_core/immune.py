@@ -1,8 +1,10 @@
 """The immune-network maths of Whitbrook, Aickelin and Garibaldi (Eqs. 3 and 6-14).
 
-:func:`idiotypic_step` is one step of the idiotypic network, Eqs. 6-13 line by
-line; :func:`strength_of_match` (Eq. 6) and :func:`ranked` are shared with the
-probabilistic arbiters; :func:`reinforce` is Eq. 14.
+:func:`matching` is Eq. 6 once per iteration: the presentation checked, S1 and alpha, the
+:class:`Match` every arbiter is given; :func:`idiotypic_step` is one step of the idiotypic
+network, Eqs. 6-13 line by line (:func:`idiotypic_choice` goes on from a match, Eqs. 7-13);
+:func:`strength_of_match` (Eq. 6) and :func:`ranked` are shared with the probabilistic
+arbiters; :func:`reinforce` is Eq. 14.
 
 The step and S1 are kernels (:mod:`arbiter_core.kernels`): :func:`network_step_numpy`
 and :func:`match_numpy` are the numpy oracles, Eqs. 6-13 as written; :func:`network_step`
@@ -12,6 +14,7 @@ at a time. Sums over antibodies or antigens are taken left to right (:func:`row_
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -51,6 +54,40 @@ def ranked(scores: np.ndarray) -> np.ndarray:
     return np.argsort(-scores, kind="stable")
 
 
+@dataclass(frozen=True, slots=True, eq=False)
+class Match:
+    """One iteration's presentation and its match to the antibodies: what an arbiter is given.
+
+    ``presentation`` has every antigen index in 0..L-1 (checked); ``S1`` is Eq. 6 for
+    every antibody (a read-only array); ``alpha`` the antibody of best match, the lowest
+    index on ties (Eq. 6).
+    """
+
+    presentation: Presentation
+    S1: np.ndarray
+    alpha: int
+
+    @property
+    def dominant(self) -> int:
+        """The dominant antigen d (the presenting one of highest priority)."""
+        return self.presentation.dominant
+
+    @property
+    def presenting(self) -> frozenset[int]:
+        """The presenting antigens."""
+        return self.presentation.presenting
+
+
+def matching(network: ImmuneNetwork, presentation: Presentation) -> Match:
+    """Eq. 6 for one iteration: ``presentation`` checked against ``network``
+    (:meth:`Presentation.validate`, the one check), S1 and alpha. The episode makes it once
+    and hands it to :meth:`arbiter_core.Arbiter.choose`, so no arbiter does it again."""
+    presentation.validate(network.n_antigens)
+    S1 = strength_of_match(network.paratope, presentation)
+    S1.setflags(write=False)
+    return Match(presentation, S1, _argmax(S1))
+
+
 class IdiotypicStep(NamedTuple):
     """Every intermediate of one idiotypic step, for inspection and tests.
 
@@ -81,11 +118,12 @@ def idiotypic_step(network: ImmuneNetwork, presentation: Presentation,
     :func:`network_step` computes it (its oracle, :func:`network_step_numpy`, is the
     equations line by line).
     """
-    out, alpha, beta, memory = _step(network, presentation, b, k1, k2, h, total)
-    S1 = out[0]
+    S1 = strength_of_match(network.paratope, presentation)   # Eq. 6 (with G of Eq. 3)
+    alpha = _argmax(S1)                                  # Eq. 6: alpha, lowest index on ties
+    out, beta, memory = _step(network, S1, alpha, b, k1, k2, h, total)
     H = S1 > 0                                           # competing antibodies: nonzero match ...
     H[alpha] = False                                     # ... other than alpha
-    return IdiotypicStep(S1, alpha, H, out[1], out[2], out[3], out[4], beta, memory)
+    return IdiotypicStep(S1, alpha, H, out[0], out[1], out[2], out[3], beta, memory)
 
 
 class Choice(NamedTuple):
@@ -97,47 +135,45 @@ class Choice(NamedTuple):
     memory: float
 
 
-def idiotypic_choice(network: ImmuneNetwork, presentation: Presentation,
+def idiotypic_choice(network: ImmuneNetwork, match: Match,
                      b: float, k1: float, k2: float, *, h: float = 1.0,
                      total: float | None = None) -> Choice:
-    """:func:`idiotypic_step`'s alpha, beta, concentrations and memory, without the other
+    """:func:`idiotypic_step` from the iteration's :class:`Match` (its S1 and alpha, Eq. 6,
+    already made): Eqs. 7-13's beta, concentrations and memory, without the other
     intermediates."""
-    out, alpha, beta, memory = _step(network, presentation, b, k1, k2, h, total)
-    return Choice(alpha, beta, out[4], memory)
+    out, beta, memory = _step(network, match.S1, match.alpha, b, k1, k2, h, total)
+    return Choice(match.alpha, beta, out[3], memory)
 
 
-def _step(network: ImmuneNetwork, presentation: Presentation, b: float, k1: float, k2: float,
-          h: float, total: float | None) -> tuple[np.ndarray, int, int, float]:
+def _step(network: ImmuneNetwork, S1: np.ndarray, alpha: int, b: float, k1: float, k2: float,
+          h: float, total: float | None) -> tuple[np.ndarray, int, float]:
     P = network.paratope
     N = P.shape[0]
-    out = np.empty((5, N))
-    alpha, beta, memory, ok = network_step(P, network.idiotope, network.concentrations, presentation.dominant,
-                                           _others(presentation), float(b), float(k1), float(k2), float(h),
-                                           float(N if total is None else total), out)
+    out = np.empty((4, N))
+    beta, memory, ok = network_step(P, network.idiotope, network.concentrations, S1, alpha, float(b), float(k1),
+                                    float(k2), float(h), float(N if total is None else total), out)
     if not ok:
         raise ArbiterInputError(
             "idiotypic step: concentrations became NaN or inf; expected finite paratope, "
             "idiotope and concentrations (and b small enough not to overflow)")
-    return out, alpha, beta, memory
+    return out, beta, memory
 
 
-def network_step_numpy(P: np.ndarray, I: np.ndarray, C: np.ndarray, dominant: int, others: np.ndarray,
+def network_step_numpy(P: np.ndarray, I: np.ndarray, C: np.ndarray, S1: np.ndarray, alpha: int,
                        b: float, k1: float, k2: float, h: float, total: float,
-                       out: np.ndarray) -> tuple[int, int, float, bool]:
-    """Eqs. 6-13 into ``out`` = [S1, S2, S3, Sg, C(t+1)]: (alpha, beta, memory, ok), ok False
-    when the concentrations became NaN or inf. ``others``: the presenting antigens other
-    than ``dominant``, ascending. The oracle of :func:`network_step`."""
+                       out: np.ndarray) -> tuple[int, float, bool]:
+    """Eqs. 7-13 from S1 and alpha (Eq. 6) into ``out`` = [S2, S3, Sg, C(t+1)]: (beta,
+    memory, ok), ok False when the concentrations became NaN or inf. The oracle of
+    :func:`network_step`."""
     N = P.shape[0]
-    S1, C_next = out[0], out[4]
-    match.oracle(P, dominant, others, S1)                # Eq. 6 (with G of Eq. 3)
-    alpha = _argmax(S1)                                  # Eq. 6: alpha, lowest index on ties
+    C_next = out[3]
     H = S1 > 0                                           # competing antibodies: nonzero match ...
     H[alpha] = False                                     # ... other than alpha
     cc = H * (C * C[alpha])                              # H_i C(x_i) C(x_alpha)
-    out[1] = row_sums(I * P[alpha]) * cc                 # Eq. 7: sum_m P[alpha, m] I[i, m] H_i C_i C_alpha
-    out[2] = row_sums((1.0 - P) * I[alpha]) * cc         # Eq. 8: sum_p (1 - P[i, p]) I[alpha, p] H_i C_i C_alpha
-    out[3] = S1 - k1 * out[1] + out[2]                   # Eq. 9
-    C_next[:] = C + (h * b) * out[3] - (h * k2) * C      # Eq. 11 with step h: C + h (b Sg - k2 C)
+    out[0] = row_sums(I * P[alpha]) * cc                 # Eq. 7: sum_m P[alpha, m] I[i, m] H_i C_i C_alpha
+    out[1] = row_sums((1.0 - P) * I[alpha]) * cc         # Eq. 8: sum_p (1 - P[i, p]) I[alpha, p] H_i C_i C_alpha
+    out[2] = S1 - k1 * out[0] + out[1]                   # Eq. 9
+    C_next[:] = C + (h * b) * out[2] - (h * k2) * C      # Eq. 11 with step h: C + h (b Sg - k2 C)
     np.maximum(C_next, 0.0, out=C_next)                  # a concentration cannot be negative
     grown = total_of(C_next)
     if grown > 0 and grown != np.inf:
@@ -148,17 +184,15 @@ def network_step_numpy(P: np.ndarray, I: np.ndarray, C: np.ndarray, dominant: in
         memory = 0.0
         C_next[:] = total / N                            # every antibody died out: start again
     else:
-        return alpha, 0, 0.0, False
-    return alpha, _argmax(C_next), memory, True          # Eq. 12: beta, lowest index on ties
+        return 0, 0.0, False
+    return _argmax(C_next), memory, True                 # Eq. 12: beta, lowest index on ties
 
 
 @kernel(oracle=network_step_numpy)
-def network_step(P, I, C, dominant, others, b, k1, k2, h, total, out):
+def network_step(P, I, C, S1, alpha, b, k1, k2, h, total, out):
     """:func:`network_step_numpy` one antibody at a time, in the same order of operations."""
     N, L = P.shape
-    S1, S2, S3, Sg, C_next = out[0], out[1], out[2], out[3], out[4]
-    match(P, dominant, others, S1)
-    alpha = _first_max(S1)
+    S2, S3, Sg, C_next = out[0], out[1], out[2], out[3]
     hb, hk2 = h * b, h * k2
     grown = 0.0
     for i in range(N):
@@ -176,8 +210,8 @@ def network_step(P, I, C, dominant, others, b, k1, k2, h, total, out):
     if not (grown > 0 and grown != np.inf):
         if grown == 0:
             C_next[:] = total / N
-            return alpha, _first_max(C_next), 0.0, True
-        return alpha, 0, 0.0, False
+            return _first_max(C_next), 0.0, True
+        return 0, 0.0, False
     keep = 1.0 - hk2
     carried = 0.0
     for i in range(N):
@@ -185,7 +219,7 @@ def network_step(P, I, C, dominant, others, b, k1, k2, h, total, out):
         low = old if (old <= C_next[i] or old != old) else C_next[i]
         carried = low if i == 0 else carried + low
         C_next[i] = C_next[i] / grown * total
-    return alpha, _first_max(C_next), carried / grown, True
+    return _first_max(C_next), carried / grown, True
 
 
 @jitable
@@ -197,19 +231,10 @@ def _first_max(values):
     return best
 
 
-#: The presenting antigens other than the dominant one, ascending, per presentation.
-_OTHERS: dict[Presentation, np.ndarray] = {}
-
-
 def _others(presentation: Presentation) -> np.ndarray:
-    hit = _OTHERS.get(presentation)
-    if hit is None:
-        if len(_OTHERS) > 4096:
-            _OTHERS.clear()
-        d = presentation.dominant
-        hit = _OTHERS[presentation] = np.array(sorted(j for j in presentation.presenting if j != d),
-                                               dtype=np.int64)
-    return hit
+    """The presenting antigens other than the dominant one, ascending (the match kernel's input)."""
+    d = presentation.dominant
+    return np.array(sorted(j for j in presentation.presenting if j != d), dtype=np.int64)
 
 
 def row_sums(A: np.ndarray) -> np.ndarray:
@@ -251,14 +276,6 @@ def _argmax(values: np.ndarray) -> int:
     """Index of the largest value, lowest index on ties (faster than np.argmax on 16 values)."""
     as_list = values.tolist()
     return as_list.index(max(as_list))
-
-
-def check_presentation(network: ImmuneNetwork, presentation: Presentation) -> None:
-    """Raise :class:`ArbiterInputError` unless ``presentation`` fits ``network``."""
-    L = network.paratope.shape[1]
-    for j in presentation.presenting:
-        if not 0 <= j < L:
-            raise ArbiterInputError(f"presentation: antigen index {j} out of range, expected 0..{L - 1}")
 
 
 def reinforce(network: ImmuneNetwork, selection: Selection | int, dominant: int, tau: float,

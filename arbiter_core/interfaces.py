@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .matching import Match, matching
+from .immune import Match, matching
 from .network import ImmuneNetwork, Presentation, Selection
 
 #: Sensor readings of one moment, keyed by sensor name.
@@ -109,7 +109,7 @@ class Arbiter(ABC):
     ``best: all`` never picks.
 
     An arbiter implements :meth:`choose`, which the episode calls with the iteration's
-    :class:`~arbiter_core.matching.Match` (the checked presentation, S1 and alpha);
+    :class:`~arbiter_core.immune.Match` (the checked presentation, S1 and alpha);
     :meth:`select` is how anyone else asks it for a choice given a plain presentation.
     An arbiter written against the older interface, implementing
     ``select(network, presentation, rng)`` itself, keeps working: it is adapted, with a
@@ -149,7 +149,7 @@ class Arbiter(ABC):
     def select(self, network: ImmuneNetwork, presentation: Presentation,
                rng: np.random.Generator | None = None) -> Selection:
         """The choice for a plain ``presentation``: checks it and computes S1 and alpha
-        (:func:`~arbiter_core.matching.matching`), then :meth:`choose`. For embedding an
+        (:func:`~arbiter_core.immune.matching`), then :meth:`choose`. For embedding an
         arbiter and for tests; an arbiter implements :meth:`choose`."""
         return native_choose(type(self))(self, network, matching(network, presentation), rng)
 

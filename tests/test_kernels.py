@@ -183,13 +183,13 @@ def test_idiotypic_step_is_bit_identical(case):
     net, pres, (b, k1, k2, h, total) = case
     P, I, C = net.paratope, net.idiotope, net.concentrations
     N = P.shape[0]
-    args = (P, I, C, pres.dominant, others(pres), b, k1, k2, h, float(N if total is None else total),
-            np.zeros((5, N)))
+    *_, (S1_fast,), (S1_slow,) = same(match, P, pres.dominant, others(pres), np.zeros(N), copy=(3,))
+    assert np.array_equal(S1_fast, S1_slow)
+    alpha = int(S1_fast.argmax())
+    args = (P, I, C, S1_fast, alpha, b, k1, k2, h, float(N if total is None else total), np.zeros((4, N)))
     fast, slow, (out_fast,), (out_slow,) = same(network_step, *args, copy=(10,))
     assert fast == slow and [type(x) for x in fast] == [type(x) for x in slow]
     assert np.array_equal(out_fast, out_slow)
-    *_, (S1_fast,), (S1_slow,) = same(match, P, pres.dominant, others(pres), np.zeros(N), copy=(3,))
-    assert np.array_equal(S1_fast, S1_slow) and np.array_equal(S1_fast, out_fast[0])
 
 
 def run_protocol(out: Path, choice: str) -> Path:

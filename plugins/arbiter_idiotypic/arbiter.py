@@ -4,8 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Selection
-from arbiter_core.immune import idiotypic_choice
-from arbiter_core.matching import Match
+from arbiter_core.immune import Match, idiotypic_choice
 from arbiter_core.validation import check_number
 
 
@@ -67,8 +66,7 @@ class IdiotypicArbiter(Arbiter):
 
         The choice is deterministic, so ``rng`` is optional and never drawn from.
         """
-        step = idiotypic_choice(network, match.presentation, self.b, self.k1, self.k2, h=self.step,
-                                total=self.total)
+        step = idiotypic_choice(network, match, self.b, self.k1, self.k2, h=self.step, total=self.total)
         network.concentrations = step.concentrations
         self._memory_sum += step.memory
         self._steps += 1

@@ -26,7 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from arbiter_core import Arbiter, ImmuneNetwork, Presentation, Selection
-from arbiter_core.matching import Match
+from arbiter_core.immune import Match
 from arbiter_core.validation import check_antigen_indices, check_choice, check_flag, check_number
 
 #: I_D's difference rate in stall iterations in M1 (50 of 144), `arbiter analyze` on examples/paper.yaml.

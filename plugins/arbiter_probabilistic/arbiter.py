@@ -38,8 +38,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
-from arbiter_core.immune import ranked
-from arbiter_core.matching import Match
+from arbiter_core.immune import Match, ranked
 from arbiter_core.validation import check_antigen_indices, check_number
 
 #: Cases of each condition, in the order the arbiter indexes them.

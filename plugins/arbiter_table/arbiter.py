@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Selection
-from arbiter_core.matching import Match
+from arbiter_core.immune import Match
 from arbiter_core.validation import check_integer
 
 #: The Pioneer hand policy (``benchmarks/hand_policy.py``): object left -> slow right 35 (6),
