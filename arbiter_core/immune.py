@@ -233,8 +233,7 @@ def _first_max(values):
 
 def _others(presentation: Presentation) -> np.ndarray:
     """The presenting antigens other than the dominant one, ascending (the match kernel's input)."""
-    d = presentation.dominant
-    return np.array(sorted(j for j in presentation.presenting if j != d), dtype=np.int64)
+    return np.fromiter(sorted(presentation.presenting - {presentation.dominant}), np.int64)
 
 
 def row_sums(A: np.ndarray) -> np.ndarray:

@@ -170,8 +170,9 @@ class Presentation:
     def validate(self, n_antigens: int) -> None:
         """Raise unless every antigen index lies in 0..L-1: the one check of a presentation
         against a network (:func:`arbiter_core.immune.matching` runs it every iteration)."""
-        for j in sorted(self.presenting):
-            check_index("presenting", j, n_antigens, "antigen index")
+        if min(self.presenting) < 0 or max(self.presenting) >= n_antigens:   # ints since __init__
+            for j in sorted(self.presenting):
+                check_index("presenting", j, n_antigens, "antigen index")
 
 
 _NO_RECORD: Mapping[str, Any] = MappingProxyType({})
