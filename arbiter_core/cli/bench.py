@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--list", action="store_true", help="list the benchmarks with what each measures, and exit")
     parser.add_argument("--args", default="", metavar="ARGS",
                         help="arguments for the benchmark scripts, as one quoted string "
-                             "(e.g. --args '--worlds M1 --seeds 1')")
+                             "(e.g. --args '--worlds M1 --seeds 1'; default: none, each script's defaults)")
     parser.add_argument("--timeout", type=positive_seconds, default=BENCH_TIMEOUT, metavar="SECONDS",
                         help=f"stop a benchmark script that runs longer than SECONDS and report it as failed "
                              f"(default {BENCH_TIMEOUT:g})")
