@@ -30,6 +30,7 @@ import numpy as np
 
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.protocols import WorldMap
+from arbiter_core.validation import check_number
 
 #: Default cell side as a share of the robot's radius.
 CELLS_PER_RADIUS = 8
@@ -392,8 +393,7 @@ def unreachable(k: int, name: str, grid: Grid, free: np.ndarray, reach: np.ndarr
 def world_problem(wm: WorldMap, radius: float, *, h: float | None = None) -> str | None:
     """The first reason a disc robot of ``radius`` cannot do ``wm``'s task (module docstring),
     as one line, or None. ``h`` is the search's cell side (default radius / 8)."""
-    if not (isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0):
-        raise ArbiterInputError(f"robot radius: expected a positive number, got {radius!r}")
+    check_number("robot radius", radius, low=0.0, strict_low=True)
     geometry = Geometry.of(wm)
     problem = start_problem(wm, geometry, float(radius))
     if problem is not None:
