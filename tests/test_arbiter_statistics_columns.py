@@ -25,9 +25,9 @@ class Tally(IdiotypicArbiter):
         super().reset(network, rng)
         self.picks = 0
 
-    def select(self, network, presentation, rng):
+    def choose(self, network, match, rng=None):
         self.picks += 1
-        return super().select(network, presentation, rng)
+        return super().choose(network, match, rng)
 
     def statistics(self):
         return {**super().statistics(), "selections": float(self.picks)}

@@ -370,11 +370,11 @@ class BoomArbiter(Arbiter):
     def __init__(self):
         self.calls = 0
 
-    def select(self, network, presentation, rng):
+    def choose(self, network, match, rng=None):
         self.calls += 1
         if self.calls == 3:
             raise RuntimeError(f"boom at select {self.calls}")
-        return Selection(chosen=0, alpha=0)
+        return Selection(chosen=0, alpha=match.alpha)
 
 
 @hookimpl
