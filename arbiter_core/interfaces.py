@@ -7,9 +7,9 @@ only; those are what a YAML experiment or :func:`arbiter_core.create` passes.
 """
 from __future__ import annotations
 
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-import warnings
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -188,11 +188,8 @@ def adapt_select(cls: type[Arbiter]) -> None:
 def native_choose(cls: type[Arbiter]) -> Any:
     """The :meth:`Arbiter.choose` of ``cls`` that is its own (not one adapting its ``select``,
     so that an older ``select`` calling ``super().select`` reaches the choice it extends)."""
-    for klass in cls.__mro__:
-        found = vars(klass).get("choose")
-        if found is not None and not getattr(found, ADAPTED, False):
-            return found
-    raise TypeError(f"{cls.__qualname__} has no choose")  # pragma: no cover - Arbiter defines one
+    return next(vars(klass)["choose"] for klass in cls.__mro__     # Arbiter's own ends the search
+                if "choose" in vars(klass) and not getattr(vars(klass)["choose"], ADAPTED, False))
 
 
 @dataclass(frozen=True, slots=True)
