@@ -41,7 +41,7 @@ class Episode:
     """
 
     def __init__(self, world: Any, arbiter: str | Arbiter | None, paratope: Any | None, seed: int, *,
-                 robot: str = "pioneer3dx", idiotope: Any | None = None,
+                 robot: str, idiotope: Any | None = None,
                  arbiter_params: Mapping[str, Any] | None = None,
                  time_limit: float | None = None, delta: float | None = None,
                  world_options: Mapping[str, Any] | None = None,
@@ -275,13 +275,14 @@ def check_statistics(arbiter: str, statistics: Any) -> dict[str, float | None]:
 
 
 def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *,
-                robot: str = "pioneer3dx", idiotope: Any | None = None,
+                robot: str, idiotope: Any | None = None,
                 arbiter_params: Mapping[str, Any] | None = None, time_limit: float | None = None,
                 delta: float | None = None, world_options: Mapping[str, Any] | None = None,
                 components: Mapping[str, Mapping[str, Any]] | None = None, p_max: float = 1.0,
                 record_trace: bool = True, run_id: str | None = None, registry: Registry | None = None,
                 notify: bool = True) -> EpisodeResult:
-    """Run one episode of ``arbiter`` driving ``robot`` in ``world`` to its end.
+    """Run one episode of ``arbiter`` driving ``robot`` (a registered robot's name) in ``world``
+    to its end.
 
     ``world`` is a registered world name, a world file path or a ready Simulation;
     ``arbiter`` a registered name (created with ``arbiter_params``) or an instance.
