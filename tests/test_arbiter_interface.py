@@ -77,8 +77,8 @@ def test_an_old_form_arbiter_passes_the_conformance_kit_and_runs_an_episode_as_t
         cls = old_softmax()
     check_arbiter(cls, max_examples=20)
     check_arbiter(NewSoftmax, max_examples=20)
-    old = ac.run_episode("M1", cls(), D1, seed=4, time_limit=20.0)
-    new = ac.run_episode("M1", NewSoftmax(), D1, seed=4, time_limit=20.0)
+    old = ac.run_episode("M1", cls(), D1, seed=4, time_limit=20.0, robot="pioneer3dx")
+    new = ac.run_episode("M1", NewSoftmax(), D1, seed=4, time_limit=20.0, robot="pioneer3dx")
     assert old.trace == new.trace and old.iterations == 40
 
 
@@ -94,8 +94,8 @@ def test_a_subclass_of_a_built_in_extending_select_is_still_called_by_the_episod
                 type(self).calls += 1
                 return super().select(network, presentation, rng)
 
-    counted = ac.run_episode("M1", Counting(), D1, seed=2, time_limit=10.0)
-    plain = ac.run_episode("M1", "R8", D1, seed=2, time_limit=10.0)
+    counted = ac.run_episode("M1", Counting(), D1, seed=2, time_limit=10.0, robot="pioneer3dx")
+    plain = ac.run_episode("M1", "R8", D1, seed=2, time_limit=10.0, robot="pioneer3dx")
     assert Counting.calls == counted.iterations == 20 and counted.trace == plain.trace
 
 
@@ -114,7 +114,7 @@ class Recorder(ac.Arbiter):
 
 def test_the_episode_hands_the_arbiter_its_one_match_of_each_iteration():
     arb = Recorder()
-    result = ac.run_episode("M1", arb, D1, seed=1, time_limit=5.0)
+    result = ac.run_episode("M1", arb, D1, seed=1, time_limit=5.0, robot="pioneer3dx")
     assert len(arb.matches) == result.iterations == 10
     for match, record in zip(arb.matches, result.trace):
         assert isinstance(match, ac.Match)
