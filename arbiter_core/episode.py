@@ -5,102 +5,21 @@ half a second later), i.e. ``delta / dt`` physics steps of the world.
 """
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from . import kernels
 from .errors import ArbiterInputError
-from .immune import check_presentation, reinforce, strength_of_match
+from .immune import matching, reinforce
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
-from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as_matrix
+from .network import ImmuneNetwork, Presentation, Selection, as_matrix
 from .protocols import DoorStates
-from .registry import Registry, check_params, get_registry
-
-
-@dataclass(frozen=True)
-class EpisodeInfo:
-    """What an observer hook is told about the episode it is watching."""
-
-    world: str
-    arbiter: str
-    robot: str
-    seed: int
-    run_id: str | None = None
-    antibodies: tuple[str, ...] = ()
-    antigens: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True, slots=True)
-class IterationRecord:
-    """One iteration, as it happened."""
-
-    index: int
-    time: float                      # simulated time at the iteration's start (s)
-    pose: tuple[float, float, float]  # pose at the iteration's start
-    presenting: tuple[int, ...]
-    dominant: int
-    alpha: int
-    chosen: int
-    tau: float
-    collided: bool
-    stalled: bool                    # a stall antigen presented in this iteration
-    concentrations: tuple[float, ...] | None
-    S1: tuple[float, ...] | None = None  # Eq. 6 for every antibody, before this iteration's Eq. 14
-    doors_closed: tuple[bool, ...] | None = None  # at the iteration's start, where the world tells (DoorStates)
-
-
-@dataclass
-class EpisodeResult:
-    """The outcome of one episode.
-
-    ``T`` is the task time (the time the last door was crossed, or the time
-    limit), ``stalls`` is sigma (the number of stall episodes), ``mu_count`` the
-    number of iterations with chosen != alpha. The trace holds one
-    :class:`IterationRecord` per iteration when recorded. ``arbiter_statistics``
-    holds the arbiter's own per-episode figures (:meth:`Arbiter.statistics`).
-    """
-
-    world: str
-    arbiter: str
-    seed: int
-    T: float
-    stalls: int
-    completed: bool
-    iterations: int
-    mu_count: int
-    stall_iterations: int
-    stall_differences: int
-    collisions: int
-    doors_crossed: int
-    antibody_usage: list[int]
-    final_paratope: np.ndarray
-    initial_paratope: np.ndarray | None = None
-    trace: list[IterationRecord] = field(default_factory=list)
-    arbiter_statistics: dict[str, float | None] = field(default_factory=dict)
-    #: The end state: the pose when the episode ended and, where the world tells, its closed doors.
-    final_pose: tuple[float, float, float] | None = None
-    final_doors_closed: tuple[bool, ...] | None = None
-
-    @property
-    def mu_rate(self) -> float:
-        """Share of iterations with chosen != alpha."""
-        return self.mu_count / self.iterations if self.iterations else 0.0
-
-    @property
-    def difference_rate_stall(self) -> float | None:
-        """Share of stall iterations with chosen != alpha (None without any)."""
-        return self.stall_differences / self.stall_iterations if self.stall_iterations else None
-
-    @property
-    def difference_rate_free(self) -> float | None:
-        """Share of iterations without a stall antigen with chosen != alpha."""
-        free = self.iterations - self.stall_iterations
-        return (self.mu_count - self.stall_differences) / free if free else None
+from .records import EpisodeInfo, EpisodeResult, IterationRecord
+from .registry import Registry, get_registry
+from .validation import check_integer, check_number, is_finite_number
 
 
 def _seed_streams(seed: int) -> dict[str, np.random.Generator]:
@@ -134,14 +53,13 @@ class Episode:
         spec: RobotSpec = reg.get("robot", robot)
         components = dict(components or {})
         delta = spec.delta if delta is None else delta
-        _check_positive("delta", delta)
+        check_number("delta", delta, low=0.0, strict_low=True)
         if time_limit is not None:
-            _check_positive("time_limit", time_limit)
-        seed = _check_seed(seed)
+            check_number("time_limit", time_limit, low=0.0, strict_low=True)
+        seed = check_integer("seed", seed, low=0)
 
         sim, world_name = open_world(reg, world, spec, time_limit, world_options)
-        dt = float(sim.dt)
-        _check_positive("dt", dt)
+        dt = check_number("dt", sim.dt, low=0.0, strict_low=True)
         steps = delta / dt
         if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
             raise ArbiterInputError(f"delta: expected a multiple of the world's dt={dt:g} s, got {delta:g}")
@@ -201,17 +119,13 @@ class Episode:
         N = len(self.antibodies)
         t0, pose0, doors0, odo0 = sim.time, sim.pose, sim.doors_crossed, sim.odometer
         closed0 = tuple(sim.doors_closed) if self._trace_doors else None
-        S1 = None
-        if self.network is not None:
-            check_presentation(self.network, presentation)
-            S1 = strength_of_match(self.network.paratope, presentation)
+        match = None if self.network is None else matching(self.network, presentation)   # Eq. 6, once
         if chosen is None:
             if self.arbiter is None:
                 raise ArbiterInputError("chosen: expected an antibody index when the episode has no arbiter")
-            selection: Selection = self.arbiter.select(self.network, presentation, self.rng)
+            selection: Selection = self.arbiter.choose(self.network, match, self.rng)
         else:
-            alpha = int(np.argmax(S1)) if S1 is not None else int(chosen)
-            selection = Selection(alpha, int(chosen))
+            selection = Selection(match.alpha if match is not None else int(chosen), int(chosen))
         chosen = selection.chosen
         if not 0 <= chosen < N:
             raise ArbiterInputError(f"arbiter {self.arbiter_name!r} chose antibody {chosen}, expected 0..{N - 1}")
@@ -253,7 +167,7 @@ class Episode:
             self.iterations - 1, t0, pose0, tuple(sorted(presentation.presenting)), presentation.dominant,
             selection.alpha, chosen, tau, collided, stalled,
             tuple(self.network.concentrations.tolist()) if self._keep_conc else None,
-            None if S1 is None else tuple(S1.tolist()), closed0)
+            None if match is None else tuple(match.S1.tolist()), closed0)
         if self.record_trace:
             self.trace.append(record)
         if self._observe:
@@ -333,13 +247,12 @@ def make_robot(reg: Registry, spec: RobotSpec, components: Mapping[str, Mapping[
 
 def make_network(paratope: Any | None, idiotope: Any | None, shape: tuple[int, int],
                  p_max: float) -> ImmuneNetwork | None:
-    """The episode's network from a copy of ``paratope`` (N x L); the idiotope defaults to
-    Table 3 for 16 x 8, else zeros. None without a paratope."""
+    """The episode's network from a copy of ``paratope`` (N x L) and ``idiotope``, by the
+    rule of :class:`~arbiter_core.network.ImmuneNetwork` (Table 3 is the default only for
+    16 x 8). None without a paratope."""
     if paratope is None:
         return None
     P0 = as_matrix("paratope", paratope, shape=shape, low=0.0, high=p_max)
-    if idiotope is None:
-        idiotope = TABLE3_IDIOTOPE if shape == TABLE3_IDIOTOPE.shape else np.zeros(shape)
     return ImmuneNetwork(P0.copy(), idiotope, p_max=p_max)
 
 
@@ -354,45 +267,38 @@ def check_statistics(arbiter: str, statistics: Any) -> dict[str, float | None]:
         if not isinstance(key, str) or not key.isidentifier():
             raise ArbiterInputError(f"{where}: expected names as keys, got {key!r}")
         if value is not None:
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
-                    or not math.isfinite(value):
+            if not is_finite_number(value):
                 raise ArbiterInputError(f"{where}: {key}: expected a finite number or None, got {value!r}")
             value = float(value)
         out[key] = value
     return out
 
 
-def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *, robot: str,
-                **options: Any) -> EpisodeResult:
-    """Run one episode of ``arbiter`` driving a robot in ``world`` to its end.
+def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *,
+                robot: str, idiotope: Any | None = None,
+                arbiter_params: Mapping[str, Any] | None = None, time_limit: float | None = None,
+                delta: float | None = None, world_options: Mapping[str, Any] | None = None,
+                components: Mapping[str, Mapping[str, Any]] | None = None, p_max: float = 1.0,
+                record_trace: bool = True, run_id: str | None = None, registry: Registry | None = None,
+                notify: bool = True) -> EpisodeResult:
+    """Run one episode of ``arbiter`` driving ``robot`` (a registered robot's name) in ``world``
+    to its end.
 
     ``world`` is a registered world name, a world file path or a ready Simulation;
-    ``arbiter`` a registered name (with ``arbiter_params``) or an instance.
-    ``paratope`` is the initial P (N x L, values in [0, 1]); it is copied, never
-    modified. ``idiotope`` defaults to Table 3 when the shape is 16 x 8, else zeros.
-    ``robot`` (keyword, required) is a registered robot's name. Keyword options: ``idiotope``,
-    ``arbiter_params``, ``time_limit``, ``delta`` (iteration length, a multiple of
-    the world's dt), ``world_options``, ``components`` (constructor parameters per
-    component name, e.g. ``{"laser": {"noise": 0.0}}``), ``p_max``,
-    ``record_trace``, ``run_id``, ``registry``, ``notify`` (call observer hooks).
+    ``arbiter`` a registered name (created with ``arbiter_params``) or an instance.
+    ``paratope`` is the initial P (N x L, values in [0, ``p_max``]); it is copied, never
+    modified. ``idiotope`` defaults to Table 3 for a 16 x 8 network
+    (:func:`~arbiter_core.network.default_idiotope`). ``time_limit`` overrides the world's;
+    ``delta`` is the iteration length, a multiple of the world's dt (default: the robot's);
+    ``world_options`` go to the world's factory; ``components`` are constructor parameters
+    per component name, e.g. ``{"laser": {"noise": 0.0}}``. ``record_trace`` keeps every
+    :class:`IterationRecord`; ``run_id`` names the run to observers; ``registry`` defaults
+    to the process-wide one; with ``notify`` false no observer hook is called.
     The seed fixes everything random: sensor noise, actuation noise and the
     arbiter's draws.
     """
     kernels.check()
-    check_params("run_episode", Episode.__init__, options)
-    return Episode(world, arbiter, paratope, seed, robot=robot, **options).run()
-
-
-def _check_positive(name: str, value: Any) -> None:
-    try:
-        ok = float(value) > 0 and math.isfinite(float(value))
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
-        raise ArbiterInputError(f"{name}: expected a positive number, got {value!r}")
-
-
-def _check_seed(seed: Any) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ArbiterInputError(f"seed: expected a non-negative integer, got {seed!r}")
-    return int(seed)
+    return Episode(world, arbiter, paratope, seed, robot=robot, idiotope=idiotope, arbiter_params=arbiter_params,
+                   time_limit=time_limit, delta=delta, world_options=world_options, components=components,
+                   p_max=p_max, record_trace=record_trace, run_id=run_id, registry=registry,
+                   notify=notify).run()

@@ -12,6 +12,7 @@ import inspect
 import math
 import re
 import types
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -171,6 +172,8 @@ class Progress(ac.Reinforcer):
 ROBOT = ac.RobotSpec("corridor-bot", sensors=("odo", "front"), detector="corridor",
                      antibodies=("forward", "backward", "cautious"), reinforcer="progress", radius=0.2)
 P0 = np.array([[0.9, 0.1, 0.1], [0.1, 0.5, 0.6], [0.5, 0.5, 0.5]])
+#: The tiny robot's idiotope: "backward" half-disallowed while free (Table 3 is only the Pioneer's).
+I0 = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])
 
 
 def register_corridor(register):
@@ -227,7 +230,7 @@ def test_register_hook_adds_components():
 def test_episode_hooks_see_every_iteration():
     observer = Observer()
     reg = corridor_registry(observer)
-    result = run_episode("corridor", "idiotypic", P0, seed=3, robot="corridor-bot", registry=reg, run_id="r-1")
+    result = run_episode("corridor", "idiotypic", P0, seed=3, robot="corridor-bot", idiotope=I0, registry=reg, run_id="r-1")
     assert result.completed and result.doors_crossed == 1 and result.iterations > 0
     kinds = [e[0] for e in observer.events]
     assert kinds == ["start"] + ["iteration"] * result.iterations + ["end"]
@@ -247,7 +250,7 @@ def test_episode_hooks_see_every_iteration():
 
 def test_iteration_hook_sees_iterations_without_a_recorded_trace():
     observer = Observer()
-    result = run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot",
+    result = run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0,
                          registry=corridor_registry(observer), record_trace=False)
     assert result.trace == []
     assert sum(e[0] == "iteration" for e in observer.events) == result.iterations
@@ -255,16 +258,16 @@ def test_iteration_hook_sees_iterations_without_a_recorded_trace():
 
 def test_notify_false_calls_no_hook():
     observer = Observer()
-    run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot",
+    run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0,
                 registry=corridor_registry(observer), notify=False)
     assert observer.events == []
 
 
 def test_episode_with_the_tiny_robot_is_deterministic_and_uses_the_network():
     reg = corridor_registry()
-    a = run_episode("corridor", "idiotypic", P0, seed=5, robot="corridor-bot", registry=reg,
+    a = run_episode("corridor", "idiotypic", P0, seed=5, robot="corridor-bot", idiotope=I0, registry=reg,
                     components={"front": {"noise": 0.02}})
-    b = run_episode("corridor", "idiotypic", P0, seed=5, robot="corridor-bot", registry=reg,
+    b = run_episode("corridor", "idiotypic", P0, seed=5, robot="corridor-bot", idiotope=I0, registry=reg,
                     components={"front": {"noise": 0.02}})
     assert a.trace == b.trace and np.array_equal(a.final_paratope, b.final_paratope)
     assert not np.array_equal(a.final_paratope, P0)  # reinforcement happened
@@ -280,7 +283,96 @@ def test_observer_hook_that_raises_is_reported_by_name():
             raise RuntimeError("disk full")
 
     with pytest.raises(ac.PluginError, match="faulty_logger"):
-        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", registry=corridor_registry(Faulty()))
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0, registry=corridor_registry(Faulty()))
+
+
+class Wrapper:
+    """A ``wrapper=True`` observer: runs around the plain ones, sees what they saw."""
+
+    def __init__(self):
+        self.records, self.order = [], []
+
+    @hookimpl(wrapper=True)
+    def arbiter_iteration(self, episode, record):
+        self.order.append("before")
+        result = yield
+        self.order.append("after")
+        self.records.append(record)
+        return result
+
+
+class OldStyleWrapper:
+    """A ``hookwrapper=True`` observer (pluggy's older wrapper form)."""
+
+    def __init__(self):
+        self.ends = []
+
+    @hookimpl(hookwrapper=True)
+    def arbiter_episode_end(self, episode, result):
+        outcome = yield
+        outcome.get_result()
+        self.ends.append(result)
+
+
+def test_wrapper_observers_see_every_iteration():
+    wrapper, old, plain = Wrapper(), OldStyleWrapper(), Observer()
+    result = run_episode("corridor", "idiotypic", P0, seed=3, robot="corridor-bot", idiotope=I0,
+                         registry=corridor_registry(plain, wrapper, old))
+    assert result.iterations > 1
+    assert wrapper.records == result.trace
+    assert wrapper.order == ["before", "after"] * result.iterations
+    assert old.ends == [result]
+    assert [e[2] for e in plain.events if e[0] == "iteration"] == result.trace
+
+
+def test_a_wrapper_alone_is_an_observer():
+    wrapper = Wrapper()
+    result = run_episode("corridor", "idiotypic", P0, seed=1, robot="corridor-bot", idiotope=I0,
+                         registry=corridor_registry(wrapper), record_trace=False)
+    assert len(wrapper.records) == result.iterations > 0
+
+
+class Failing:
+    """An observer that raises at iteration ``at``: two instances share one code object."""
+
+    def __init__(self, name, at=None):
+        self.__name__, self.at = name, at
+
+    @hookimpl
+    def arbiter_iteration(self, episode, record):
+        if record.index == self.at:
+            raise RuntimeError(f"{self.__name__} broke")
+
+
+@pytest.mark.parametrize("failing", ["second", "first"])
+def test_the_plugin_that_raised_is_named_among_instances_of_one_class_and_wrappers(failing):
+    plugins = [Failing("first", at=2 if failing == "first" else None), Wrapper(),
+               Failing("second", at=2 if failing == "second" else None)]
+    with pytest.raises(ac.PluginError, match=rf"^plugin '{failing}' failed in arbiter_iteration: "
+                                              rf"RuntimeError: {failing} broke$"):
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0, registry=corridor_registry(*plugins))
+
+
+def test_a_wrapper_that_raises_is_named():
+    class Breaking:
+        __name__ = "breaking_wrapper"
+
+        @hookimpl(wrapper=True)
+        def arbiter_episode_start(self, episode):
+            yield
+            raise ValueError("after the others")
+
+    with pytest.raises(ac.PluginError, match="plugin 'breaking_wrapper' failed in arbiter_episode_start: ValueError"):
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0,
+                    registry=corridor_registry(Observer(), Breaking()))
+
+
+def test_a_registration_hook_that_takes_no_argument_is_called():
+    called = []
+    mod = types.ModuleType("argless_plugin")
+    mod.arbiter_register = hookimpl(lambda: called.append(True))
+    corridor_registry(mod)
+    assert called == [True]
 
 
 def test_experiment_hooks(tmp_path):
@@ -309,9 +401,10 @@ def test_experiment_hooks(tmp_path):
     executor_plugin = types.ModuleType("inline_executor_plugin")
     executor_plugin.arbiter_register = hookimpl(lambda register: register.add_executor(Inline))
     reg = corridor_registry(executor_plugin, observer)
-    (tmp_path / "C1.csv").write_text("\n".join(",".join(str(v) for v in row) for row in P0))
+    for name, matrix in (("C1", P0), ("I0", I0)):
+        (tmp_path / f"{name}.csv").write_text("\n".join(",".join(str(v) for v in row) for row in matrix))
     exp = parse_experiment(
-        "name: tiny\nseed: 1\nrobot: corridor-bot\ntime_limit: 20\nparatopes: {C1: C1.csv}\n"
+        "name: tiny\nseed: 1\nrobot: corridor-bot\ntime_limit: 20\nparatopes: {C1: C1.csv}\nidiotope: I0.csv\n"
         "systems: {I_D: {arbiter: idiotypic}}\n"
         "stages: [{name: s1, world: corridor, systems: [I_D], runs: {C1: 2}}]\n"
         "executor: {kind: inline}\nreport: {plots: false, traces: false}\n",
@@ -322,6 +415,7 @@ def test_experiment_hooks(tmp_path):
     assert kinds[0] == "experiment_start" and kinds[-1] == "experiment_end"
     assert kinds.count("start") == kinds.count("end") == 2
     assert observer.events[0][1] is exp and observer.events[-1][1] is exp
+    assert isinstance(exp, hookspecs.ExperimentInfo)   # what the hook's type promises
     assert observer.events[-1][2] == summary
 
 
@@ -414,6 +508,14 @@ def signature_text(name, fn):
 
 
 @pytest.mark.parametrize("name", sorted(hookspec_functions()))
+def test_every_hook_parameter_is_typed(name):
+    fn = hookspec_functions()[name]
+    hints = typing.get_type_hints(fn)
+    params = list(inspect.signature(fn).parameters)
+    assert params and all(hints.get(p, typing.Any) is not typing.Any for p in params), (name, hints)
+
+
+@pytest.mark.parametrize("name", sorted(hookspec_functions()))
 def test_every_hook_is_documented_with_its_signature(name):
     assert DOCS.is_file(), f"{DOCS} is missing"
     text = DOCS.read_text(encoding="utf-8")
@@ -474,7 +576,7 @@ def test_fake_world_is_a_simulation_that_run_episode_accepts():
     reg = corridor_registry()
     world = FakeWorld(time_limit=5.0, robot_radius=0.2)
     assert isinstance(world, Simulation)
-    result = run_episode(world, "idiotypic", P0, seed=0, robot="corridor-bot", registry=reg)
+    result = run_episode(world, "idiotypic", P0, seed=0, robot="corridor-bot", idiotope=I0, registry=reg)
     assert not result.completed and result.T == pytest.approx(5.0) and result.iterations == 10
 
 
@@ -492,7 +594,7 @@ def test_fake_world_is_a_simulation_that_run_episode_accepts():
 def test_run_episode_bad_input_names_the_argument(kwargs, argument):
     kwargs = {"seed": 0, **kwargs}
     with pytest.raises(ac.ArbiterInputError) as info:
-        run_episode("corridor", "idiotypic", robot="corridor-bot", registry=corridor_registry(), **kwargs)
+        run_episode("corridor", "idiotypic", robot="corridor-bot", idiotope=I0, registry=corridor_registry(), **kwargs)
     assert str(info.value).startswith(argument), str(info.value)
 
 
@@ -501,6 +603,35 @@ def test_run_episode_unknown_names():
     with pytest.raises(ac.UnknownComponentError, match="unknown robot 'corridor-robot'; did you mean 'corridor-bot'"):
         run_episode("corridor", "idiotypic", P0, 0, robot="corridor-robot", registry=reg)
     with pytest.raises(ac.ArbiterInputError, match="unknown world 'coridor'"):
-        run_episode("coridor", "idiotypic", P0, 0, robot="corridor-bot", registry=reg)
+        run_episode("coridor", "idiotypic", P0, 0, robot="corridor-bot", idiotope=I0, registry=reg)
     with pytest.raises(ac.UnknownComponentError, match="unknown arbiter 'idiotipic'"):
-        run_episode("corridor", "idiotipic", P0, 0, robot="corridor-bot", registry=reg)
+        run_episode("corridor", "idiotipic", P0, 0, robot="corridor-bot", idiotope=I0, registry=reg)
+
+
+def test_the_tiny_robot_needs_an_idiotope_as_any_network_of_its_shape_does():
+    with pytest.raises(ac.ArbiterInputError, match=r"^idiotope: required for a 3 x 3 paratope \(Table 3 is the "
+                                                   r"default only for 16 x 8"):
+        run_episode("corridor", "idiotypic", P0, seed=0, robot="corridor-bot", registry=corridor_registry())
+    with pytest.raises(ac.ArbiterInputError, match=r"^idiotope: required for a 3 x 3 paratope"):
+        ac.ImmuneNetwork(P0)
+
+
+def test_an_experiment_of_the_tiny_robot_without_an_idiotope_fails_validation(tmp_path):
+    from arbiter_core.experiments import parse_experiment
+    (tmp_path / "C1.csv").write_text("\n".join(",".join(str(v) for v in row) for row in P0))
+    with pytest.raises(ac.ArbiterInputError, match=r"^tiny.yaml:2:8: robot: idiotope: required for a 3 x 3"):
+        parse_experiment("name: tiny\nrobot: corridor-bot\nparatopes: {C1: C1.csv}\n"
+                         "systems: {I_D: {arbiter: idiotypic}}\n"
+                         "stages: [{name: s1, world: corridor, systems: [I_D], runs: {C1: 1}}]\n",
+                         filename="tiny.yaml", base_dir=tmp_path, registry=corridor_registry())
+
+
+def test_run_episode_shows_its_real_signature():
+    from arbiter_core import episode
+    assert ac.run_episode is episode.run_episode
+    params = inspect.signature(ac.run_episode).parameters
+    assert list(params)[:4] == ["world", "arbiter", "paratope", "seed"]
+    assert not any(p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD) for p in params.values())
+    options = [n for n, p in inspect.signature(episode.Episode.__init__).parameters.items() if p.kind is p.KEYWORD_ONLY]
+    assert [n for n, p in params.items() if p.kind is p.KEYWORD_ONLY] == options
+    assert all(f"``{name}``" in ac.run_episode.__doc__ for name in options)

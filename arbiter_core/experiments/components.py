@@ -10,32 +10,25 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from arbiter_core.registry import Registry, get_registry, registry_from_plugins
+from arbiter_core.network import default_idiotope
+from arbiter_core.registry import Registry, get_registry
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.experiments.model import Experiment, StageSpec
 from arbiter_core.experiments.paratopes import draw_generated
 from arbiter_core.experiments.schema import Path_, Source, fail_unknown
+from arbiter_core.validation import is_finite_number
 from arbiter_core.worldcheck import check_world
-
-_PLUGIN_REGISTRIES: dict[tuple[tuple[str, ...], str | None], Registry] = {}
 
 
 def experiment_registry(plugins: Iterable[str] = (), base_dir: str | os.PathLike | None = None) -> Registry:
     """The registry an experiment's runs use: the entry points plus its ``plugins``
-    modules. Built once per process and per set of plugin modules.
+    modules (:func:`~arbiter_core.registry.get_registry`, built once per process and per
+    set of plugin modules).
 
     A module not importable from ``sys.path`` is looked for in ``base_dir`` (the
     config file's directory), which is then appended to ``sys.path``.
     """
-    names = tuple(plugins)
-    if not names:
-        return get_registry()
-    key = (names, None if base_dir is None else str(base_dir))
-    reg = _PLUGIN_REGISTRIES.get(key)
-    if reg is None:
-        mods = [import_plugin(i, name, base_dir) for i, name in enumerate(names)]
-        reg = _PLUGIN_REGISTRIES[key] = registry_from_plugins(mods, entry_points=True)
-    return reg
+    return get_registry(import_plugin(i, name, base_dir) for i, name in enumerate(plugins))
 
 
 def import_plugin(i: int, name: str, base_dir: str | os.PathLike | None) -> Any:
@@ -101,7 +94,9 @@ def check_components(exp: Experiment, src: Source | None = None,
                 else ("stages",)
             src.fail(where, f"paratope {pname} ({exp.config['paratopes'][pname]['source']}): expected a "
                      f"{N} x {L} matrix for robot {exp.robot!r}, got {mat.shape[0]} x {mat.shape[1]}")
-    if exp.idiotope is not None and exp.idiotope.shape != (N, L):
+    if exp.idiotope is None:
+        attempt(("robot",), lambda: default_idiotope((N, L)))       # Table 3 fits 16 x 8 only
+    elif exp.idiotope.shape != (N, L):
         src.fail(("idiotope",), f"expected a {N} x {L} matrix for robot {exp.robot!r}, "
                  f"got {exp.idiotope.shape[0]} x {exp.idiotope.shape[1]}")
     for label, s in exp.systems.items():
@@ -154,7 +149,7 @@ def check_delta(src: Source, delta: float, sim: Any, explicit: bool, i: int, st:
     """The iteration length must be a whole number (>= 1) of the world's physics steps,
     as :class:`~arbiter_core.episode.Episode` requires; located at what set it."""
     dt = getattr(sim, "dt", None)
-    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not dt > 0:
+    if not is_finite_number(dt) or not dt > 0:
         return
     steps = delta / float(dt)
     if abs(steps - round(steps)) <= 1e-9 and round(steps) >= 1:
