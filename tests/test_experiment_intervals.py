@@ -178,13 +178,14 @@ def test_table5_csv_and_summary_json_carry_the_intervals(run_dir):
 def test_table6_csv_and_report_md(run_dir):
     out, summary = run_dir
     rows = read_csv(out / "table6.csv")
-    assert {"T_holm", "stalls_holm", "F_holm"} <= set(rows[0])
+    assert {"T_worse_level", "T_worse_level_holm", "stalls_worse_level_holm", "F_worse_level_holm"} <= set(rows[0])
     assert [r["system"] for r in rows if r["stage"] == "s1"] == ["FR1", "FR2"]
     md = (out / "report.md").read_text()
     first = summary["table5"][0]
     cell = f"{first['F']:.0f} [{first['F_ci'][0]:.0f}, {first['F_ci'][1]:.0f}]"
     assert cell in md
-    assert re.search(r"\| T \(Holm\) \| σ \(Holm\) \| F \(Holm\) \|", md)
+    assert re.search(r"\| T worse \(raw\) \| σ worse \(raw\) \| F worse \(raw\) \| T worse \(Holm\) \| "
+                     r"σ worse \(Holm\) \| F worse \(Holm\) \|", md)
     assert "a 95 % interval: percentile bootstrap of the mean (2000 resamples, seeded)" in md and "Holm" in md
 
 

@@ -78,7 +78,7 @@ def test_tables_hold_the_summary_numbers_with_intervals(report_dir):
         lo, hi = want["F_ci"]
         assert f'[{lo:.0f}, {hi:.0f}]' in cells[5][1]
     t6 = re.search(r'<table id="table6".*?</table>', text, re.S).group(0)
-    assert "F (Holm)" in t6 and 'data-value="90.0"' in t6
+    assert "F worse (Holm)" in t6 and 'data-value="90.0"' in t6
 
 
 def test_each_table_lists_its_columns_once(report_dir):

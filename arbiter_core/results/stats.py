@@ -45,6 +45,25 @@ TTEST_VARIANT = ("one-tailed Welch two-sample t-test (unequal variances), "
 HOLM_VARIANT = ("Holm step-down correction of the p-values across the systems of a stage, "
                 "one family per metric (T, sigma, F); level = 100 * (1 - adjusted p)")
 METRICS6 = ("T", "stalls", "F")
+#: Table 6's column headings: the direction of the test in each, raw and after Holm.
+TABLE6_HEADINGS = {"T": "T worse (raw)", "stalls": "σ worse (raw)", "F": "F worse (raw)",
+                   "T_holm": "T worse (Holm)", "stalls_holm": "σ worse (Holm)", "F_holm": "F worse (Holm)"}
+#: table6.csv's names of those columns (the row keys stay ``T``, ``T_holm``, ...).
+TABLE6_CSV_NAMES = {"T": "T_worse_level", "stalls": "stalls_worse_level", "F": "F_worse_level",
+                    "T_holm": "T_worse_level_holm", "stalls_holm": "stalls_worse_level_holm",
+                    "F_holm": "F_worse_level_holm"}
+
+
+def table6_rule(reference: str | None) -> str:
+    """How to read Table 6, printed under it: the direction of the levels, the significance rule,
+    and what a low level does not say (the opposite test's raw level is 100 - L; Holm caps p at 1)."""
+    ref = reference or "the reference"
+    return (f"Each level is 100 (1 - p) of a one-tailed Welch t-test of H1: the system's mean is greater, i.e. "
+            f"worse, than {ref}'s; (Holm): the same after Holm's correction across the stage's systems, one "
+            f"family per metric. A level of 99 or more is significant evidence that the system is worse than "
+            f"{ref} (the paper's rule). A low level means no evidence that it is worse, not that it is better: "
+            f"the raw level of the opposite test (better than {ref}) is 100 - L for a raw level L, and a Holm "
+            f"level of 0.0 says only that the adjusted p reached 1.")
 BAD_SHARE = 0.10
 #: Table 5's means with a bootstrap interval and its shares with a Wilson interval.
 MEAN_KEYS = ("T", "stalls", "F", "mu_pct")

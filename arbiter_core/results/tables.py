@@ -13,14 +13,15 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from arbiter_core.results.stats import TABLE6_CSV_NAMES, TABLE6_HEADINGS, table6_rule
+
 #: How a missing value reads in a Markdown (or HTML) table.
 MISSING = "n/a"
 TABLE5_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), ("T", "T"),
                   ("stalls", "σ"), ("F", "F"), ("mu_pct", "μ (%)"), ("good_pct", "Good (%)"),
                   ("bad_pct", "Bad (%)"), ("completed_pct", "Completed (%)"), ("n", "n")]
-TABLE6_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), ("T", "T"),
-                  ("stalls", "σ"), ("F", "F"), ("T_holm", "T (Holm)"), ("stalls_holm", "σ (Holm)"),
-                  ("F_holm", "F (Holm)")]
+TABLE6_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"),
+                  *((k, TABLE6_HEADINGS[k]) for k in ("T", "stalls", "F", "T_holm", "stalls_holm", "F_holm"))]
 #: Table 5's columns that carry an interval (``<key>_ci``; in CSV ``<key>_low``, ``<key>_high``).
 INTERVAL_KEYS = ("T", "stalls", "F", "mu_pct", "good_pct", "bad_pct", "completed_pct")
 #: Table 5's digits per column.
@@ -109,9 +110,20 @@ def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
 
 
 def table6_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
-    """Table 6: significance levels 100 (1 - p) of each system against the reference,
-    raw and Holm-corrected across the systems of the stage."""
-    return markdown_table(labelled(rows), TABLE6_COLUMNS, TABLE6_DIGITS)
+    """Table 6: significance levels 100 (1 - p) that each system is worse than the reference,
+    raw and Holm-corrected across the systems of the stage, with the rule to read them under it."""
+    reference = next((r.get("reference") for r in rows if r.get("reference")), None)
+    return markdown_table(labelled(rows), TABLE6_COLUMNS, TABLE6_DIGITS) + "\n" + table6_rule(reference) + "\n"
+
+
+def table6_csv_keys() -> list[str]:
+    """table6.csv's header: Table 6's columns under names that say the direction of each level."""
+    return [TABLE6_CSV_NAMES.get(k, k) for k, _ in TABLE6_COLUMNS] + ["reference", "n", "n_reference"]
+
+
+def table6_csv_rows(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Table 6's rows keyed as :func:`table6_csv_keys` names them."""
+    return [{TABLE6_CSV_NAMES.get(k, k): v for k, v in r.items()} for r in rows]
 
 
 def table5_csv_keys() -> list[str]:

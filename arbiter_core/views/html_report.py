@@ -28,6 +28,7 @@ import numpy as np
 from arbiter_core.experiments.provenance import provenance_lines
 from arbiter_core.results.files import write_text
 from arbiter_core.results.reader import load_output
+from arbiter_core.results.stats import table6_rule
 from arbiter_core.results.tables import TABLE5_COLUMNS, TABLE5_DIGITS, TABLE6_COLUMNS, TABLE6_DIGITS, fmt, fmt_interval
 from arbiter_core.views.scene import RunScene, load_run, stall_starts
 
@@ -291,7 +292,8 @@ def _experiment_parts(summary: Mapping[str, Any]) -> list[str]:
                           else r for r in summary.get("table5") or []], TABLE5_COLUMNS, TABLE5_DIGITS, "table5"),
               "<h2>Table 6: significance levels against the reference</h2>",
               f"<p>Test: {html.escape(str(summary.get('ttest', '')))}.</p>",
-              table_html(summary.get("table6") or [], TABLE6_COLUMNS, TABLE6_DIGITS, "table6")]
+              table_html(summary.get("table6") or [], TABLE6_COLUMNS, TABLE6_DIGITS, "table6"),
+              f'<p class="rule">{html.escape(table6_rule(summary.get("reference")))}</p>']
     return parts
 
 

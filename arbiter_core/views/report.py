@@ -30,8 +30,8 @@ from arbiter_core.results.completeness import completeness, is_partial, partial_
 from arbiter_core.results.files import json_default, write_text
 from arbiter_core.results.reader import load_output, load_trace
 from arbiter_core.results.stats import analyse
-from arbiter_core.results.tables import (TABLE6_COLUMNS, csv_text, fmt, interval_columns, statistic_names,
-                                         table5_csv_keys, table5_markdown, table6_markdown)
+from arbiter_core.results.tables import (csv_text, fmt, interval_columns, statistic_names, table5_csv_keys,
+                                         table5_markdown, table6_csv_keys, table6_csv_rows, table6_markdown)
 from arbiter_core.views.plotting import colors_for, draw_world, figure, safe_name
 from arbiter_core.views.scene import normalized_concentrations
 from arbiter_core.views.textfit import wrap_to
@@ -76,7 +76,7 @@ def build_report(out_dir: str | os.PathLike, *, registry: Any | None = None, plo
     write_text(out / "table6.md", t6_md)
     write_text(out / "table5.csv", csv_text(interval_columns(summary["table5"]),
                                             table5_csv_keys() + statistic_names(summary["table5"])))
-    write_text(out / "table6.csv", csv_text(summary["table6"], [k for k, _ in TABLE6_COLUMNS] + ["reference", "n", "n_reference"]))
+    write_text(out / "table6.csv", csv_text(table6_csv_rows(summary["table6"]), table6_csv_keys()))
 
     want_plots = plots if plots is not None else (config.get("report") or {}).get("plots", True)
     images: list[str] = []
