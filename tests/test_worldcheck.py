@@ -276,3 +276,17 @@ def test_render_writes_under_results_by_default(tmp_path, capsys, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["results"]
     assert (tmp_path / "results" / "worlds" / "M1.png").read_bytes()[:4] == b"\x89PNG"
     assert "/results/" in (ROOT / ".gitignore").read_text().splitlines()
+
+
+def test_a_world_out_of_scale_is_refused_before_anything_is_allocated(tmp_path, capsys):
+    """A coordinate typed a million times too large made the simulator's collision grid take the
+    machine's memory; the world is refused in one line naming the entry."""
+    (tmp_path / "far.yaml").write_text("start: [1, 2, 0]\nwalls:\n  - [[0, 0], [4, 0]]\n  - [[0, 4], [4000000000, 4]]\n")
+    cfg = tmp_path / "e.yaml"
+    cfg.write_text(EXPERIMENT.format(robot="pioneer3dx", world=tmp_path / "far.yaml").replace("plugins: [bigrobot]\n", ""))
+    assert cli.main(["validate", str(cfg)]) == 2
+    one_line(capsys.readouterr().err, "validate", "far.yaml:4: walls[1]: (4e+09, 4) makes the world 4e+09 m x 4 m; "
+             "the maze simulator takes worlds of at most 1000 m a side")
+    assert cli.main(["render", str(tmp_path / "far.yaml"), "-o", str(tmp_path / "far.png")]) == 2
+    one_line(capsys.readouterr().err, "render", "walls[1]")
+    assert not (tmp_path / "far.png").exists()

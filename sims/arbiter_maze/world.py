@@ -28,6 +28,8 @@ from .geometry import (DEG, bounds_of, ccw, point_in_polygon, point_segment_dist
                        polyline_segments, rectangle, segments_cross, signed_area, two_sided)
 
 YamlPath = tuple  # a path into the document: ("doors", 2, "marker")
+#: The largest side of a world (m): the simulator's collision grid has a cell per half metre.
+MAX_SIDE = 1000.0
 
 
 def format_path(path: YamlPath) -> str:
@@ -70,6 +72,33 @@ class MazeWorld:
     obstacle_labels: tuple[str, ...] = ()
     lines: Mapping[str, int] = field(default_factory=dict)   # YAML path -> line, for messages
     notes: tuple[str, ...] = ()                         # warnings met while loading
+
+    def __post_init__(self) -> None:
+        self.check_extent()
+
+    def check_extent(self) -> None:
+        """Refuse a world larger than :data:`MAX_SIDE` a side (the collision grid grows with its
+        area), naming the entry that reaches furthest out."""
+        parts: list[tuple[str, np.ndarray]] = []
+        labels = list(self.wall_labels) or [f"walls[{i}]" for i in range(len(self.walls))]
+        parts += [(labels[i] if i < len(labels) else f"walls[{i}]", np.asarray(w, float).reshape(-1, 2))
+                  for i, w in enumerate(self.walls)]
+        parts += [(self._obstacle_label(i), np.asarray(p, float).reshape(-1, 2)) for i, p in enumerate(self.obstacles)]
+        parts += [(d.label or f"doors[{i}]", d.line) for i, d in enumerate(self.doors)]
+        parts += [(bm.label, np.asarray(bm.edges, float).reshape(-1, 2)) for bm in self.bitmaps]
+        parts += [("start", np.asarray(self.start[:2], float).reshape(1, 2)),
+                  ("bounds", np.asarray(self.bounds, float).reshape(2, 2))]     # named last: the entries set them
+        pts = np.concatenate([p for _, p in parts if len(p)])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        if np.all(np.isfinite(pts)) and float(np.max(hi - lo)) <= MAX_SIDE:
+            return
+        centre = np.median(pts, axis=0)
+        label, far = max(((lab, p) for lab, p in parts if len(p)),
+                         key=lambda e: float(np.nan_to_num(np.abs(e[1] - centre), nan=np.inf).max()))
+        point = far[int(np.argmax(np.nan_to_num(np.abs(far - centre), nan=np.inf).max(axis=1)))]
+        raise ArbiterInputError(
+            f"{self.where(label)}: ({point[0]:.6g}, {point[1]:.6g}) makes the world {hi[0] - lo[0]:.6g} m x "
+            f"{hi[1] - lo[1]:.6g} m; the maze simulator takes worlds of at most {MAX_SIDE:g} m a side")
 
     def where(self, path: str) -> str:
         """``file:line: path`` (or ``file: path``) for messages about entry ``path``."""
