@@ -34,3 +34,8 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     problems = built_in_problems()
     if problems:
         pytest.exit("the built-in plugins did not load: " + "; ".join(problems), returncode=3)
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--fuzz", action="store", nargs="?", type=int, const=12_000, default=0, metavar="N",
+                     help="tests/test_fuzz_inputs.py: try N inputs (default 12000) instead of the suite's budget")
