@@ -10,7 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from arbiter_core.results.stats import TABLE6_CSV_NAMES, TABLE6_HEADINGS, table6_rule
@@ -22,10 +22,19 @@ TABLE5_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), 
                   ("bad_pct", "Bad (%)"), ("completed_pct", "Completed (%)"), ("n", "n")]
 TABLE6_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"),
                   *((k, TABLE6_HEADINGS[k]) for k in ("T", "stalls", "F", "T_holm", "stalls_holm", "F_holm"))]
+#: Table 5's extra columns, after the arbiters' statistics: the difference rate in stall and
+#: free iterations (mean per run), the stall effect mu_stall / mu_free pooled over iterations
+#: and as a mean per run (:mod:`arbiter_core.results.stall_effect`), and the lock-ins
+#: (:mod:`arbiter_core.lockins`) summed over the runs.
+TABLE5_EXTRA_COLUMNS = [("mu_stall_pct", "μ stall (%)"), ("mu_free_pct", "μ free (%)"),
+                        ("stall_ratio", "stall / free"), ("stall_ratio_run", "stall / free per run"),
+                        ("lockins", "Lock-ins")]
 #: Table 5's columns that carry an interval (``<key>_ci``; in CSV ``<key>_low``, ``<key>_high``).
-INTERVAL_KEYS = ("T", "stalls", "F", "mu_pct", "good_pct", "bad_pct", "completed_pct")
+INTERVAL_KEYS = ("T", "stalls", "F", "mu_pct", "good_pct", "bad_pct", "completed_pct", "stall_ratio",
+                 "stall_ratio_run")
 #: Table 5's digits per column.
-TABLE5_DIGITS = {"T": 0, "stalls": 1, "F": 0, "mu_pct": 0, "good_pct": 0, "bad_pct": 0, "completed_pct": 0}
+TABLE5_DIGITS = {"T": 0, "stalls": 1, "F": 0, "mu_pct": 0, "good_pct": 0, "bad_pct": 0, "completed_pct": 0,
+                 "mu_stall_pct": 0, "mu_free_pct": 0, "stall_ratio": 2, "stall_ratio_run": 2, "lockins": 0}
 #: Table 6's digits: significance levels to one decimal.
 TABLE6_DIGITS = {k: 1 for k, _ in TABLE6_COLUMNS}
 TEXT_KEYS = ("stage", "world", "system")
@@ -45,6 +54,13 @@ def fmt(value: Any, digits: int | None = 1) -> str:
     return str(value)
 
 
+def fmt_p(p: float | None) -> str:
+    """A p-value: three decimals, ``< 0.001`` below that, :data:`MISSING` when undefined."""
+    if p is None or not math.isfinite(p):
+        return MISSING
+    return f"{p:.3f}" if p >= 0.001 else "< 0.001"
+
+
 def fmt_interval(ci: Any, digits: int) -> str | None:
     """``[low, high]`` of a (low, high) pair; ``None`` when ``ci`` is not one."""
     if not isinstance(ci, (list, tuple)) or len(ci) != 2:
@@ -60,13 +76,21 @@ def fmt_ci(value: Any, ci: Sequence[float] | None, digits: int) -> str:
     return text if interval is None or value is None else f"{text} {interval}"
 
 
+def grid_markdown(heads: Sequence[str], rows: Sequence[Sequence[str]], right: Iterable[int] = ()) -> str:
+    """A Markdown table of ready cells: ``heads``, then ``rows``; the columns at the indices
+    ``right`` right-aligned (numbers), the others left."""
+    right = set(right)
+    lines = ["| " + " | ".join(heads) + " |",
+             "|" + "|".join("---:" if i in right else "---" for i in range(len(heads))) + "|"]
+    lines += ["| " + " | ".join(cells) + " |" for cells in rows]
+    return "\n".join(lines) + "\n"
+
+
 def markdown_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, str]],
                    digits: Mapping[str, int], intervals: Sequence[str] = ()) -> str:
     """Rows as Markdown, ``columns`` as (key, heading); stage and world shown once per
     stage; the keys in ``intervals`` as ``mean [low, high]`` from ``<key>_ci``."""
-    head = "| " + " | ".join(h for _, h in columns) + " |"
-    sep = "|" + "|".join("---" if k in TEXT_KEYS else "---:" for k, _ in columns) + "|"
-    lines = [head, sep]
+    body = []
     last_stage = None
     for r in rows:
         cells = []
@@ -79,8 +103,8 @@ def markdown_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[st
             else:
                 cells.append(fmt(v, digits.get(k, 1)))
         last_stage = r.get("stage")
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+        body.append(cells)
+    return grid_markdown([h for _, h in columns], body, [i for i, (k, _) in enumerate(columns) if k not in TEXT_KEYS])
 
 
 def labelled(rows: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
@@ -105,7 +129,7 @@ def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     rows = [{**r, "n": f"{r['n']} of {r['planned']}"} if r.get("planned") not in (None, r.get("n")) else r
             for r in rows]
     rows = [{**r, **(r.get("statistics") or {})} for r in labelled(rows)]
-    return markdown_table(rows, [*TABLE5_COLUMNS, *((n, n) for n in names)],
+    return markdown_table(rows, [*TABLE5_COLUMNS, *((n, n) for n in names), *TABLE5_EXTRA_COLUMNS],
                           {**TABLE5_DIGITS, **dict.fromkeys(names, STATISTIC_DIGITS)}, INTERVAL_KEYS)
 
 
@@ -129,7 +153,7 @@ def table6_csv_rows(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 def table5_csv_keys() -> list[str]:
     """table5.csv's columns: Table 5's, each interval as ``<key>_low, <key>_high`` after its mean."""
     keys = []
-    for k, _ in TABLE5_COLUMNS:
+    for k, _ in [*TABLE5_COLUMNS, *TABLE5_EXTRA_COLUMNS]:
         keys += [k, f"{k}_low", f"{k}_high"] if k in INTERVAL_KEYS else [k]
     return keys + ["planned"]
 
@@ -167,9 +191,6 @@ def axes_markdown(axes: Sequence[str], axis_values: Sequence[Sequence[str]], row
     ``columns`` titled by ``headings``. A column in ``digits`` is right-aligned with that
     many decimals; other numbers are rounded by :func:`fmt`."""
     headings, digits = headings or {}, digits or {}
-    align = ["---"] * len(axes) + ["---:" if k in digits else "---" for k in columns]
-    lines = ["| " + " | ".join([*axes, *(headings.get(k, k) for k in columns)]) + " |", "|" + "|".join(align) + "|"]
-    for values, r in zip(axis_values, rows):
-        cells = list(values) + [fmt(r.get(k), digits.get(k)) for k in columns]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    body = [list(values) + [fmt(r.get(k), digits.get(k)) for k in columns] for values, r in zip(axis_values, rows)]
+    return grid_markdown([*axes, *(headings.get(k, k) for k in columns)], body,
+                         [len(axes) + i for i, k in enumerate(columns) if k in digits])
