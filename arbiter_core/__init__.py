@@ -14,8 +14,9 @@ from typing import Any
 
 from .errors import (ArbiterError, ArbiterInputError, DuplicateComponentError, PluginError,
                      UnknownComponentError)
+from .episode import run_episode
 from .hookspecs import hookimpl
-from .immune import idiotypic_step, ranked, reinforce, strength_of_match
+from .immune import Match, idiotypic_step, matching, ranked, reinforce, strength_of_match
 from .interfaces import (AntigenDetector, Antibody, Arbiter, IterationOutcome, Readings,
                          Reinforcer, RobotSpec, Sensor)
 from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection
@@ -34,17 +35,11 @@ def create(kind: str, name: str, **params: Any) -> Any:
     return get_registry().create(kind, name, **params)
 
 
-def run_episode(*args: Any, **kwargs: Any):
-    """See :func:`arbiter_core.episode.run_episode`."""
-    from .episode import run_episode as _run
-    return _run(*args, **kwargs)
-
-
 __all__ = [
     "ArbiterError", "ArbiterInputError", "DuplicateComponentError", "PluginError",
     "UnknownComponentError", "hookimpl", "idiotypic_step", "ranked", "reinforce",
     "strength_of_match", "AntigenDetector", "Antibody", "Arbiter", "IterationOutcome",
     "Readings", "Reinforcer", "RobotSpec", "Sensor", "TABLE3_IDIOTOPE", "ImmuneNetwork",
-    "Presentation", "Selection", "Registry", "get_registry", "registry_from_plugins",
+    "Presentation", "Selection", "Match", "matching", "Registry", "get_registry", "registry_from_plugins",
     "set_registry", "create_arbiter", "create", "run_episode",
 ]

@@ -14,6 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .errors import ArbiterInputError
+from .validation import check_index
 
 #: Table 3 of the paper: the fixed idiotope matrix, 16 antibodies x 8 antigens.
 TABLE3_IDIOTOPE = np.zeros((16, 8))
@@ -24,6 +25,19 @@ for _i, _j in [(1, 2), (2, 0), (3, 1), (4, 0), (5, 2), (6, 2), (7, 0), (8, 0), (
     TABLE3_IDIOTOPE[_i, _j] = 1.0
 TABLE3_IDIOTOPE.setflags(write=False)
 del _i, _j
+
+
+def default_idiotope(shape: tuple[int, int]) -> np.ndarray:
+    """The idiotope of a network given none: a copy of Table 3 for 16 x 8 (the paper's
+    antibodies and antigens); for any other shape there is no table to assume, and silent
+    zeros would make the idiotypic arbiter RL-only, so it is an input error asking for one."""
+    if tuple(shape) != TABLE3_IDIOTOPE.shape:
+        n, l = shape
+        raise ArbiterInputError(
+            f"idiotope: required for a {n} x {l} paratope (Table 3 is the default only for 16 x 8 "
+            f"antibodies x antigens); give one: an experiment's idiotope file, or "
+            f"idiotope=numpy.zeros(({n}, {l})) for no idiotypic suppression or stimulation")
+    return TABLE3_IDIOTOPE.copy()
 
 
 def as_matrix(name: str, value: Any, shape: tuple[int, int] | None = None,
@@ -59,8 +73,8 @@ class ImmuneNetwork:
     call (``None`` before the first), which is how the RL outcome of the previous
     iteration reaches any arbiter (R6 uses it).
 
-    Without ``idiotope`` a 16 x 8 paratope gets Table 3's idiotope (the Pioneer's
-    antibodies and antigens); any other shape needs one given explicitly.
+    Without ``idiotope`` the network gets :func:`default_idiotope`: Table 3 for 16 x 8
+    (the Pioneer's antibodies and antigens); any other shape needs one given explicitly.
     """
 
     __slots__ = ("paratope", "idiotope", "concentrations", "last_tau")
@@ -71,11 +85,7 @@ class ImmuneNetwork:
         if P.shape[0] < 1 or P.shape[1] < 1:
             raise ArbiterInputError(f"paratope: expected at least 1 x 1, got shape {P.shape}")
         if idiotope is None:
-            if P.shape != TABLE3_IDIOTOPE.shape:
-                raise ArbiterInputError(
-                    f"idiotope: required for a {P.shape[0]} x {P.shape[1]} paratope (Table 3 is the "
-                    f"default only for 16 x 8); pass idiotope=numpy.zeros({P.shape}) for no suppression")
-            I = TABLE3_IDIOTOPE.copy()
+            I = default_idiotope(P.shape)
         else:
             I = as_matrix("idiotope", idiotope)
             if I.shape != P.shape:
@@ -158,11 +168,11 @@ class Presentation:
         return cls(pres, dominant)
 
     def validate(self, n_antigens: int) -> None:
-        """Raise unless every antigen index lies in 0..L-1."""
-        bad = [j for j in self.presenting if not 0 <= j < n_antigens]
-        if bad:
-            raise ArbiterInputError(
-                f"presenting: antigen index {bad[0]} out of range, expected 0..{n_antigens - 1}")
+        """Raise unless every antigen index lies in 0..L-1: the one check of a presentation
+        against a network (:func:`arbiter_core.immune.matching` runs it every iteration)."""
+        if min(self.presenting) < 0 or max(self.presenting) >= n_antigens:   # ints since __init__
+            for j in sorted(self.presenting):
+                check_index("presenting", j, n_antigens, "antigen index")
 
 
 _NO_RECORD: Mapping[str, Any] = MappingProxyType({})

@@ -50,6 +50,15 @@ def test_plugins_lists_components_by_kind_with_their_plugin(capsys):
     assert {"kind": "executor", "name": "local"}.items() <= next(r for r in rows if r["name"] == "local").items()
 
 
+def test_plugins_shows_whole_first_sentences(capsys):
+    code, out, _ = run_cli(capsys, "plugins")
+    line = next(row for row in out.splitlines() if row.split()[:1] == ["track-blobs"])
+    assert line.endswith("turning toward the tracked (largest) marker's bearing; "
+                         "straight ahead when no marker is in view."), line
+    memory = next(row for row in out.splitlines() if row.split()[:2] == ["memory", "memory"])
+    assert memory.endswith("Alpha by S1 (Eq. 6), or an alternative drawn by S1, use-memory and similarity."), memory
+
+
 def test_validate_runs_nothing(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     cfg = write(tmp_path, fakes.CONFIG)
@@ -193,15 +202,15 @@ def test_render(capsys, tmp_path):
 def test_bench_prints_each_benchmarks_json(capsys, tmp_path, monkeypatch):
     (tmp_path / "b1.py").write_text("import json; print(json.dumps({'benchmark': 'b1', 'value': 1}))\n")
     (tmp_path / "b2.py").write_text("raise SystemExit('broken bench')\n")
-    monkeypatch.setattr(bench_command, "bench_dir", lambda: tmp_path)
+    monkeypatch.setattr(bench_command, "BENCHMARKS", tmp_path)
     code, out, _ = run_cli(capsys, "bench")
     rows = [json.loads(line) for line in out.splitlines()]
     assert rows[0] == {"benchmark": "b1", "value": 1}
     assert rows[1] == {"benchmark": "b2.py", "error": "broken bench"}
     assert code == 1
-    monkeypatch.setattr(bench_command, "bench_dir", lambda: None)
+    monkeypatch.setattr(bench_command, "BENCHMARKS", tmp_path / "absent")
     code, _, err = run_cli(capsys, "bench")
-    assert code == 2 and "no benchmarks found" in err
+    assert code == 2 and "no benchmarks: " in err and "source checkout" in err
 
 
 # -- SIGKILL mid-experiment ---------------------------------------------------------------------------

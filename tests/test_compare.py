@@ -10,6 +10,7 @@ import pytest
 from scipy import stats
 
 import experiment_fakes as fakes
+from arbiter_core.experiments.execution import ExecutorSettings
 from arbiter_core.results.comparison import compare
 from arbiter_core.views.compare import write_comparison
 from arbiter_core.errors import ArbiterInputError
@@ -24,7 +25,7 @@ SWEEP = fakes.CONFIG + "sweep:\n  p: {path: systems.FR1.params.p, values: [0.2, 
 def _run(tmp, name, text):
     cfg = tmp / f"{name}.yaml"
     cfg.write_text(text, encoding="utf-8")
-    run_experiment(load_experiment(cfg), tmp / name, workers=1, progress=False, log=lambda m: None)
+    run_experiment(load_experiment(cfg), tmp / name, executor=ExecutorSettings(workers=1), progress=False, log=lambda m: None)
     return tmp / name
 
 
@@ -108,7 +109,9 @@ def test_the_command_line(dirs, tmp_path, capsys, monkeypatch):
     code = cli.main(["compare", str(a), str(b)])
     out, err = capsys.readouterr()
     assert code == 0, err
-    assert (tmp_path / "compare" / "compare.md").is_file() and (tmp_path / "compare" / "compare.png").is_file()
+    default = tmp_path / "results" / "compare"   # under results/, which .gitignore holds
+    assert (default / "compare.md").is_file() and (default / "compare.png").is_file()
+    assert not (tmp_path / "compare").exists()
     assert "shared by 2 directories" in out
     code = cli.main(["compare", str(a), str(b), "-o", str(tmp_path / "elsewhere"), "--no-plots"])
     capsys.readouterr()
@@ -133,8 +136,9 @@ def test_a_world_matched_under_another_name(dirs, tmp_path, capsys):
     (renamed / "experiment.json").write_text((b / "experiment.json").read_text())
     lines = [json.loads(x) for x in (b / RUNS_FILE).read_text().splitlines()]
     (renamed / RUNS_FILE).write_text("".join(json.dumps({**r, "world": "sim2:" + r["world"]}) + "\n" for r in lines))
-    with pytest.raises(ArbiterInputError, match="no \\(cell, stage, world, system\\) in common"):
+    with pytest.raises(ArbiterInputError, match="no \\(cell, stage, world, system\\) in common") as err:
         compare([a, renamed])
+    assert str(err.value).endswith("match them with --world sim2:fake-line=fake-line")
     plain = compare([a, b])
     aliased = compare([a, renamed], worlds={"sim2:fake-line": "fake-line"})
     assert aliased["shared"] == plain["shared"]
@@ -156,7 +160,7 @@ def test_compare_gives_the_intervals_of_the_directory_s_own_report(tmp_path):
     cfg = tmp_path / "exp.yaml"
     cfg.write_text(fakes.CONFIG.replace("report: {", "report: {confidence: 0.9, bootstrap: 500, "), encoding="utf-8")
     out = tmp_path / "one"
-    summary = run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None,
+    summary = run_experiment(load_experiment(cfg), out, executor=ExecutorSettings(workers=1), progress=False, log=lambda m: None,
                              report=build_report)
     result = compare([out, out])
     assert result["confidence"] == [0.9, 0.9] and result["n_boot"] == [500, 500]
@@ -170,7 +174,7 @@ def test_compare_gives_a_sweep_s_intervals_as_its_report(tmp_path):
     cfg = tmp_path / "sweep.yaml"
     cfg.write_text(SWEEP, encoding="utf-8")
     out = tmp_path / "sw"
-    summary = run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None,
+    summary = run_experiment(load_experiment(cfg), out, executor=ExecutorSettings(workers=1), progress=False, log=lambda m: None,
                              report=build_report)
     result = compare([out, out])
     for row in summary["rows"]:

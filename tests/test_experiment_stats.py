@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
+from arbiter_core.experiments.execution import ExecutorSettings
 from arbiter_core.results.stats import analyse, bad_mask, fitness, phi_of, significance, stage_metrics
 
 
@@ -60,7 +61,7 @@ def test_stage_metrics():
     assert (a["T"], a["stalls"], a["F"], a["good_pct"], a["bad_pct"]) == pytest.approx((150, 15, 150, 100, 0))
     assert (b["F"], b["good_pct"], b["bad_pct"], b["completed_pct"]) == pytest.approx((350, 0, 50, 50))
     assert a["mu_pct"] == pytest.approx(20) and a["mu_stall_pct"] == pytest.approx(30)
-    assert a["idiotypic_difference_stall_pct"] is None
+    assert a.get("idiotypic_difference_stall_pct") is None   # no arbiter declares it here
     assert a["antibody_usage"] == [2, 4, 6]
 
 
@@ -91,7 +92,7 @@ def test_choosing_the_best_system_and_a_sweeps_rows_draw_no_bootstrap(tmp_path, 
     text = fakes.CONFIG + "sweep:\n  b: {path: systems.I_D.params.b, values: [10, 80]}\n"
     sw = parse_experiment(text, overrides=["stages.0.runs={D1: 1}", "stages.1.runs={D1: 1}"])
     out = tmp_path / "out"
-    run_experiment(sw, out, workers=1, progress=False, log=lambda m: None)
+    run_experiment(sw, out, executor=ExecutorSettings(workers=1), progress=False, log=lambda m: None)
     meta, recs = load_output(out)
 
     def no_bootstrap(*args, **kwargs):

@@ -6,6 +6,7 @@ from typing import Any
 
 from arbiter_core.cli.options import add_set
 from arbiter_core.experiments.loading import load_experiment
+from arbiter_core.experiments.estimate import estimate
 from arbiter_core.experiments.replications import Replications
 from arbiter_core.experiments.sweep import Sweep, cell_id
 
@@ -33,12 +34,14 @@ def run(args: argparse.Namespace) -> int:
     if isinstance(exp, Replications):
         print(f"{args.config}: ok: {plural(exp.count, 'replication')} of experiment {exp.name!r} from seed "
               f"{exp.base_seed}, {plural(exp.total_runs, 'run')} in all; {WORLDS_CHECKED.format(robot=exp.base.robot)}")
+        print(f"  {estimate(exp, exp.executor.workers).line()}")
         show_stages(exp.base)
         return 0
     if isinstance(exp, Sweep):
         return show_sweep(args.config, exp)
     print(f"{args.config}: ok: experiment {exp.name!r}, {plural(exp.total_runs, 'run')} in "
           f"{plural(len(exp.stages), 'stage')}; {WORLDS_CHECKED.format(robot=exp.robot)}")
+    print(f"  {estimate(exp, exp.executor.workers).line()}")
     show_stages(exp)
     return 0
 
@@ -61,6 +64,7 @@ def show_sweep(config: str, sweep: Sweep) -> int:
     for st in sweep.base.stages:
         runs = ", ".join(f"{n} from {p}" for p, n in st.runs.items())
         print(f"  {st.name} in {st.world}: {plural(len(st.systems), 'system')}; {runs} each (in the first cell)")
+    print(f"  {estimate(sweep, sweep.executor.workers).line()}")
     ids = [cell_id(c.cell) for c in sweep.cells]
     print(f"  cells: {'; '.join(ids[:12])}{f'; ... ({len(ids) - 12} more)' if len(ids) > 12 else ''}")
     return 0

@@ -34,13 +34,14 @@ import numpy as np
 
 from arbiter_core.registry import Registry
 from arbiter_core.experiments.components import check_components
-from arbiter_core.experiments.executors import executor_section
+from arbiter_core.experiments.execution import ExecutorSettings, executor_section
 from arbiter_core.experiments.model import METRICS, BestOf, Experiment, StageSpec, SystemSpec, fingerprint
 from arbiter_core.experiments.paratopes import (BUILTIN_PARATOPES, expand_glob, generated_set, is_glob,
                                                 load_builtin_paratope, matrix_hash, natural_key, read_matrix)
 from arbiter_core.experiments.report_keys import report_section
-from arbiter_core.experiments.schema import (Path_, Source, fail_unknown, integer_field, kind_of, mapping_field,
+from arbiter_core.experiments.schema import (Path_, Source, fail_unknown, integer_field, mapping_field,
                                              name_field, number_field, params_field, string_field)
+from arbiter_core.validation import is_number, kind_of
 from arbiter_core.errors import ArbiterInputError, did_you_mean
 
 TOP_KEYS = ("name", "description", "seed", "robot", "time_limit", "delta", "p_max", "plugins",
@@ -53,9 +54,9 @@ BEST_KEYS = ("best", "in", "by")
 
 def p_max_field(src: Source, value: Any, path: Path_) -> float:
     """The upper clamp of Eq. 14: a number in (0, 1], or ``.inf`` for Eq. 14 as printed (no clamp)."""
-    if isinstance(value, float) and value == math.inf:
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= 1:
+    if is_number(value) and value == math.inf:
+        return float(value)
+    if not is_number(value) or not 0 < value <= 1:
         src.fail(path, f"expected a number in (0, 1] or .inf, got {kind_of(value)} {value!r}")
     return float(value)
 
@@ -99,7 +100,7 @@ def experiment_from_data(data: Any, src: Source, *, base_dir: Path | None = None
                      robot=settings["robot"], delta=settings["delta"], p_max=settings["p_max"],
                      plugins=settings["plugins"], components=settings["components"], paratopes=paratopes.matrices,
                      idiotope=idiotope, systems=systems, reference=reference, stages=stages,
-                     executor=executor, report=report, fingerprint=fingerprint(config),
+                     executor=ExecutorSettings.of(executor), report=report, fingerprint=fingerprint(config),
                      base_dir=Path(base_dir).resolve())
     if check:
         check_components(exp, src, registry)

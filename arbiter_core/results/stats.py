@@ -35,6 +35,8 @@ from typing import Any
 import numpy as np
 
 from arbiter_core.experiments.metrics import CONFIDENCE, N_BOOT, fitness, phi_of
+from arbiter_core.figures import RunFigure
+from arbiter_core.results.declared import figure_samples, headings, union
 from arbiter_core.results.intervals import ci_seed, holm, mean_interval, wilson_ci
 from arbiter_core.results.stall_effect import stall_effect
 
@@ -45,6 +47,25 @@ TTEST_VARIANT = ("one-tailed Welch two-sample t-test (unequal variances), "
 HOLM_VARIANT = ("Holm step-down correction of the p-values across the systems of a stage, "
                 "one family per metric (T, sigma, F); level = 100 * (1 - adjusted p)")
 METRICS6 = ("T", "stalls", "F")
+#: Table 6's column headings: the direction of the test in each, raw and after Holm.
+TABLE6_HEADINGS = {"T": "T worse (raw)", "stalls": "σ worse (raw)", "F": "F worse (raw)",
+                   "T_holm": "T worse (Holm)", "stalls_holm": "σ worse (Holm)", "F_holm": "F worse (Holm)"}
+#: table6.csv's names of those columns (the row keys stay ``T``, ``T_holm``, ...).
+TABLE6_CSV_NAMES = {"T": "T_worse_level", "stalls": "stalls_worse_level", "F": "F_worse_level",
+                    "T_holm": "T_worse_level_holm", "stalls_holm": "stalls_worse_level_holm",
+                    "F_holm": "F_worse_level_holm"}
+
+
+def table6_rule(reference: str | None) -> str:
+    """How to read Table 6, printed under it: the direction of the levels, the significance rule,
+    and what a low level does not say (the opposite test's raw level is 100 - L; Holm caps p at 1)."""
+    ref = reference or "the reference"
+    return (f"Each level is 100 (1 - p) of a one-tailed Welch t-test of H1: the system's mean is greater, i.e. "
+            f"worse, than {ref}'s; (Holm): the same after Holm's correction across the stage's systems, one "
+            f"family per metric. A level of 99 or more is significant evidence that the system is worse than "
+            f"{ref} (the paper's rule). A low level means no evidence that it is worse, not that it is better: "
+            f"the raw level of the opposite test (better than {ref}) is 100 - L for a raw level L, and a Holm "
+            f"level of 0.0 says only that the adjusted p reached 1.")
 BAD_SHARE = 0.10
 #: Table 5's means with a bootstrap interval and its shares with a Wilson interval.
 MEAN_KEYS = ("T", "stalls", "F", "mu_pct")
@@ -85,7 +106,8 @@ def _pair(ci: tuple[float, float] | None, scale: float = 1.0) -> list[float] | N
 def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | None = None, *,
                   seed: int = 0, confidence: float = CONFIDENCE, n_boot: int = N_BOOT,
                   phi: float | None = None, intervals: bool = True,
-                  baselines: Iterable[str] = ()) -> dict[str, Any]:
+                  baselines: Iterable[str] = (),
+                  figures: Mapping[str, Sequence[RunFigure]] | None = None) -> dict[str, Any]:
     """phi, F per run, good/bad runs and the per-system means of one stage's records,
     each mean and share with its interval (``<key>_ci``: ``[low, high]`` or None);
     without ``intervals`` no ``_ci`` key (and no bootstrap) for callers that need the means only.
@@ -94,8 +116,10 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
     passes the stage's phi over all cells instead, so that F compares across cells.
     The records are taken in run-id order, so the numbers do not depend on the order given.
     Runs of ``baselines`` (fixed policies, not competitors) are scored with the others'
-    phi, mean F and bad threshold and do not enter them."""
+    phi, mean F and bad threshold and do not enter them. ``figures`` (per label, what its
+    arbiter declares) adds each figure's mean as ``<name>_pct``, None for the others' systems."""
     records = sorted(records, key=lambda r: str(r["run_id"]))
+    every = union([figures or {}])
     T = np.array([float(r["T"]) for r in records])
     S = np.array([float(r["stalls"]) for r in records])
     pool = np.array([r["system"] not in set(baselines) for r in records], dtype=bool)
@@ -127,8 +151,7 @@ def stage_metrics(records: Sequence[Mapping[str, Any]], order: Sequence[str] | N
             "completed_pct": 100.0 * float(np.mean([bool(r["completed"]) for r in rs])),
             "mu_stall_pct": _pct(_mean(r.get("mu_rate_stall") for r in rs)),
             "mu_free_pct": _pct(_mean(r.get("mu_rate_free") for r in rs)),
-            "idiotypic_difference_stall_pct": _pct(_mean(r.get("idiotypic_difference_stall") for r in rs)),
-            "idiotypic_difference_free_pct": _pct(_mean(r.get("idiotypic_difference_free") for r in rs)),
+            **{k: _mean(v) for k, v in figure_samples(rs, every, (figures or {}).get(label, ())).items()},
             "antibody_usage": np.sum([r.get("antibody_usage") or [] for r in rs], axis=0).tolist()
             if all(r.get("antibody_usage") for r in rs) else None,
             "statistics": arbiter_statistics(rs),
@@ -213,9 +236,11 @@ def _column(runs: Sequence[Mapping[str, Any]], key: str, F_of: Mapping[str, floa
 
 def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str, str]] | None = None,
             reference: str | None = None, order: Sequence[str] | None = None, seed: int = 0,
-            confidence: float = CONFIDENCE, n_boot: int = N_BOOT, baselines: Iterable[str] = ()) -> dict[str, Any]:
+            confidence: float = CONFIDENCE, n_boot: int = N_BOOT, baselines: Iterable[str] = (),
+            figures: Mapping[str, Sequence[RunFigure]] | None = None) -> dict[str, Any]:
     """Metrics of every stage, and Tables 5 and 6 as lists of rows (``baselines``: systems
-    marked ``baseline`` in both tables, out of phi, mean F and Table 6's Holm family).
+    marked ``baseline`` in both tables, out of phi, mean F and Table 6's Holm family;
+    ``figures``: per label, the figures its arbiter declares, whose headings name them).
 
     ``stages`` is ``[(stage, world), ...]`` in order (default: as first seen in the
     records); ``reference`` the system Table 6 compares against (default: the
@@ -237,7 +262,7 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
         if not rs:
             continue
         base = set(baselines)
-        m = stage_metrics(rs, order, seed=seed, confidence=confidence, n_boot=n_boot, baselines=base)
+        m = stage_metrics(rs, order, seed=seed, confidence=confidence, n_boot=n_boot, baselines=base, figures=figures)
         if reference is None:
             reference = next(iter(m["systems"]))
         m.update(stage=stage, world=world)
@@ -277,6 +302,7 @@ def analyse(records: Sequence[Mapping[str, Any]], *, stages: Sequence[tuple[str,
                 row[f"{key}_holm"] = _level(p)
         table6.extend(rows6)
     return {"reference": reference, "ttest": TTEST_VARIANT, "multiple_tests": HOLM_VARIANT,
+            "figure_headings": headings(union([figures or {}])),
             "intervals": {"confidence": confidence, "means": "percentile bootstrap", "n_boot": n_boot,
                           "seed": "ci_seed(experiment seed, stage, system, metric)", "shares": "Wilson score"},
             "stages": out_stages, "table5": table5, "table6": table6}

@@ -13,14 +13,15 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+from arbiter_core.results.stats import TABLE6_CSV_NAMES, TABLE6_HEADINGS, table6_rule
+
 #: How a missing value reads in a Markdown (or HTML) table.
 MISSING = "n/a"
 TABLE5_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), ("T", "T"),
                   ("stalls", "σ"), ("F", "F"), ("mu_pct", "μ (%)"), ("good_pct", "Good (%)"),
                   ("bad_pct", "Bad (%)"), ("completed_pct", "Completed (%)"), ("n", "n")]
-TABLE6_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"), ("T", "T"),
-                  ("stalls", "σ"), ("F", "F"), ("T_holm", "T (Holm)"), ("stalls_holm", "σ (Holm)"),
-                  ("F_holm", "F (Holm)")]
+TABLE6_COLUMNS = [("stage", "Stage"), ("world", "World"), ("system", "System"),
+                  *((k, TABLE6_HEADINGS[k]) for k in ("T", "stalls", "F", "T_holm", "stalls_holm", "F_holm"))]
 #: Table 5's extra columns, after the arbiters' statistics: the difference rate in stall and
 #: free iterations (mean per run), the stall effect mu_stall / mu_free pooled over iterations
 #: and as a mean per run (:mod:`arbiter_core.results.stall_effect`), and the lock-ins
@@ -120,22 +121,44 @@ def statistic_names(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return list(dict.fromkeys(n for r in rows for n in r.get("statistics") or {}))
 
 
-def table5_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
-    """Table 5: means of T, sigma, F, mu (%) and good/bad run percentages per system and
-    stage, each as ``mean [low, high]`` with its interval; a column per arbiter statistic;
-    n as ``n of planned`` where fewer runs finished than planned."""
+def table5_view(rows: Sequence[Mapping[str, Any]], headings: Mapping[str, str] | None = None
+                ) -> tuple[list[dict[str, Any]], list[tuple[str, str]], dict[str, int]]:
+    """Table 5 as every writer shows it (Markdown, the terminal, HTML): the rows with a
+    baseline's label marked, n as ``n of planned`` where fewer runs finished than planned and
+    the arbiters' statistics as columns; the columns (a statistic under the heading its
+    arbiter declares, ``headings``, else its name) and the digits."""
     names = statistic_names(rows)
+    headings = headings or {}
     rows = [{**r, "n": f"{r['n']} of {r['planned']}"} if r.get("planned") not in (None, r.get("n")) else r
             for r in rows]
     rows = [{**r, **(r.get("statistics") or {})} for r in labelled(rows)]
-    return markdown_table(rows, [*TABLE5_COLUMNS, *((n, n) for n in names), *TABLE5_EXTRA_COLUMNS],
-                          {**TABLE5_DIGITS, **dict.fromkeys(names, STATISTIC_DIGITS)}, INTERVAL_KEYS)
+    columns = [*TABLE5_COLUMNS, *((n, headings.get(n, n)) for n in names), *TABLE5_EXTRA_COLUMNS]
+    return rows, columns, {**TABLE5_DIGITS, **dict.fromkeys(names, STATISTIC_DIGITS)}
+
+
+def table5_markdown(rows: Sequence[Mapping[str, Any]], headings: Mapping[str, str] | None = None) -> str:
+    """Table 5: means of T, sigma, F, mu (%) and good/bad run percentages per system and
+    stage, each as ``mean [low, high]`` with its interval; a column per arbiter statistic
+    (:func:`table5_view`)."""
+    shown, columns, digits = table5_view(rows, headings)
+    return markdown_table(shown, columns, digits, INTERVAL_KEYS)
 
 
 def table6_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
-    """Table 6: significance levels 100 (1 - p) of each system against the reference,
-    raw and Holm-corrected across the systems of the stage."""
-    return markdown_table(labelled(rows), TABLE6_COLUMNS, TABLE6_DIGITS)
+    """Table 6: significance levels 100 (1 - p) that each system is worse than the reference,
+    raw and Holm-corrected across the systems of the stage, with the rule to read them under it."""
+    reference = next((r.get("reference") for r in rows if r.get("reference")), None)
+    return markdown_table(labelled(rows), TABLE6_COLUMNS, TABLE6_DIGITS) + "\n" + table6_rule(reference) + "\n"
+
+
+def table6_csv_keys() -> list[str]:
+    """table6.csv's header: Table 6's columns under names that say the direction of each level."""
+    return [TABLE6_CSV_NAMES.get(k, k) for k, _ in TABLE6_COLUMNS] + ["reference", "n", "n_reference"]
+
+
+def table6_csv_rows(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Table 6's rows keyed as :func:`table6_csv_keys` names them."""
+    return [{TABLE6_CSV_NAMES.get(k, k): v for k, v in r.items()} for r in rows]
 
 
 def table5_csv_keys() -> list[str]:

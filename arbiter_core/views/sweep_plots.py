@@ -16,7 +16,6 @@ value of the other axes.
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -28,14 +27,12 @@ from arbiter_core.results.intervals import ci_seed, mean_interval, wilson_ci
 from arbiter_core.results.stall_effect import pooled_ci
 from arbiter_core.views.plotting import colors_for, figure, safe_name
 from arbiter_core.experiments.sweep import format_value
+from arbiter_core.validation import is_finite_number
 from arbiter_core.views.textfit import wrap_to
 
 METRIC_LABELS = {
     "completed_pct": "completed (%)", "T": "T (s)", "stalls": "σ (stalls)", "F": "F = (T + φσ)/2",
-    "mu_pct": "μ: chosen ≠ alpha (%)", "idiotypic_difference_pct": "idiotypic difference (%)",
-    "idiotypic_difference_stall_pct": "idiotypic difference in stalls (%)",
-    "idiotypic_difference_free_pct": "idiotypic difference out of stalls (%)",
-    "concentration_memory_pct": "concentration memory (%)",
+    "mu_pct": "μ: chosen ≠ alpha (%)",
     "stall_ratio": "μ stall / μ free (pooled)", "stall_ratio_run": "μ stall / μ free (mean per run)",
     "lockins": "lock-ins (per row)",
 }
@@ -74,7 +71,7 @@ def sweep_figures(axes: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str,
     systems = list(dict.fromkeys(r["system"] for r in rows))
     figures = {}
     for metric in metrics:
-        label = (labels or {}).get(metric, METRIC_LABELS[metric])
+        label = (labels or {}).get(metric) or METRIC_LABELS.get(metric, metric)
         if all(r[metric] is None for r in rows):
             continue
         if len(axes) == 1 or lines_only:
@@ -100,7 +97,7 @@ def sweep_plots(out: Path, axes: Sequence[Mapping[str, Any]], rows: Sequence[Map
 
 def _positions(values: Sequence[Any]) -> tuple[list[float], bool]:
     """x positions of an axis's values: the values when all are real numbers, else 0, 1, ..."""
-    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values)
+    numeric = all(is_finite_number(v) for v in values)
     return ([float(v) for v in values] if numeric else [float(i) for i in range(len(values))]), numeric
 
 

@@ -3,8 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
-from arbiter_core.immune import STIMULATIONS, check_presentation, idiotypic_choice, network_terms, stimulation_code
+from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Selection
+from arbiter_core.figures import RunFigure
+from arbiter_core.immune import STIMULATIONS, Match, idiotypic_choice, network_terms, stimulation_code
 from arbiter_core.validation import check_choice, check_number
 
 
@@ -33,6 +34,12 @@ class IdiotypicArbiter(Arbiter):
 
     name = "idiotypic"
     uses_concentrations = True
+    #: The idiotypic difference rate (chosen != alpha, Section 2) overall, in stall and in free
+    #: iterations, and the concentration memory :meth:`statistics` reports.
+    figures = (RunFigure("idiotypic_difference", "Idiotypic diff.", source="mu_rate"),
+               RunFigure("idiotypic_difference_stall", "Idiotypic diff. in stalls", source="difference_rate_stall"),
+               RunFigure("idiotypic_difference_free", "Idiotypic diff. free", source="difference_rate_free"),
+               RunFigure("concentration_memory", "Conc. memory"))
 
     def __init__(self, b: float = 80.0, k1: float = 0.65, k2: float = 0.05, step: float = 1.0,
                  total: float | None = None, stimulation: str = "complement"):
@@ -62,14 +69,13 @@ class IdiotypicArbiter(Arbiter):
         self._memory_sum = 0.0
         self._steps = 0
 
-    def select(self, network: ImmuneNetwork, presentation: Presentation,
+    def choose(self, network: ImmuneNetwork, match: Match,
                rng: np.random.Generator | None = None) -> Selection:
         """Eqs. 6-13: update the concentrations in place and choose beta.
 
         The choice is deterministic, so ``rng`` is optional and never drawn from.
         """
-        check_presentation(network, presentation)
-        step = idiotypic_choice(network, presentation, self.b, self.k1, self.k2, h=self.step, total=self.total,
+        step = idiotypic_choice(network, match, self.b, self.k1, self.k2, h=self.step, total=self.total,
                                 stimulation=self.stimulation)
         network.concentrations = step.concentrations
         self._memory_sum += step.memory

@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,11 +23,14 @@ import yaml
 
 from arbiter_core.errors import ArbiterInputError, did_you_mean
 from arbiter_core.protocols import Door, WorldMap
+from arbiter_core.validation import check_flag, check_number
 
 from .geometry import (DEG, bounds_of, ccw, point_in_polygon, point_segment_distance, polygon_edges,
                        polyline_segments, rectangle, segments_cross, signed_area, two_sided)
 
 YamlPath = tuple  # a path into the document: ("doors", 2, "marker")
+#: The largest side of a world (m): the simulator's collision grid has a cell per half metre.
+MAX_SIDE = 1000.0
 
 
 def format_path(path: YamlPath) -> str:
@@ -70,6 +73,33 @@ class MazeWorld:
     obstacle_labels: tuple[str, ...] = ()
     lines: Mapping[str, int] = field(default_factory=dict)   # YAML path -> line, for messages
     notes: tuple[str, ...] = ()                         # warnings met while loading
+
+    def __post_init__(self) -> None:
+        self.check_extent()
+
+    def check_extent(self) -> None:
+        """Refuse a world larger than :data:`MAX_SIDE` a side (the collision grid grows with its
+        area), naming the entry that reaches furthest out."""
+        parts: list[tuple[str, np.ndarray]] = []
+        labels = list(self.wall_labels) or [f"walls[{i}]" for i in range(len(self.walls))]
+        parts += [(labels[i] if i < len(labels) else f"walls[{i}]", np.asarray(w, float).reshape(-1, 2))
+                  for i, w in enumerate(self.walls)]
+        parts += [(self._obstacle_label(i), np.asarray(p, float).reshape(-1, 2)) for i, p in enumerate(self.obstacles)]
+        parts += [(d.label or f"doors[{i}]", d.line) for i, d in enumerate(self.doors)]
+        parts += [(bm.label, np.asarray(bm.edges, float).reshape(-1, 2)) for bm in self.bitmaps]
+        parts += [("start", np.asarray(self.start[:2], float).reshape(1, 2)),
+                  ("bounds", np.asarray(self.bounds, float).reshape(2, 2))]     # named last: the entries set them
+        pts = np.concatenate([p for _, p in parts if len(p)])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        if np.all(np.isfinite(pts)) and float(np.max(hi - lo)) <= MAX_SIDE:
+            return
+        centre = np.median(pts, axis=0)
+        label, far = max(((lab, p) for lab, p in parts if len(p)),
+                         key=lambda e: float(np.nan_to_num(np.abs(e[1] - centre), nan=np.inf).max()))
+        point = far[int(np.argmax(np.nan_to_num(np.abs(far - centre), nan=np.inf).max(axis=1)))]
+        raise ArbiterInputError(
+            f"{self.where(label)}: ({point[0]:.6g}, {point[1]:.6g}) makes the world {hi[0] - lo[0]:.6g} m x "
+            f"{hi[1] - lo[1]:.6g} m; the maze simulator takes worlds of at most {MAX_SIDE:g} m a side")
 
     def where(self, path: str) -> str:
         """``file:line: path`` (or ``file: path``) for messages about entry ``path``."""
@@ -167,11 +197,21 @@ class _Doc:
         self.source = source
         self.lines = lines
 
+    def where(self, path: YamlPath) -> str:
+        """``file:line`` of ``path`` (the file alone where the line is unknown)."""
+        line = self.lines.get(format_path(path))
+        return f"{self.source}:{line}" if line else self.source
+
     def error(self, path: YamlPath, message: str) -> ArbiterInputError:
         p = format_path(path)
-        line = self.lines.get(p)
-        loc = f"{self.source}:{line}" if line else self.source
-        return ArbiterInputError(f"{loc}: {p}: {message}" if path else f"{loc}: {message}")
+        return ArbiterInputError(f"{self.where(path)}: {p}: {message}" if path else f"{self.where(path)}: {message}")
+
+    def checked(self, path: YamlPath, check: Callable[..., Any], value: Any, **options: Any) -> Any:
+        """``check(name, value, **options)`` of :mod:`arbiter_core.validation`, its error located."""
+        try:
+            return check(format_path(path), value, **options)
+        except ArbiterInputError as exc:
+            raise ArbiterInputError(f"{self.where(path)}: {exc}") from None
 
 
 def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
@@ -226,11 +266,8 @@ def _kind(value: Any) -> str:
 
 
 def _number(doc: _Doc, value: Any, path: YamlPath, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise doc.error(path, f"expected a number, got {_kind(value)}")
-    if positive and value <= 0:
-        raise doc.error(path, f"expected a positive number, got {value!r}")
-    return float(value)
+    """A finite number, > 0 if ``positive``."""
+    return doc.checked(path, check_number, value, low=0.0 if positive else None, strict_low=positive)
 
 
 def _numbers(doc: _Doc, value: Any, path: YamlPath, n: int, what: str) -> list[float]:
@@ -291,9 +328,7 @@ def world_from_dict(data: Any, *, source: str = "<dict>", lines: dict[str, int] 
     else:
         bounds = bounds_of([wall_arr.reshape(-1, 2), *obstacles, *(dd.line for dd in doors),
                             np.array([[sx, sy]])])
-    boundary = top.get("boundary", False)
-    if not isinstance(boundary, bool):
-        raise doc.error(("boundary",), f"expected true or false, got {_kind(boundary)}")
+    boundary = doc.checked(("boundary",), check_flag, top.get("boundary", False))
     if boundary:
         x0, y0, x1, y1 = bounds
         box = polyline_segments(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]))
