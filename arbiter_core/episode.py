@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,7 +18,7 @@ from .errors import ArbiterInputError
 from .immune import check_presentation, reinforce, strength_of_match
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
 from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as_matrix
-from .protocols import DoorStates
+from .protocols import SENSING_PROTOCOLS, DoorStates, offered, unserved
 from .registry import Registry, check_params, get_registry
 
 
@@ -129,7 +129,7 @@ class Episode:
                  components: Mapping[str, Mapping[str, Any]] | None = None,
                  p_max: float = 1.0, record_trace: bool = True,
                  run_id: str | None = None, registry: Registry | None = None,
-                 notify: bool = True):
+                 notify: bool = True, absent: Collection[str] = ()):
         reg = registry or get_registry()
         spec: RobotSpec = reg.get("robot", robot)
         components = dict(components or {})
@@ -145,7 +145,7 @@ class Episode:
         steps = delta / dt
         if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
             raise ArbiterInputError(f"delta: expected a multiple of the world's dt={dt:g} s, got {delta:g}")
-        self.sensors, self.detector, self.antibodies, self.reinforcer = make_robot(reg, spec, components)
+        self.sensors, self.detector, self.antibodies, self.reinforcer = make_robot(reg, spec, components, absent)
         if isinstance(arbiter, str):
             arbiter_name = arbiter
             self.arbiter: Arbiter | None = reg.create("arbiter", arbiter, **dict(arbiter_params or {}))
@@ -165,6 +165,7 @@ class Episode:
         self._trace_doors = record_trace and isinstance(sim, DoorStates)
         streams = _seed_streams(seed)
         sim.reset(seed=streams["world"])
+        check_served(sim, world_name, spec, self.sensors)
         for s in self.sensors.values():
             s.reset(streams["sensors"])
         self.detector.reset()
@@ -217,7 +218,7 @@ class Episode:
             raise ArbiterInputError(f"arbiter {self.arbiter_name!r} chose antibody {chosen}, expected 0..{N - 1}")
         antibody = self.antibodies[chosen]
         antibody.start(readings)
-        needs = antibody.needs
+        needs = [name for name in antibody.needs if name in self.sensors]
         fresh = dict(readings) if needs else readings
         readers = [(name, self.sensors[name].read) for name in needs]
         command, advance = antibody.command, sim.step
@@ -309,26 +310,56 @@ def open_world(reg: Registry, world: Any, spec: RobotSpec, time_limit: float | N
     return world, getattr(world, "name", type(world).__name__)
 
 
-def make_robot(reg: Registry, spec: RobotSpec, components: Mapping[str, Mapping[str, Any]]) -> tuple[Any, ...]:
+def make_robot(reg: Registry, spec: RobotSpec, components: Mapping[str, Mapping[str, Any]],
+               absent: Collection[str] = ()) -> tuple[Any, ...]:
     """The robot's sensors (by name), detector, antibodies (Table 2 order) and reinforcer,
-    each created with its ``components`` parameters; every antibody's ``needs`` checked."""
+    each created with its ``components`` parameters; every antibody's ``needs`` checked.
+    The ``absent`` sensors (each one the robot lists as ``optional``) are left out."""
     unknown = set(components) - set(spec.sensors) - {spec.detector, spec.reinforcer} - set(spec.antibodies)
     if unknown:
         raise ArbiterInputError(f"components: unknown component {sorted(unknown)[0]!r} of robot {spec.name!r}")
+    absent = check_absent(spec, absent)
 
     def make(kind: str, name: str) -> Any:
         return reg.create(kind, name, **dict(components.get(name, {})))
 
-    sensors = {name: make("sensor", name) for name in spec.sensors}
+    sensors = {name: make("sensor", name) for name in spec.sensors if name not in absent}
     detector = make("detector", spec.detector)
     antibodies = [make("antibody", name) for name in spec.antibodies]
     for name, antibody in zip(spec.antibodies, antibodies):
-        missing = [n for n in antibody.needs if n not in sensors]
+        missing = [n for n in antibody.needs if n not in sensors and n not in absent]
         if missing:
             raise ArbiterInputError(
                 f"robot {spec.name!r}: antibody {name!r} needs sensor {missing[0]!r}, "
                 f"which the robot does not have (sensors: {', '.join(spec.sensors)})")
     return sensors, detector, antibodies, make("reinforcer", spec.reinforcer)
+
+
+def check_absent(spec: RobotSpec, absent: Collection[str]) -> frozenset[str]:
+    """``absent`` as a set of the robot's optional sensors, or an input error naming the one
+    the robot cannot run without."""
+    if isinstance(absent, str):
+        absent = (absent,)
+    for name in absent:
+        if name not in spec.optional:
+            can = ", ".join(spec.optional) or "none"
+            raise ArbiterInputError(f"absent: robot {spec.name!r} cannot run without sensor {name!r} "
+                                    f"(the sensors it can run without: {can})")
+    return frozenset(absent)
+
+
+def check_served(world: Any, world_name: str, spec: RobotSpec, sensors: Mapping[str, Any]) -> None:
+    """One input error, before the run, if ``world`` cannot serve every protocol the robot's
+    ``sensors`` require (:func:`~arbiter_core.protocols.unserved`)."""
+    missing = unserved(world, sensors)
+    if not missing:
+        return
+    needs = "; ".join(f"sensor {name!r} needs {proto.__name__} ({SENSING_PROTOCOLS.get(proto, 'a world query')})"
+                      for name, proto in missing)
+    offers = ", ".join(p.__name__ for p in offered(world)) or "none of them"
+    hint = f" (it can run without: {', '.join(spec.optional)})" if spec.optional else ""
+    raise ArbiterInputError(f"world {world_name!r} cannot serve robot {spec.name!r}: {needs}; "
+                            f"the world offers {offers}{hint}")
 
 
 def make_network(paratope: Any | None, idiotope: Any | None, shape: tuple[int, int],
@@ -374,7 +405,8 @@ def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *,
     ``arbiter_params``, ``time_limit``, ``delta`` (iteration length, a multiple of
     the world's dt), ``world_options``, ``components`` (constructor parameters per
     component name, e.g. ``{"laser": {"noise": 0.0}}``), ``p_max``,
-    ``record_trace``, ``run_id``, ``registry``, ``notify`` (call observer hooks).
+    ``record_trace``, ``run_id``, ``registry``, ``notify`` (call observer hooks), ``absent``
+    (sensors the robot lists as ``optional`` to run without: their antigens never present).
     The seed fixes everything random: sensor noise, actuation noise and the
     arbiter's draws.
     """

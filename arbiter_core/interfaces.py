@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -171,7 +171,10 @@ class RobotSpec:
 
     ``antibodies`` is ordered: its index is the antibody index i of P[i, j].
     ``delta`` is the iteration length (s): how long a chosen antibody runs before
-    its result is scored.
+    its result is scored. ``optional`` maps each sensor the robot can run without
+    (a camera it may lack, say) to the antigens that then never present; an episode's
+    ``absent`` sensors must be among them, and the robot's detector, antibodies and
+    reinforcer must work with those readings missing.
     """
 
     name: str
@@ -182,3 +185,4 @@ class RobotSpec:
     radius: float = 0.25
     delta: float = 0.5
     description: str = ""
+    optional: Mapping[str, tuple[str, ...]] = field(default_factory=dict, hash=False)

@@ -1,8 +1,12 @@
 """What a simulator (or a real robot's driver) offers the sensor models.
 
-Sensor plugins ask for these protocols, never for a concrete simulator; the maze
-simulator in ``sims/arbiter_maze`` implements all of them, and a robot stack can
-implement only the ones its sensors need.
+:class:`Simulation` is the minimal world the episode loop steps: time, pose, one step of
+motion, collisions, odometry and doors. Everything a sensor asks of the world beyond that
+is an extra protocol (:class:`RangeScanner`, :class:`SonarRays`, :class:`MarkerCamera`),
+named in the sensor's ``requires``; a simulator or adapter implements the ones it can
+serve (the maze simulator and the IR-SIM backend serve all three; a bag without a camera
+topic serves no markers). :func:`unserved` lists what a world cannot give a robot's
+sensors, so that the episode refuses the run in one line before it starts.
 
 Conventions: metres, seconds, radians. Poses are ``(x, y, theta)`` in the world
 frame, theta counter-clockwise from the x axis. Bearings are in the robot frame,
@@ -10,7 +14,7 @@ frame, theta counter-clockwise from the x axis. Bearings are in the robot frame,
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -36,11 +40,20 @@ class RangeScanner(Protocol):
                    offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
         """Distances along each robot-frame bearing from the point ``offset`` (robot frame).
 
-        ``offset`` is one ``(x, y)`` point for every ray, or, where the world sets
-        ``supports_ray_origins = True``, an ``n x 2`` array with one origin per bearing
-        (a sonar ring in one call). Returns a float array shaped like ``bearings``; a
-        ray that hits nothing within ``max_range`` reads exactly ``max_range``.
+        Returns a float array shaped like ``bearings``; a ray that hits nothing within
+        ``max_range`` reads exactly ``max_range``.
         """
+        ...
+
+
+@runtime_checkable
+class SonarRays(Protocol):
+    """Rays from many origins in one call: a sonar ring, each transducer at its own mount."""
+
+    def range_rays(self, origins: np.ndarray, bearings: np.ndarray, max_range: float) -> np.ndarray:
+        """Distance along robot-frame ``bearings[k]`` from the robot-frame point
+        ``origins[k]`` (``origins`` is ``n x 2``, ``bearings`` has ``n`` entries), as
+        :meth:`RangeScanner.range_scan` would give for that one ray."""
         ...
 
 
@@ -119,14 +132,16 @@ class WorldMap:
 
 
 @runtime_checkable
-class Simulation(RangeScanner, MarkerCamera, Odometer, CollisionSensor, Protocol):
-    """A world with one robot in it, stepped by the episode loop.
+class Simulation(Odometer, CollisionSensor, Protocol):
+    """A world with one robot in it, stepped by the episode loop: the minimal world.
 
     ``step`` integrates one time step ``dt`` of a unicycle commanded with linear
     speed ``v`` (m/s) and angular speed ``omega`` (rad/s). A move that would make the
     robot's footprint overlap geometry does not happen and the step reports a
     collision. Crossing a door's line closes that door behind the robot; crossing
-    the last one completes the episode.
+    the last one completes the episode. The odometer is the distance the episode loop
+    tells the reinforcer. What sensors query beyond this (range scans, sonar rays,
+    markers) are the extra protocols a world implements as it can.
     """
 
     dt: float
@@ -159,3 +174,26 @@ class Simulation(RangeScanner, MarkerCamera, Odometer, CollisionSensor, Protocol
         ...
 
     def world_map(self) -> WorldMap: ...
+
+
+#: The protocols a sensor may name in ``requires`` beyond what the episode loop needs, with
+#: what each serves (for the one-line error of a world that cannot serve a robot).
+SENSING_PROTOCOLS: dict[type, str] = {
+    RangeScanner: "range scans from one point",
+    SonarRays: "rays from many origins, as a sonar ring casts",
+    MarkerCamera: "markers in a camera's view",
+    Odometer: "distance travelled",
+    CollisionSensor: "contact",
+}
+
+
+def unserved(world: object, sensors: Mapping[str, object]) -> list[tuple[str, type]]:
+    """``(sensor name, protocol)`` for every protocol a sensor ``requires`` that ``world``
+    does not implement, in the sensors' order."""
+    return [(name, proto) for name, sensor in sensors.items()
+            for proto in getattr(type(sensor), "requires", ()) if not isinstance(world, proto)]
+
+
+def offered(world: object) -> list[type]:
+    """The sensing protocols of :data:`SENSING_PROTOCOLS` that ``world`` implements."""
+    return [proto for proto in SENSING_PROTOCOLS if isinstance(world, proto)]

@@ -63,8 +63,9 @@ class SensorMessage:
 # -- adapters: the stack's messages behind the core's sensor protocols ---------------
 
 class ScanSource:
-    """RangeScanner over one recorded scan: each requested ray reads the recorded range
-    at the nearest recorded bearing (an interpolating adapter would do as well)."""
+    """RangeScanner (and SonarRays, for the sonar ring) over one recorded scan: each requested
+    ray reads the recorded range at the nearest recorded bearing (an interpolating adapter
+    would do as well)."""
 
     def __init__(self, bearings: np.ndarray, ranges: np.ndarray):
         self.bearings = np.asarray(bearings, dtype=float)
@@ -74,6 +75,9 @@ class ScanSource:
         b = np.asarray(bearings, dtype=float)
         diff = np.abs((b[..., None] - self.bearings + math.pi) % (2 * math.pi) - math.pi)
         return np.minimum(self.ranges[diff.argmin(axis=-1)], max_range)
+
+    def range_rays(self, origins, bearings, max_range):
+        return self.range_scan(bearings, max_range)
 
 
 class BlobSource:

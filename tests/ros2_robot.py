@@ -18,7 +18,7 @@ DTYPES = {"float32": np.float32, "float64": np.float64, "uint8": np.uint8, "int8
 
 
 class ScriptedRobot:
-    """M1 with a driver: the laser's ranges come as float32 (LaserScan), each sonar as one
+    """M1 with a driver: the laser's mount on /tf_static, its ranges as float32 (LaserScan), each sonar as one
     float32 range (Range), the camera's markers as cubes (MarkerArray), the odometer as the
     path length between published poses, no bumper (a step never reports a collision) and
     no door counter.
@@ -33,7 +33,6 @@ class ScriptedRobot:
         self.dt = self.sim.dt
         self.log: list[tuple[int, str, str, dict]] = []
         self.commands: list[tuple[int, float, float]] = []
-        self._sonar_at = {tuple(map(float, p)): k for k, p in enumerate(self.sonar.positions)}
 
     # what the episode loop uses
     time_limit = property(lambda self: self.sim.time_limit, lambda self, v: setattr(self.sim, "time_limit", v))
@@ -44,7 +43,6 @@ class ScriptedRobot:
     doors_crossed = 0          # no door counter on a real robot (nor in a bag)
     odometer = property(lambda self: self._odometer)
     collided = False
-    supports_ray_origins = False
 
     def reset(self, seed=None) -> None:
         self.sim.reset(seed)
@@ -62,12 +60,17 @@ class ScriptedRobot:
         return int(round(self.sim.time * 1e9))
 
     def range_scan(self, bearings, max_range, *, offset=(0.0, 0.0)):
-        raw = self.sim.range_scan(bearings, max_range, offset=offset)
-        k = self._sonar_at.get(tuple(map(float, offset)))
-        if k is None:
-            return raw.astype(np.float32).astype(float)
-        value = np.float32(np.clip(raw.min(), self.sonar.min_range, self.sonar.max_range))
-        return np.full(np.shape(bearings), float(value))
+        return self.sim.range_scan(bearings, max_range, offset=offset).astype(np.float32).astype(float)
+
+    def range_rays(self, origins, bearings, max_range):
+        """Each transducer's published range (float32, clipped), for every ray from its mount."""
+        origins = np.asarray(origins, dtype=float)
+        raw = self.sim.range_rays(origins, bearings, max_range)
+        out = np.empty(len(raw))
+        for p in {tuple(o) for o in origins}:
+            rays = np.all(origins == p, axis=1)
+            out[rays] = float(np.float32(np.clip(raw[rays].min(), self.sonar.min_range, self.sonar.max_range)))
+        return out
 
     def _cubes(self):
         c = self.camera
@@ -85,6 +88,9 @@ class ScriptedRobot:
 
     def _publish(self) -> None:
         t = self._now()
+        if not self.log:
+            mount = m.transform(t, "base_link", "laser", *self.laser.offset, 0.0)
+            self.log.append((t, "/tf_static", m.TYPES["/tf_static"], m.tf_message([mount])))
         x, y, th = self.sim.pose
         if self._last is not None:
             self._odometer += math.hypot(x - self._last[0], y - self._last[1])

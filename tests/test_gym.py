@@ -67,6 +67,9 @@ class OneDoorRoom:
         hit = (np.abs(den) > 1e-12) & (t >= 0) & (u >= 0) & (u <= 1)
         return np.minimum(np.where(hit, t, np.inf).min(axis=-1), max_range)
 
+    def range_rays(self, origins, bearings, max_range):
+        return np.array([self.range_scan([b], max_range, offset=tuple(o))[0] for o, b in zip(origins, bearings)])
+
     def visible_markers(self, fov, max_range, *, offset=(0.0, 0.0)):
         ox, oy = self._origin(offset)
         cx, cy = self.door.marker.mean(axis=0)

@@ -1,7 +1,7 @@
 """A tiny analytic world of wall segments and markers for the Pioneer sensor tests.
 
-``SegmentWorld`` implements the core protocols RangeScanner, MarkerCamera, Odometer
-and CollisionSensor by exact ray-segment intersection; the robot is placed with
+``SegmentWorld`` implements the core protocols RangeScanner, SonarRays, MarkerCamera,
+Odometer and CollisionSensor by exact ray-segment intersection; the robot is placed with
 ``pose`` and the odometer is set by hand. The tests at the bottom check the fake
 itself, so that the sensor tests stand on firm ground.
 """
@@ -57,6 +57,11 @@ class SegmentWorld:
         self.scans += 1
         ox, oy = self._origin(offset)
         return self._cast(ox, oy, self.pose[2] + np.asarray(bearings, dtype=float), float(max_range))
+
+    def range_rays(self, origins, bearings, max_range):
+        self.scans += 1
+        return np.array([self._cast(*self._origin(o), np.array([self.pose[2] + b]), float(max_range))[0]
+                         for o, b in zip(np.asarray(origins, dtype=float), np.asarray(bearings, dtype=float))])
 
     def visible_markers(self, fov, max_range, *, offset=(0.0, 0.0)):
         ox, oy = self._origin(offset)

@@ -151,9 +151,9 @@ def test_lazy_sonar_casts_only_when_used():
     sonar = SonarSensor(lazy=True)
     scan = sonar.read(w)
     assert w.scans == 0
-    assert scan.e_av < 5.0 and w.scans == 8
+    assert scan.e_av < 5.0 and w.scans == 1
     scan.e_av
-    assert w.scans == 8                          # cached
+    assert w.scans == 1                          # cached
     stale = sonar.read(w)
     w.time += 0.1                                # the world moved on before anyone looked
     with pytest.raises(RuntimeError, match="lazy=False"):
@@ -252,25 +252,17 @@ def test_readings_as_arrays_within_bounds():
     assert np.array_equal(BlobCamera().read(SegmentWorld(box(-2, -2, 3, 2))).as_array(), np.zeros(3))
 
 
-def test_sonar_ring_in_one_call_when_the_world_takes_ray_origins():
-    class OneCall(SegmentWorld):
-        supports_ray_origins = True
-
-        def range_scan(self, bearings, max_range, *, offset=(0.0, 0.0)):
-            off = np.asarray(offset, dtype=float)
-            if off.shape == (2,):
-                return super().range_scan(bearings, max_range, offset=tuple(off))
-            ox, oy = zip(*(self._origin(o) for o in off))
-            self.scans += 1
-            return np.array([self._cast(x, y, np.array([self.pose[2] + b]), float(max_range))[0]
-                             for x, y, b in zip(ox, oy, bearings)])
-
+def test_sonar_ring_is_one_call_of_sonar_rays_and_each_transducer_reads_its_nearest_ray():
     walls = box(-0.6, -0.9, 2, 0.7) + [((-0.4, -0.3), (-0.35, 0.2))]
     for pose in [(0, 0, 0), (0.3, 0.1, 2.0), (0.5, -0.2, -2.5)]:
-        one, many = OneCall(walls, pose=pose), SegmentWorld(walls, pose=pose)
-        a, b = SonarSensor(lazy=False).read(one).ranges, SonarSensor(lazy=False).read(many).ranges
-        assert np.allclose(a, b, rtol=0, atol=1e-12)
-        assert (one.scans, many.scans) == (1, 8)
+        world = SegmentWorld(walls, pose=pose)
+        sonar = SonarSensor(lazy=False)
+        got = sonar.read(world).ranges
+        assert world.scans == 1
+        spread = np.radians(np.linspace(-15, 15, 5))
+        want = [np.clip(world.range_scan(b + spread, 5.0, offset=tuple(p)).min(), 0.1, 5.0)
+                for p, b in zip(sonar.positions, sonar.bearings)]
+        assert np.allclose(got, want, rtol=0, atol=1e-12)
 
 
 def test_still_robot_reuses_the_last_query_in_a_simulation():
@@ -280,6 +272,10 @@ def test_still_robot_reuses_the_last_query_in_a_simulation():
         def range_scan(self, *a, **k):
             self.scans += 1
             return super().range_scan(*a, **k)
+
+        def range_rays(self, *a, **k):
+            self.scans += 1
+            return super().range_rays(*a, **k)
 
         def visible_markers(self, *a, **k):
             self.markers += 1
@@ -294,13 +290,13 @@ def test_still_robot_reuses_the_last_query_in_a_simulation():
     assert np.abs(a.ranges - b.ranges).max() < 0.1
     sonar.read(w), sonar.read(w)
     cam.read(w), cam.read(w)
-    assert w.scans == 1 + 8 and w.markers == 1
+    assert w.scans == 1 + 1 and w.markers == 1
     w.set_pose(0.5, 0.0, 0.0)                          # moved: query again
     laser.read(w), sonar.read(w), cam.read(w)
-    assert w.scans == 2 + 16 and w.markers == 2
+    assert w.scans == 2 + 2 and w.markers == 2
     off = LaserSensor(reuse_when_still=False)
     off.read(w), off.read(w)
-    assert w.scans == 2 + 16 + 2
+    assert w.scans == 2 + 2 + 2
     # worlds that are not Simulations are always queried
     seg = SegmentWorld(box(-1, -1, 1, 1))
     laser.read(seg), laser.read(seg)

@@ -11,7 +11,7 @@ from arbiter_core import ArbiterInputError
 from arbiter_core.experiments import ConfigError, load_experiment
 from arbiter_core.testing import FakeWorld, check_reinforcer
 from arbiter_pioneer import ANTIGENS, PioneerReinforcer
-from arbiter_pioneer.rules import ANTIGEN_KEYS, GROUP_RULES
+from arbiter_core.robotkit.rules import ANTIGEN_KEYS, GROUP_RULES
 
 from test_rl_rules import FAILURE, SUCCESS, out, rd, score
 

@@ -14,7 +14,7 @@ from arbiter_pioneer import PioneerReinforcer
 from arbiter_pioneer.camera import BlobView
 from arbiter_pioneer.laser import LaserScan
 from arbiter_pioneer.odometry import Odometry
-from arbiter_pioneer.reinforcer import OBJECT_RULES, OPEN_RULES
+from arbiter_core.robotkit.rules import OBJECT_RULES, OPEN_RULES
 from arbiter_pioneer.sonar import SonarScan
 
 SUCCESS, FAILURE = 0.1, -0.1

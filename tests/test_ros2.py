@@ -70,28 +70,36 @@ def test_export_is_read_back_by_rosbags(results, tmp_path):
     path = tmp_path / "run.mcap"
     assert main(["export", str(out), "I_D/D1", "-o", str(path)]) == 0
     got = decode(path)
-    assert got.pop("__types__") == TYPES
+    assert got.pop("__types__") == {**TYPES, "/markers": "visualization_msgs/msg/MarkerArray"}
     n = rec["iterations"]
-    assert n == len(trace["time"]) == 40
+    assert n == len(trace["time"]) == 40 and "end_pose" in trace
     counts = Counter({t: len(v) for t, v in got.items()})
-    assert counts == Counter({**{t: n for t in TYPES}, "/tf_static": 1, "/maze": 1})
+    per_state = {t: n + 1 for t in TYPES if t not in ("/cmd_vel", "/arbiter/state", "/tf_static", "/maze")}
+    assert counts == Counter({**per_state, "/markers": n + 1, "/cmd_vel": n, "/arbiter/state": n,
+                              "/tf_static": 1, "/maze": 1})
     for topic, msgs in got.items():
         stamps = [t for t, _ in msgs]
         assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps), topic
-    assert [t for t, _ in got["/scan"]] == [int(round(0.5e9 * k)) for k in range(n)]
+    assert [t for t, _ in got["/scan"]] == [int(round(0.5e9 * k)) for k in range(n)] + [int(round(rec["T"] * 1e9))]
     scan = got["/scan"][7][1]
     assert len(scan.ranges) == 181 and scan.angle_min == pytest.approx(-math.pi / 2)
+    assert scan.angle_increment == pytest.approx(math.pi / 180) and scan.header.frame_id == "laser"
     sim = get_registry().open_world("M1")
     sim.set_pose(float(trace["x"][7]), float(trace["y"][7]), float(trace["theta"][7]))
     want = sim.range_scan(np.linspace(-math.pi / 2, math.pi / 2, 181), 8.0, offset=(0.15, 0.0))
-    assert np.allclose(scan.ranges, want, atol=1e-4)
+    assert np.allclose(scan.ranges, np.where(want >= 8.0, np.inf, want), atol=1e-4)
     odom = got["/odom"][7][1].pose.pose
     assert (odom.position.x, odom.position.y) == pytest.approx((trace["x"][7], trace["y"][7]), abs=1e-6)
+    end = got["/odom"][-1][1].pose.pose.position
+    assert (end.x, end.y) == pytest.approx(tuple(trace["end_pose"][:2]), abs=1e-6)
     states = [json.loads(s.data) for _, s in got["/arbiter/state"]]
     assert [s["chosen_index"] for s in states] == trace["chosen"].tolist()
     assert all(len(s["concentrations"]) == 16 for s in states)
+    assert all(list(s) == sorted(m.STATE_FIELDS) for s in states)
     walls = got["/maze"][0][1].markers[0]
     assert walls.ns == "walls" and len(walls.points) == 2 * 17
+    frames = {tf.child_frame_id for tf in got["/tf_static"][0][1].transforms}
+    assert frames == {"laser", "camera", *(f"sonar_{k}" for k in range(8))}
 
 
 def test_export_bad_run_id_is_one_line_and_writes_nothing(results, tmp_path, capsys):
@@ -115,6 +123,8 @@ def test_mcap_out_leaves_nothing_when_writing_fails(tmp_path):
 # -- drive --------------------------------------------------------------------------------------
 
 P = load_builtin_paratope("D2")
+#: The closed loop the drives are compared with reads its sensors as a drive reads real data: no simulated noise.
+NOISE_OFF = {"laser": {"noise": 0.0}}
 
 
 _RUNS: dict[str, tuple] = {}
@@ -125,7 +135,7 @@ def scripted_run(arbiter: str, tmp_path_factory) -> tuple:
     rosbags: MCAP storage for R8, SQLite for idiotypic) of what the robot published."""
     if arbiter not in _RUNS:
         robot = ScriptedRobot(time_limit=12.0)
-        res = Episode(robot, arbiter, P, 21, robot=ROBOT).run()
+        res = Episode(robot, arbiter, P, 21, robot=ROBOT, components=NOISE_OFF).run()
         bag = tmp_path_factory.mktemp("bag") / "robot"
         write_rosbag2(bag, robot.log, storage="mcap" if arbiter == "R8" else "sqlite3")
         _RUNS[arbiter] = (arbiter, res, robot, bag)
@@ -235,11 +245,13 @@ def test_scan_beam_mismatch_is_resampled_or_refused(r8, tmp_path, capsys):
     agree = np.mean([a.dominant == b.dominant for a, b in zip(drive.records, res.trace)])
     assert agree > 0.8
     err = drive_cli([fine, "-o", tmp_path / "d.mcap", "--no-resample", "--arbiter", arbiter], capsys)
-    assert "the scan has 361 beams over [-90.00, 90.00] deg, the laser model has 181 beams" in err
+    assert ("the scan has 361 beams over [-90.00, 90.00] deg (every 0.50 deg) in base_link, the laser model has "
+            "181 beams over [-90.00, 90.00] deg; resampling is off") in err
     narrow = tmp_path / "narrow"
     write_rosbag2(narrow, _rescan(robot.log, 91, 90.0))
     err = drive_cli([narrow, "-o", tmp_path / "d.mcap"], capsys)
-    assert "91 beams over [-45.00, 45.00] deg, which does not cover the field of view" in err
+    assert ("91 beams over [-45.00, 45.00] deg (every 1.00 deg) in base_link, which does not cover the field of "
+            "view of the laser model (181 beams over [-90.00, 90.00] deg)") in err
     assert not (tmp_path / "d.mcap").exists()
 
 
@@ -262,7 +274,7 @@ def test_live_feed_decides_as_the_bag(r8):
     arbiter, res, robot, bag = r8
     feed = LiveFeed(robot=ROBOT)
     msgs = read_bag(bag).messages
-    role = lambda topic: topic[1:].replace("/", "") if topic.startswith("/sonar") else topic[1:]  # noqa: E731
+    role = lambda topic: {"/tf_static": "tf"}.get(topic) or topic[1:].replace("/", "")  # noqa: E731
     pending = iter(msgs)
     nxt = next(pending)
     def feed_until(t_ns):

@@ -15,8 +15,8 @@ from ..simstate import SimulationState, check_command
 class FakeWorld(SimulationState):
     """A round room of radius ``radius`` centred on the origin, with markers on its wall.
 
-    A pure-Python :class:`~arbiter_core.protocols.Simulation` (RangeScanner,
-    MarkerCamera, Odometer, CollisionSensor and the stepping part) whose sensing is
+    A pure-Python :class:`~arbiter_core.protocols.Simulation` (with RangeScanner,
+    SonarRays and MarkerCamera) whose sensing is
     analytic: a ray from inside a circle hits it at a closed-form distance, and no
     point of the wall is ever hidden from an inside point. There are no doors, so
     an episode ends at ``time_limit``. ``markers`` are the polar angles (rad) of
@@ -75,6 +75,9 @@ class FakeWorld(SimulationState):
 
     def range_scan(self, bearings: np.ndarray, max_range: float, *,
                    offset: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+        return self._scan(bearings, max_range, offset)
+
+    def _scan(self, bearings: np.ndarray, max_range: float, offset: tuple[float, float]) -> np.ndarray:
         b = np.asarray(bearings, dtype=float)
         ox, oy = self._origin(offset)
         phi = self._th + b
@@ -83,6 +86,12 @@ class FakeWorld(SimulationState):
         # |o + t d| = R  =>  t = -o.d + sqrt((o.d)^2 - |o|^2 + R^2), positive from inside
         t = -od + np.sqrt(np.maximum(od * od - (ox * ox + oy * oy) + self.radius ** 2, 0.0))
         return np.minimum(t, float(max_range))
+
+    def range_rays(self, origins: np.ndarray, bearings: np.ndarray, max_range: float) -> np.ndarray:
+        """One ray per robot-frame origin and bearing (:class:`~arbiter_core.protocols.SonarRays`)."""
+        b = np.asarray(bearings, dtype=float).ravel()
+        o = np.asarray(origins, dtype=float).reshape(-1, 2)
+        return np.array([self._scan(b[k:k + 1], max_range, (o[k, 0], o[k, 1]))[0] for k in range(len(b))])
 
     def visible_markers(self, fov: float, max_range: float, *,
                         offset: tuple[float, float] = (0.0, 0.0)) -> list[MarkerSighting]:

@@ -108,7 +108,7 @@ def check_detector(detector: str | type[AntigenDetector] | AntigenDetector,
                    settings=None) -> None:
     """Check an antigen detector's contract on readings taken while driving through a FakeWorld."""
     need_hypothesis()
-    det, _factory, label = resolve_component("detector", detector, AntigenDetector, registry, params)
+    det, factory, label = resolve_component("detector", detector, AntigenDetector, registry, params)
     cls = type(det)
     antigens, priorities, stall = cls.antigens, cls.priorities, cls.stall_antigens
     assert isinstance(antigens, tuple) and antigens and all(isinstance(a, str) for a in antigens), (
@@ -126,6 +126,8 @@ def check_detector(detector: str | type[AntigenDetector] | AntigenDetector,
     check_world(world, sens, label)
     motion = st.one_of(st.just((0.0, 0.0)), st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)))
 
+    without = absent_detectors(spec, factory, antigens, label)
+
     @check_settings(max_examples, settings)
     @given(poses(world), st.integers(0, 2 ** 32 - 1), st.lists(motion, min_size=iterations, max_size=iterations))
     def prop(pose, seed, motions):
@@ -133,8 +135,12 @@ def check_detector(detector: str | type[AntigenDetector] | AntigenDetector,
         world.set_pose(*pose)
         reset_sensors(sens, seed)
         call_checked(label, "reset()", det.reset)
+        for other, *_ in without:
+            other.reset()
         for k, (v, omega) in enumerate(motions):
-            pres = call_checked(label, f"detect() at iteration {k}", det.detect, read_all(sens, world))
+            readings = read_all(sens, world)
+            check_absent(without, readings, label, k)
+            pres = call_checked(label, f"detect() at iteration {k}", det.detect, readings)
             where = f"iteration {k}"
             assert isinstance(pres, Presentation), (
                 f"{label}: {where}: detect() returned {type(pres).__name__}, expected a Presentation")
@@ -148,6 +154,31 @@ def check_detector(detector: str | type[AntigenDetector] | AntigenDetector,
             _drive(world, delta, v, omega)
 
     prop()
+
+
+def absent_detectors(spec: RobotSpec | None, factory: Any, antigens: tuple[str, ...],
+                     label: str) -> list[tuple[AntigenDetector, str, set[int]]]:
+    """(a fresh detector, an optional sensor of the robot, the antigens that need it) for
+    each sensor the robot can run without (none for a ready instance without a factory)."""
+    if spec is None or factory is None:
+        return []
+    out = []
+    for sensor, names in spec.optional.items():
+        unknown = [n for n in names if n not in antigens]
+        assert not unknown, f"{label}: robot {spec.name!r} lists antigens {unknown} for {sensor!r}; its antigens: {antigens}"
+        out.append((factory(), sensor, {antigens.index(n) for n in names}))
+    return out
+
+
+def check_absent(without: list, readings: Mapping[str, Any], label: str, k: int) -> None:
+    """Each detector of :func:`absent_detectors` on the readings without its sensor: it
+    works, and the antigens that need the sensor do not present."""
+    for other, sensor, needs in without:
+        rest = {n: r for n, r in readings.items() if n != sensor}
+        pres = call_checked(label, f"detect() without sensor {sensor!r} at iteration {k}", other.detect, rest)
+        shown = sorted(needs & set(pres.presenting))
+        assert not shown, (f"{label}: iteration {k}: without sensor {sensor!r} antigens {shown} present, "
+                           "which the robot says need it")
 
 
 def check_reinforcer(reinforcer: str | type[Reinforcer] | Reinforcer, robot: RobotSpec | str | None = None, *,

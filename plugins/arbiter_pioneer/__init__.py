@@ -2,6 +2,8 @@
 
 Sensor models (laser, rear sonars, blob camera, odometry), the eight antigens of
 Table 1, the sixteen antibodies of Table 2, the RL scores and the ``pioneer3dx`` robot.
+What it shares with other robots (Tables 1 and 2, the RL rules, the readings) is the
+core's :mod:`arbiter_core.robotkit`; this plugin holds the Pioneer's sensors and numbers.
 """
 from .antibodies import ANTIBODIES, MAX_SPEED, REVERSE_ANTIBODIES, TABLE2
 from .camera import Blob, BlobCamera, BlobView

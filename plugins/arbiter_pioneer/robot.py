@@ -22,6 +22,7 @@ PIONEER3DX = RobotSpec(
     radius=0.25,
     delta=0.5,
     description="Pioneer 3-DX: SICK laser, 8 rear sonars, blob camera, odometry; Tables 1 and 2",
+    optional={SonarSensor.name: ("blocked behind",), BlobCamera.name: ("door marker seen",)},
 )
 
 

@@ -8,10 +8,10 @@ from typing import Any
 import numpy as np
 
 from arbiter_core import ArbiterInputError, Sensor
-from arbiter_core.protocols import RangeScanner
+from arbiter_core.protocols import SonarRays
 from arbiter_core.validation import check_count, check_number
 
-from .sensing import StillMemo, require_protocol
+from arbiter_core.robotkit.sensing import StillMemo, require_protocol
 
 
 #: The eight rear transducers of Stage's ``p3dx_sonar`` (pioneer.inc, indices 8-15):
@@ -107,13 +107,12 @@ class SonarSensor(Sensor):
     E_av is needed, i.e. when the robot looks stalled), ``reuse_when_still`` (True: in a
     Simulation, reuse the last cast while the pose and the doors crossed are unchanged).
 
-    A world whose ``supports_ray_origins`` attribute is true takes the whole ring in one
-    ``range_scan`` call (``offset`` as one robot-frame origin per ray, n x 2); any other
-    RangeScanner gets one call per transducer. Both give the same ranges.
+    The world casts the whole ring in one call (:class:`~arbiter_core.protocols.SonarRays`:
+    one robot-frame origin per ray).
     """
 
     name = "sonar"
-    requires = (RangeScanner,)
+    requires = (SonarRays,)
 
     def __init__(self, transducers: Sequence[Sequence[float]] = P3DX_REAR_SONAR, cone: float = 30.0,
                  rays: int = 5, min_range: float = 0.1, max_range: float = 5.0,
@@ -167,19 +166,14 @@ class SonarSensor(Sensor):
 
     def _cast_now(self, world: Any) -> np.ndarray:
         mx = self.max_range
-        if getattr(world, "supports_ray_origins", False):
-            r = np.asarray(world.range_scan(self._all_bearings, mx, offset=self._all_origins), dtype=float)
-            out = r.reshape(self._n, self.rays).min(axis=1)
-        else:
-            out = np.empty(self._n)
-            for k, (off, b) in enumerate(self._beams):
-                out[k] = world.range_scan(b, mx, offset=off).min()
+        r = np.asarray(world.range_rays(self._all_origins, self._all_bearings, mx), dtype=float)
+        out = r.reshape(self._n, self.rays).min(axis=1)
         np.clip(out, self.min_range, mx, out=out)
         return out
 
     def read(self, world: Any) -> SonarScan:
         if self._checked is not world:
-            require_protocol(world, RangeScanner, self.name)
+            require_protocol(world, SonarRays, self.name)
             self._checked = world
             self._memo.bind(world)
         if self.lazy:

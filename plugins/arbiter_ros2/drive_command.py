@@ -3,6 +3,8 @@ ROS 2 bag every 0.5 s of bag time (docs/ros2.md)."""
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
 from typing import Any
 
 import yaml
@@ -11,31 +13,68 @@ from arbiter_core.errors import ArbiterInputError, one_line
 from arbiter_core.registry import get_registry
 
 from .decisions import drive_bag, write_decisions
-from .drive import parse_topics
+from .frames import BASE_FRAME
+from .inputs import MAX_GAP, parse_topics
 
 NAME = "drive"
 HELP = ("run detector, arbiter and reinforcer on a recorded bag every 0.5 s of bag time; "
         "write the commands and the arbiter's state to MCAP")
 
 
+def laser_pose(text: str) -> tuple[float, float, float]:
+    """``X,Y,YAW_DEG`` as numbers (an argparse type)."""
+    try:
+        x, y, yaw = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y,YAW_DEG (m, m, degrees), got {text!r}") from None
+    return x, y, yaw
+
+
+def positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", help="an .mcap file or a rosbag2 directory")
     parser.add_argument("-o", "--out", "--output", dest="out", default=None, metavar="PATH",
                         help="the decisions' MCAP file (default: decisions.mcap)")
+    parser.add_argument("--robot", required=True, help="the registered robot whose sensor models read the bag "
+                        "(required; 'arbiter plugins' lists the robots)")
     parser.add_argument("--arbiter", default="idiotypic", help="a registered arbiter (default idiotypic)")
     parser.add_argument("--params", default=None, help="the arbiter's parameters as a YAML/JSON mapping, "
                                                        "e.g. '{b: 80, k1: 0.65, k2: 0.05}' (default: its own)")
     parser.add_argument("--paratope", default="D1", help="initial paratope: D1, D2, D3 or a CSV file (default D1)")
-    parser.add_argument("--robot", required=True, help="the registered robot whose sensor models read the bag "
-                        "(required; 'arbiter plugins' lists the robots)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sensors' noise and the arbiter (default 0)")
-    parser.add_argument("--topics", default=None, help="map the inputs to your topics: "
-                        "scan=/x,odom=/y,markers=/z,sonar=/prefix (or sonar0=/a, ...) (default: /scan, /odom, "
-                        "/markers, /sonar/N)")
-    parser.add_argument("--start", type=float, default=None, help="bag seconds from the first input message to start at (default: when every input has a message)")
-    parser.add_argument("--end", type=float, default=None, help="bag seconds from the first input message to end at (default: the last common message)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the arbiter's draws (and of the sensors' "
+                        "noise with --noise) (default 0)")
+    parser.add_argument("--topics", nargs="+", default=None, metavar="ROLE=TOPIC",
+                        help="map the inputs to your topics, e.g. scan=/front_laser odom=/wheel_odom; ROLE=none "
+                             "drives without an optional sensor (markers=none sonar=none); sonar=/prefix or "
+                             "sonar0=/a ... (default: /scan, /odom, /markers, /sonar/N as the robot has them)")
+    parser.add_argument("--start", type=float, default=None, help="bag seconds from the first input message to "
+                        "start at (default: when every input has a message)")
+    parser.add_argument("--end", type=float, default=None, help="bag seconds from the first input message to end "
+                        "at (default: the last message every input has)")
+    parser.add_argument("--max-gap", type=positive, default=MAX_GAP, metavar="SECONDS",
+                        help=f"the longest gap in the scan, odometry or sonar bridged with its last message "
+                             f"(default {MAX_GAP:g})")
+    parser.add_argument("--skip-gaps", action="store_true",
+                        help="leave longer gaps (and a --start/--end outside the bag) out with a warning instead "
+                             "of refusing the bag")
+    parser.add_argument("--laser-frame", default=None, metavar="FRAME",
+                        help="the scan's frame, for its mount from /tf_static or /tf (default: its frame_id)")
+    parser.add_argument("--laser-pose", type=laser_pose, default=None, metavar="X,Y,YAW_DEG",
+                        help="the laser's pose on the robot, instead of TF (default: from TF)")
+    parser.add_argument("--base-frame", default=BASE_FRAME, help=f"the robot's frame (default {BASE_FRAME})")
+    parser.add_argument("--noise", action="store_true",
+                        help="add the sensor models' simulated noise to the recorded data (default: none)")
     parser.add_argument("--no-resample", action="store_true",
-                        help="refuse scans whose beams differ from the laser model's instead of interpolating")
+                        help="refuse scans whose beams differ from the laser model's instead of resampling")
 
 
 def arbiter_params(text: str | None) -> dict[str, Any]:
@@ -69,9 +108,14 @@ def run(args: argparse.Namespace, host: Any) -> int:
     drive = drive_bag(args.bag, arbiter=make_arbiter(args.arbiter, args.params),
                       paratope=host.paratope(args.paratope), seed=args.seed, robot=args.robot,
                       topics=parse_topics(args.topics), start=args.start, end=args.end,
-                      resample=not args.no_resample)
+                      resample=not args.no_resample, max_gap=args.max_gap, skip_gaps=args.skip_gaps,
+                      noise=args.noise, laser_pose=args.laser_pose, laser_frame=args.laser_frame,
+                      base_frame=args.base_frame, warn=lambda msg: warnings.warn(msg, stacklevel=2))
+    for note in drive.notes:
+        print(f"arbiter drive: note: {note}", file=sys.stderr)
     out = args.out or "decisions.mcap"
     counts = write_decisions(drive, out)
-    print(f"wrote {out}: {len(drive.records)} iterations ({drive.world.time_limit:g} s of bag time), "
+    windows = f" in {len(drive.windows)} windows" if len(drive.windows) > 1 else ""
+    print(f"wrote {out}: {len(drive.records)} iterations ({drive.seconds:g} s of bag time{windows}), "
           f"{counts.get('/cmd_vel', 0)} Twist on /cmd_vel, {counts.get('/arbiter/state', 0)} states on /arbiter/state")
     return 0

@@ -1,32 +1,37 @@
 """``arbiter export DIR RUN_ID -o run.mcap``: one recorded run as ROS 2 messages in MCAP.
 
-Stamped in simulated time (ns from the run's start), one message per iteration (every
-``delta``, 0.5 s) on each of:
+Stamped in simulated time (ns from the run's start), one message per state of the run (its
+iterations, every ``delta``, then its end state at T where the trace has it) on each of:
 
 - ``/odom`` (nav_msgs/msg/Odometry) and ``/tf`` (tf2_msgs/msg/TFMessage, odom -> base_link):
-  the traced pose; the twist is the mean velocity over the iteration (next traced pose);
-- ``/scan`` (sensor_msgs/msg/LaserScan, frame ``laser``) and ``/sonar/N``
+  the traced pose; the twist is the mean velocity to the next state;
+- ``/scan`` (sensor_msgs/msg/LaserScan, in the laser's frame) and ``/sonar/N``
   (sensor_msgs/msg/Range, frames ``sonar_N``): the robot's laser and sonar models read
-  (noise off) at the traced pose against the geometry of that moment, closed doors included;
+  (noise off) at the traced pose against the geometry of that moment, closed doors
+  included, on REP 117: a beam without return is ``+inf`` (and one nearer than the laser's
+  ``range_min`` is ``-inf``);
+- ``/markers`` (visualization_msgs/msg/MarkerArray): the camera model's sightings of the
+  cyan markers at the traced pose, one CUBE per marker in the frame ``camera`` (``id`` the
+  door, ``scale.y``/``scale.z`` its width and height), an empty array when none is in view:
+  the camera input of ``arbiter drive``;
 - ``/cmd_vel`` (geometry_msgs/msg/Twist): the mean (v, omega) the robot achieved over the
-  iteration (zero for the last one);
-- ``/arbiter/state`` (std_msgs/msg/String): JSON of the iteration's dominant antigen, alpha
-  (Eq. 6), the chosen antibody, tau (Eq. 14), stall and collision flags, S1 and the
-  concentrations (Eq. 13) where traced.
+  iteration (no message for the end state);
+- ``/arbiter/state`` (std_msgs/msg/String): JSON with the fields ``arbiter drive`` writes
+  (:data:`~.messages.STATE_FIELDS`; ``presenting`` is null: the trace keeps the dominant
+  antigen only), one per iteration.
 
-Plus ``/tf_static`` (base_link -> laser, sonar_N) once and ``/maze``
-(visualization_msgs/msg/MarkerArray: walls, obstacles, doors, the cyan markers) at the start
-and again each time a door closes.
+Plus ``/tf_static`` (base_link -> the laser, sonar_N and camera frames) once and ``/maze``
+(visualization_msgs/msg/MarkerArray: walls, obstacles, doors, the cyan markers) at the
+start and again at each state where a door has closed, the end state's included.
 
 What the compact trace (``traces/*.npz``, the only trace a results directory keeps) lacks,
 and so the file cannot hold: the sensor readings as the robot got them (with their noise),
 the commands at 10 Hz, the set of antigens presented (only the dominant one is traced) and
-the paratope over time. The ranges are therefore recomputed, and /cmd_vel is what the
-robot did rather than what it was told.
+the paratope over time. The ranges and sightings are therefore recomputed, and /cmd_vel is
+what the robot did rather than what it was told.
 """
 from __future__ import annotations
 
-import inspect
 import math
 import os
 from collections.abc import Mapping
@@ -40,11 +45,14 @@ from arbiter_core.protocols import Placement
 
 from . import messages as m
 from .bags import McapOut
+from .drive import robot_inputs, sighting_cube
 
 #: What a compact trace does not hold (printed by ``arbiter export``).
 MISSING = ("the compact trace keeps no sensor readings, 10 Hz commands, presented antigen sets "
-           "or paratope history: /scan and /sonar/N are recomputed noise-free at the traced poses, "
+           "or paratope history: /scan, /sonar/N and /markers are recomputed noise-free at the traced poses, "
            "/cmd_vel is the achieved mean velocity")
+#: The frames of the sensors on base_link (a laser sensor may name its own, as ``frame``).
+LASER_FRAME, CAMERA_FRAME = "laser", "camera"
 WALL_RGBA = (0.9, 0.9, 0.9, 1.0)
 OBSTACLE_RGBA = (0.6, 0.6, 0.6, 1.0)
 OPEN_DOOR_RGBA = (0.2, 0.8, 0.2, 0.6)
@@ -52,20 +60,20 @@ CLOSED_DOOR_RGBA = (0.9, 0.2, 0.2, 1.0)
 
 
 class TracedWorld:
-    """A :class:`~arbiter_core.protocols.RangeScanner` at a traced iteration of a run: the
-    run's own world (the simulator's geometry and door rule) placed at that iteration's pose
-    with the doors closed by then (the scene's ``placed``)."""
+    """The run's own world (the simulator's geometry and door rule) placed at a traced state:
+    its pose and the doors closed by then (the scene's ``placed``). It serves the sensing
+    protocols of the placed world (range scans, sonar rays, markers) and is no Simulation,
+    so that no sensor reuses a reading across states."""
 
     def __init__(self, scene: Any):
         if not isinstance(scene.sim, Placement):
             raise ArbiterInputError(f"world {scene.record.get('world')!r} cannot be placed at a traced pose "
                                     "(it implements no Placement protocol); arbiter export needs it to recompute ranges")
         self.scene = scene
-        self.supports_ray_origins = bool(getattr(scene.sim, "supports_ray_origins", False))
         self.at(0)
 
     def at(self, i: int) -> None:
-        """Place the world at iteration ``i``."""
+        """Place the world at state ``i``."""
         self.world = self.scene.placed(i)
         self.pose = self.scene.pose_at(i)
 
@@ -73,29 +81,21 @@ class TracedWorld:
         """The placed world's own range scan."""
         return self.world.range_scan(bearings, max_range, offset=offset)
 
+    def range_rays(self, origins: np.ndarray, bearings: np.ndarray, max_range: float) -> np.ndarray:
+        """The placed world's own rays from many origins."""
+        return self.world.range_rays(origins, bearings, max_range)
 
-def _make_sensor(registry: Any, name: str, params: Mapping[str, Any]) -> Any:
-    """The sensor with the experiment's parameters, its noise turned off where it has one."""
-    params = dict(params)
-    cls = registry.get("sensor", name)
-    accepted = inspect.signature(cls).parameters
-    for key, off in (("noise", 0.0), ("lazy", False)):
-        if key in accepted:
-            params[key] = off
-    return registry.create("sensor", name, **params)
+    def visible_markers(self, fov: float, max_range: float, *, offset: Any = (0.0, 0.0)) -> list:
+        """The markers the placed world's camera geometry shows."""
+        return self.world.visible_markers(fov, max_range, offset=offset)
 
 
-def range_sensors(registry: Any, robot: str, components: Mapping[str, Mapping[str, Any]]) -> tuple[Any, Any]:
-    """The robot's laser (a sensor with ``fov``, ``samples``, ``max_range``) and sonar ring
-    (one with ``positions``, ``bearings``, ``cone``), or None for either it lacks."""
-    laser = sonar = None
-    for name in registry.get("robot", robot).sensors:
-        s = _make_sensor(registry, name, components.get(name) or {})
-        if laser is None and all(hasattr(s, a) for a in ("fov", "samples", "max_range")):
-            laser = s
-        elif sonar is None and all(hasattr(s, a) for a in ("positions", "bearings", "cone", "min_range")):
-            sonar = s
-    return laser, sonar
+def robot_sensors(scene: Any) -> tuple[Any, Any, Any]:
+    """The run's laser, sonar ring and camera models (None for what the robot lacks), with the
+    experiment's parameters and their noise off: the roles ``arbiter drive`` reads them in."""
+    inputs = robot_inputs(scene.registry, scene.robot, scene.components)
+    pick = lambda entry: None if entry is None else entry[1]  # noqa: E731
+    return inputs.laser[1], pick(inputs.sonar), pick(inputs.camera)
 
 
 def maze_markers(scene: Any, i: int, t_ns: int) -> dict:
@@ -119,41 +119,64 @@ def maze_markers(scene: Any, i: int, t_ns: int) -> dict:
     return m.marker_array(out)
 
 
-def _static_frames(laser: Any, sonar: Any) -> dict:
-    tfs = []
-    if laser is not None:
-        ox, oy = getattr(laser, "offset", (0.0, 0.0))
-        tfs.append(m.transform(0, "base_link", "laser", ox, oy, 0.0))
+def laser_frame(laser: Any) -> str:
+    return str(getattr(laser, "frame", LASER_FRAME))
+
+
+def _static_frames(laser: Any, sonar: Any, camera: Any) -> dict:
+    tfs = [m.transform(0, "base_link", laser_frame(laser), *laser.offset, 0.0)]
     if sonar is not None:
         for k, ((x, y), b) in enumerate(zip(sonar.positions, sonar.bearings)):
             tfs.append(m.transform(0, "base_link", f"sonar_{k}", x, y, b))
+    if camera is not None:
+        tfs.append(m.transform(0, "base_link", CAMERA_FRAME, *camera.offset, 0.0))
     return m.tf_message(tfs)
 
 
-def _velocities(trace: Mapping[str, np.ndarray], delta: float) -> tuple[np.ndarray, np.ndarray]:
-    """Mean (v, omega) over each iteration from consecutive traced poses (0 for the last)."""
-    x, y, th = (np.asarray(trace[k], dtype=float) for k in ("x", "y", "theta"))
-    v, w = np.zeros(len(x)), np.zeros(len(x))
-    if len(x) > 1:
-        dx, dy = np.diff(x), np.diff(y)
-        v[:-1] = (dx * np.cos(th[:-1]) + dy * np.sin(th[:-1])) / delta
-        w[:-1] = (np.diff(th) + math.pi) % (2 * math.pi) - math.pi
-        w[:-1] /= delta
+def rep117(ranges: np.ndarray, laser: Any) -> np.ndarray:
+    """A laser model's ranges on REP 117: its maximum range (no return) as +inf, and a range
+    at or under its ``range_min`` (where it has one) as -inf."""
+    r = np.asarray(ranges, dtype=float)
+    lo = float(getattr(laser, "range_min", 0.0))
+    return np.where(r >= laser.max_range, np.inf, np.where((lo > 0) & (r <= lo), -np.inf, r))
+
+
+def scan_message(t_ns: int, laser: Any, world: Any, delta: float) -> dict:
+    b = np.asarray(laser.bearings if hasattr(laser, "bearings") else laser.geometry.bearings, dtype=float)
+    inc = float(b[1] - b[0]) if len(b) > 1 else 0.0
+    return m.laser_scan(t_ns, rep117(laser.read(world).as_array(), laser), angle_min=float(b[0]),
+                        angle_increment=inc, range_max=laser.max_range,
+                        range_min=float(getattr(laser, "range_min", 0.0)), frame=laser_frame(laser),
+                        scan_time=delta)
+
+
+def markers_message(t_ns: int, camera: Any, world: Any) -> dict:
+    """The camera model's sightings at the world's pose, as cubes in the camera's frame."""
+    seen = world.visible_markers(math.radians(camera.fov), camera.max_range, offset=camera.offset)
+    return m.marker_array([m.sighting_marker(t_ns, *sighting_cube(s, (0.0, 0.0)), frame=CAMERA_FRAME) for s in seen])
+
+
+def _velocities(scene: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Mean (v, omega) from each state to the next (0 for the last state)."""
+    poses = np.array([scene.pose_at(i) for i in range(scene.states)], dtype=float).reshape(-1, 3)
+    times = np.array([scene.time_at(i) for i in range(scene.states)], dtype=float)
+    v, w = np.zeros(len(poses)), np.zeros(len(poses))
+    if len(poses) > 1:
+        dt = np.maximum(np.diff(times), 1e-9)
+        dx, dy, th = np.diff(poses[:, 0]), np.diff(poses[:, 1]), poses[:-1, 2]
+        v[:-1] = (dx * np.cos(th) + dy * np.sin(th)) / dt
+        w[:-1] = ((np.diff(poses[:, 2]) + math.pi) % (2 * math.pi) - math.pi) / dt
     return v, w
 
 
 def _state(scene: Any, i: int) -> dict:
     t = scene.trace
-    payload: dict[str, Any] = {
-        "iteration": i, "time": float(t["time"][i]),
-        "dominant": scene.antigen_name(int(t["dominant"][i])), "dominant_index": int(t["dominant"][i]),
-        "alpha": scene.antibody_name(int(t["alpha"][i])), "alpha_index": int(t["alpha"][i]),
-        "chosen": scene.antibody_name(int(t["chosen"][i])), "chosen_index": int(t["chosen"][i]),
-        "tau": float(t["tau"][i]), "stalled": bool(t["stalled"][i]), "collided": bool(t["collided"][i]),
-    }
-    for key in ("S1", "concentrations"):
-        payload[key] = [float(v) for v in t[key][i]] if key in t else None
-    return payload
+    return m.state_payload(iteration=i, time=float(t["time"][i]), presenting=None, dominant=int(t["dominant"][i]),
+                           alpha=int(t["alpha"][i]), chosen=int(t["chosen"][i]), tau=float(t["tau"][i]),
+                           stalled=bool(t["stalled"][i]), collided=bool(t["collided"][i]),
+                           S1=t["S1"][i] if "S1" in t else None,
+                           concentrations=t["concentrations"][i] if "concentrations" in t else None,
+                           antibodies=scene.antibodies, antigens=scene.antigens)
 
 
 def export_run(scene: Any, output: str | os.PathLike) -> dict[str, int]:
@@ -161,39 +184,39 @@ def export_run(scene: Any, output: str | os.PathLike) -> dict[str, int]:
     MCAP file ``output``; return the number of messages per topic."""
     if scene.n == 0:
         raise ArbiterInputError(f"run {scene.record['run_id']} has an empty trace")
-    laser, sonar = range_sensors(scene.registry, scene.robot, scene.components)
+    sensors = robot_sensors(scene)
     world = TracedWorld(scene)
-    v, w = _velocities(scene.trace, scene.delta)
+    v, w = _velocities(scene)
     with McapOut(output) as out:
-        out.write("/tf_static", m.TYPES["/tf_static"], 0, _static_frames(laser, sonar))
+        out.write("/tf_static", m.TYPES["/tf_static"], 0, _static_frames(*sensors))
         out.write("/maze", m.TYPES["/maze"], 0, maze_markers(scene, 0, 0))
-        for i in range(scene.n):
-            _write_iteration(out, scene, world, i, laser, sonar, (v[i], w[i]))
+        for i in range(scene.states):
+            _write_state(out, scene, world, i, sensors, (v[i], w[i]))
     return dict(out.counts)
 
 
-def _write_iteration(out: McapOut, scene: Any, world: TracedWorld, i: int, laser: Any, sonar: Any,
-                     vel: tuple[float, float]) -> None:
-    t_ns = m.seconds_ns(scene.trace["time"][i])
+def _write_state(out: McapOut, scene: Any, world: TracedWorld, i: int, sensors: tuple[Any, Any, Any],
+                 vel: tuple[float, float]) -> None:
+    laser, sonar, camera = sensors
+    t_ns = m.seconds_ns(scene.time_at(i))
     world.at(i)
     x, y, th = world.pose
     if i and np.any(scene.door_closed_at == i):
         out.write("/maze", m.TYPES["/maze"], t_ns, maze_markers(scene, i, t_ns))
     out.write("/odom", m.TYPES["/odom"], t_ns, m.odometry(t_ns, x, y, th, *vel))
     out.write("/tf", m.TYPES["/tf"], t_ns, m.tf_message([m.transform(t_ns, "odom", "base_link", x, y, th)]))
-    if laser is not None:
-        half = math.radians(laser.fov) / 2
-        out.write("/scan", m.TYPES["/scan"], t_ns,
-                  m.laser_scan(t_ns, laser.read(world).as_array(), angle_min=-half, angle_max=half,
-                               range_max=laser.max_range, scan_time=scene.delta))
+    out.write("/scan", m.TYPES["/scan"], t_ns, scan_message(t_ns, laser, world, scene.delta))
     if sonar is not None:
         fov = math.radians(sonar.cone)
         for k, r in enumerate(sonar.read(world).as_array()):
             out.write(f"/sonar/{k}", m.TYPES["/sonar"], t_ns,
                       m.sonar_range(t_ns, r, frame=f"sonar_{k}", field_of_view=fov,
                                     min_range=sonar.min_range, max_range=sonar.max_range))
-    out.write("/cmd_vel", m.TYPES["/cmd_vel"], t_ns, m.twist(*vel))
-    out.write("/arbiter/state", m.TYPES["/arbiter/state"], t_ns, m.state_message(_state(scene, i)))
+    if camera is not None:
+        out.write("/markers", m.TYPES["/markers"], t_ns, markers_message(t_ns, camera, world))
+    if i < scene.n:
+        out.write("/cmd_vel", m.TYPES["/cmd_vel"], t_ns, m.twist(*vel))
+        out.write("/arbiter/state", m.TYPES["/arbiter/state"], t_ns, m.state_message(_state(scene, i)))
 
 
 def default_output(run_id: str) -> Path:

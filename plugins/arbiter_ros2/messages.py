@@ -63,13 +63,18 @@ def pose(x: float, y: float, theta: float) -> dict:
     return {"position": {"x": float(x), "y": float(y), "z": 0.0}, "orientation": quaternion(theta)}
 
 
-def laser_scan(t_ns: int, ranges: Sequence[float], *, angle_min: float, angle_max: float,
-               range_max: float, range_min: float = 0.0, frame: str = "laser", scan_time: float = 0.0) -> dict:
-    """``sensor_msgs/msg/LaserScan``: ``ranges`` evenly from ``angle_min`` to ``angle_max`` (rad)."""
+def laser_scan(t_ns: int, ranges: Sequence[float], *, angle_min: float, angle_max: float | None = None,
+               angle_increment: float | None = None, range_max: float, range_min: float = 0.0,
+               frame: str = "laser", scan_time: float = 0.0) -> dict:
+    """``sensor_msgs/msg/LaserScan``: ``ranges`` evenly from ``angle_min`` (rad), by
+    ``angle_increment`` or to ``angle_max``."""
     r = np.asarray(ranges, dtype=float)
-    inc = (angle_max - angle_min) / (len(r) - 1) if len(r) > 1 else 0.0
+    if angle_increment is None:
+        angle_increment = (angle_max - angle_min) / (len(r) - 1) if len(r) > 1 else 0.0
+    if angle_max is None:
+        angle_max = angle_min + angle_increment * (len(r) - 1)
     return {"header": header(t_ns, frame), "angle_min": float(angle_min), "angle_max": float(angle_max),
-            "angle_increment": float(inc), "time_increment": 0.0, "scan_time": float(scan_time),
+            "angle_increment": float(angle_increment), "time_increment": 0.0, "scan_time": float(scan_time),
             "range_min": float(range_min), "range_max": float(range_max),
             "ranges": r.astype(np.float32).tolist(), "intensities": []}
 
@@ -140,10 +145,35 @@ def marker_array(markers: Iterable[dict]) -> dict:
 
 def sighting_marker(t_ns: int, ident: int, x: float, y: float, width: float, height: float,
                     frame: str = "base_link") -> dict:
-    """A seen cyan marker as a CUBE in the robot's frame: centre (x, y), scale.y its width
-    and scale.z its height (m): the camera input of ``arbiter drive`` (see BagWorld)."""
+    """A seen cyan marker as a CUBE in ``frame`` (the camera's, or the robot's): centre (x, y),
+    scale.y its width and scale.z its height (m): the camera input of ``arbiter drive``."""
     return marker(t_ns, frame, "camera", ident, MARKER_CUBE, pose_=pose(x, y, 0.0),
                   scale=(0.02, float(width), float(height)), rgba=(0.0, 1.0, 1.0, 1.0))
+
+
+#: The fields of every ``/arbiter/state`` message, ``arbiter export``'s and ``arbiter drive``'s.
+STATE_FIELDS = ("iteration", "time", "presenting", "dominant", "dominant_index", "alpha", "alpha_index",
+                "chosen", "chosen_index", "tau", "stalled", "collided", "S1", "concentrations")
+
+
+def state_payload(*, iteration: int, time: float, presenting: Sequence[int] | None, dominant: int, alpha: int,
+                  chosen: int, tau: float, stalled: bool, collided: bool, S1: Sequence[float] | None,
+                  concentrations: Sequence[float] | None, antibodies: Sequence[str],
+                  antigens: Sequence[str]) -> dict[str, Any]:
+    """The ``/arbiter/state`` JSON of one iteration (:data:`STATE_FIELDS`): the antigens presenting
+    (names; None where not recorded) and the dominant one (Table 1), alpha (Eq. 6), the chosen
+    antibody (names and indices), tau (Eq. 14), the stall and collision flags, S1 and the
+    concentrations (Eq. 13; None for an arbiter without them)."""
+    def name(names: Sequence[str], i: int) -> str:
+        return names[i] if 0 <= i < len(names) else str(i)
+    return {"iteration": int(iteration), "time": float(time),
+            "presenting": None if presenting is None else [name(antigens, int(j)) for j in presenting],
+            "dominant": name(antigens, int(dominant)), "dominant_index": int(dominant),
+            "alpha": name(antibodies, int(alpha)), "alpha_index": int(alpha),
+            "chosen": name(antibodies, int(chosen)), "chosen_index": int(chosen), "tau": float(tau),
+            "stalled": bool(stalled), "collided": bool(collided),
+            "S1": None if S1 is None else [float(v) for v in S1],
+            "concentrations": None if concentrations is None else [float(v) for v in concentrations]}
 
 
 def state_message(payload: Mapping[str, Any]) -> dict:

@@ -52,9 +52,6 @@ SIGHT_TOLERANCE = 1e-9
 class IRSimWorld(SimulationState):
     """A :class:`~arbiter_core.protocols.WorldMap` simulated by IR-SIM (module docstring)."""
 
-    #: ``range_scan`` also takes one robot-frame origin per bearing (an ``n x 2`` offset).
-    supports_ray_origins = True
-
     def __init__(self, world: WorldMap, *, name: str, dt: float, time_limit: float,
                  robot_radius: float, lidar: LidarSpec):
         self.name = name
@@ -218,6 +215,10 @@ class IRSimWorld(SimulationState):
         out = np.array([self.cast(self._origin((float(ox), float(oy))), flat[k:k + 1] + th, max_range)[0]
                         for k, (ox, oy) in enumerate(off)])
         return out.reshape(b.shape)
+
+    def range_rays(self, origins: np.ndarray, bearings: np.ndarray, max_range: float) -> np.ndarray:
+        """:class:`~arbiter_core.protocols.SonarRays`: one ray per robot-frame origin and bearing."""
+        return self.range_scan(bearings, max_range, offset=np.asarray(origins, dtype=float))
 
     def visible_markers(self, fov: float, max_range: float, *,
                         offset: tuple[float, float] = (0.0, 0.0)) -> list[MarkerSighting]:

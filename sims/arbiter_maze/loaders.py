@@ -47,6 +47,13 @@ def M1_mirror(*, robot_radius: float = 0.25, time_limit: float = 1500.0, dt: flo
                    time_limit=time_limit, dt=dt, actuation_noise=actuation_noise)
 
 
+def M1_small(*, robot_radius: float = 0.105, time_limit: float = 1500.0, dt: float | None = None,
+             actuation_noise: float = 0.0) -> MazeSim:
+    """M1 scaled by 0.42 for a robot of radius 0.105 m (a TurtleBot3 Burger)."""
+    return MazeSim(load_yaml_world(world_path("M1-small")), robot_radius=robot_radius,
+                   time_limit=time_limit, dt=dt, actuation_noise=actuation_noise)
+
+
 def load_yaml_file(path: str | os.PathLike, **options: Any) -> MazeSim:
     """A simulation of the YAML world file ``path``."""
     check_params(f"world {os.fspath(path)!r}", MazeSim, options)

@@ -159,9 +159,6 @@ class MazeSim(SimulationState):
         c, s = math.cos(self._th), math.sin(self._th)
         return self._x + c * ox - s * oy, self._y + s * ox + c * oy
 
-    #: ``range_scan`` also takes one robot-frame origin per bearing (``offset`` of shape n x 2).
-    supports_ray_origins = True
-
     def range_scan(self, bearings: np.ndarray, max_range: float, *,
                    offset: tuple[float, float] | np.ndarray = (0.0, 0.0)) -> np.ndarray:
         """Distances along robot-frame ``bearings`` from ``offset`` to the first solid
@@ -185,6 +182,10 @@ class MazeSim(SimulationState):
         origins.real = self._x + (c * off[:, 0] - s * off[:, 1])
         origins.imag = self._y + (s * off[:, 0] + c * off[:, 1])
         return self._caster.cast_from(origins, b.ravel() + self._th, max_range).reshape(b.shape)
+
+    def range_rays(self, origins: np.ndarray, bearings: np.ndarray, max_range: float) -> np.ndarray:
+        """:class:`~arbiter_core.protocols.SonarRays`: one ray per robot-frame origin and bearing."""
+        return self.range_scan(bearings, max_range, offset=np.asarray(origins, dtype=float))
 
     def visible_markers(self, fov: float, max_range: float, *,
                         offset: tuple[float, float] = (0.0, 0.0)) -> list[MarkerSighting]:

@@ -1,11 +1,11 @@
-"""What the Pioneer sensor models share: the offset and protocol checks, the reuse-while-still cache.
+"""What robot sensor models share: the offset and protocol checks, the reuse-while-still cache.
 
-Each sensor (:mod:`.laser`, :mod:`.sonar`, :mod:`.camera`,
-:mod:`.odometry`) talks to the world only through the core protocols of
-:mod:`arbiter_core.protocols` (``RangeScanner``, ``MarkerCamera``, ``Odometer``) and
-returns a small slotted reading object. Readings cache the metrics derived from
-them (Z_min, Z_av, R_min, Z_max, E_av, ...) so that the detector, the antibodies and
-the reinforcer compute each at most once per reading.
+Each sensor (a robot plugin's laser and sonar, :mod:`.camera`, :mod:`.odometry`) talks
+to the world only through the core protocols of :mod:`arbiter_core.protocols`
+(``RangeScanner``, ``SonarRays``, ``MarkerCamera``, ``Odometer``) and returns a small
+slotted reading object. Readings cache the metrics derived from them (Z_min, Z_av,
+R_min, Z_max, E_av, ...) so that the detector, the antibodies and the reinforcer compute
+each at most once per reading.
 
 Bearings follow the core convention: robot frame, 0 straight ahead, positive
 counter-clockwise (to the robot's left), radians.
@@ -15,9 +15,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from arbiter_core import ArbiterInputError
-from arbiter_core.protocols import Simulation
-from arbiter_core.validation import check_number
+from ..errors import ArbiterInputError
+from ..protocols import Simulation
+from ..validation import check_number
 
 
 DEG = math.pi / 180.0

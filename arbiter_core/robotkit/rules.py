@@ -1,4 +1,4 @@
-"""The named success rules of ``pioneer-rl``, one per antigen (the tau of Eq. 14).
+"""The named success rules of the Table 1 reinforcer, one per antigen (the tau of Eq. 14).
 
 The paper defers its RL scheme to its ref. [3], so every rule here is a reading of
 it; docs/assumptions.md ("RL scores") says what each rewards and why. A rule judges
@@ -13,11 +13,10 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from arbiter_core import ArbiterInputError, IterationOutcome, Readings
-from arbiter_core.errors import did_you_mean
-from arbiter_core.validation import check_number
-
-from .detector import ANTIGENS, OBJECT_CENTRE
+from ..errors import ArbiterInputError, did_you_mean
+from ..interfaces import IterationOutcome, Readings
+from ..validation import check_number
+from .antigens import ANTIGENS, OBJECT_CENTRE
 
 #: Short names of antigens 0-7 (Table 1), accepted as ``rules`` keys beside the index
 #: and Table 1's own name.

@@ -1,0 +1,21 @@
+"""Entry point of the arbiter_turtlebot3 plugin: the TurtleBot3 Burger.
+
+Registers the sensors (``lds-01``, ``tb3-odometry``, ``tb3-camera``), the Table 1 detector
+(``tb3-antigens``), the sixteen Table 2 antibodies (``tb3-...``), the RL scores (``tb3-rl``)
+and the robot ``turtlebot3`` that puts them together.
+"""
+from arbiter_core import hookimpl
+
+from .robot import TURTLEBOT3, components
+
+
+@hookimpl
+def arbiter_register(register):
+    sensors, detector, antibodies, reinforcer = components()
+    for cls in sensors:
+        register.add_sensor(cls)
+    register.add_detector(detector)
+    for cls in antibodies:
+        register.add_antibody(cls)
+    register.add_reinforcer(reinforcer)
+    register.add_robot(TURTLEBOT3)
