@@ -75,8 +75,8 @@ def test_export_is_read_back_by_rosbags(results, tmp_path):
     assert n == len(trace["time"]) == 40 and "end_pose" in trace
     counts = Counter({t: len(v) for t, v in got.items()})
     per_state = {t: n + 1 for t in TYPES if t not in ("/cmd_vel", "/arbiter/state", "/tf_static", "/maze")}
-    assert counts == Counter({**per_state, "/markers": n + 1, "/cmd_vel": n, "/arbiter/state": n,
-                              "/tf_static": 1, "/maze": 1})
+    assert counts == Counter({**per_state, "/markers": n + 1, "/cmd_vel": 5 * n, "/arbiter/state": n,
+                              "/tf_static": 1, "/maze": 1})       # re-run: every command at 10 Hz
     for topic, msgs in got.items():
         stamps = [t for t, _ in msgs]
         assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps), topic
@@ -87,7 +87,10 @@ def test_export_is_read_back_by_rosbags(results, tmp_path):
     sim = get_registry().open_world("M1")
     sim.set_pose(float(trace["x"][7]), float(trace["y"][7]), float(trace["theta"][7]))
     want = sim.range_scan(np.linspace(-math.pi / 2, math.pi / 2, 181), 8.0, offset=(0.15, 0.0))
-    assert np.allclose(scan.ranges, np.where(want >= 8.0, np.inf, want), atol=1e-4)
+    ranges = np.asarray(scan.ranges)
+    assert np.array_equal(np.isinf(ranges), want >= 8.0)            # no return is +inf, never noisy
+    hit = want < 8.0                                                # the robot's own noisy readings (sigma 1 cm)
+    assert 0 < np.abs(ranges[hit] - want[hit]).max() < 0.06
     odom = got["/odom"][7][1].pose.pose
     assert (odom.position.x, odom.position.y) == pytest.approx((trace["x"][7], trace["y"][7]), abs=1e-6)
     end = got["/odom"][-1][1].pose.pose.position
@@ -95,11 +98,34 @@ def test_export_is_read_back_by_rosbags(results, tmp_path):
     states = [json.loads(s.data) for _, s in got["/arbiter/state"]]
     assert [s["chosen_index"] for s in states] == trace["chosen"].tolist()
     assert all(len(s["concentrations"]) == 16 for s in states)
+    assert all(s["dominant"] in s["presenting"] for s in states)
     assert all(list(s) == sorted(m.STATE_FIELDS) for s in states)
     walls = got["/maze"][0][1].markers[0]
     assert walls.ns == "walls" and len(walls.points) == 2 * 17
     frames = {tf.child_frame_id for tf in got["/tf_static"][0][1].transforms}
     assert frames == {"laser", "camera", *(f"sonar_{k}" for k in range(8))}
+
+
+def test_export_without_the_experiment_file_recomputes_from_the_trace(results, tmp_path, capsys):
+    import shutil
+    out, rec, trace = results
+    moved = tmp_path / "moved"
+    shutil.copytree(out, moved)
+    meta = json.loads((moved / "experiment.json").read_text())
+    meta["config_file"] = str(tmp_path / "gone.yaml")
+    (moved / "experiment.json").write_text(json.dumps(meta))
+    path = tmp_path / "run.mcap"
+    assert main(["export", str(moved), "I_D/D1", "-o", str(path)]) == 0
+    printed = capsys.readouterr().out
+    assert "recomputed noise-free" in printed and "gone.yaml is not there" in printed
+    got = decode(path)
+    n = rec["iterations"]
+    assert len(got["/cmd_vel"]) == n and all(json.loads(s.data)["presenting"] is None for _, s in got["/arbiter/state"])
+    scan = np.asarray(got["/scan"][7][1].ranges)
+    sim = get_registry().open_world("M1")
+    sim.set_pose(float(trace["x"][7]), float(trace["y"][7]), float(trace["theta"][7]))
+    want = sim.range_scan(np.linspace(-math.pi / 2, math.pi / 2, 181), 8.0, offset=(0.15, 0.0))
+    assert np.allclose(scan, np.where(want >= 8.0, np.inf, want), atol=1e-4)
 
 
 def test_export_bad_run_id_is_one_line_and_writes_nothing(results, tmp_path, capsys):

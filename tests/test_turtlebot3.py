@@ -126,3 +126,21 @@ def test_it_runs_in_a_world_sized_for_it_on_both_simulators(world):
     assert a.iterations == 60 and [r.chosen for r in a.trace] == [r.chosen for r in b.trace]
     moved = math.dist(a.trace[0].pose[:2], a.trace[-1].pose[:2])
     assert moved > 0.1 and a.collisions < a.iterations
+
+
+def test_the_example_file_runs_both_stages_reduced(tmp_path):
+    """examples/turtlebot3.yaml as shipped, cut to one short run per system and stage."""
+    pytest.importorskip("irsim")
+    from pathlib import Path
+
+    from arbiter_core.experiments import RUNS_FILE, load_experiment, read_runs, run_experiment
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "turtlebot3.yaml"
+    exp = load_experiment(example, overrides=["time_limit=5", "stages.0.runs={D1: 1}", "stages.1.runs={D2: 1}",
+                                              "report.trajectories=0", "report.plots=false"])
+    assert exp.robot == "turtlebot3"
+    run_experiment(exp, tmp_path / "out", workers=1, progress=False, log=lambda s: None)
+    recs = read_runs(tmp_path / "out" / RUNS_FILE)
+    assert sorted((r["stage"], r["system"]) for r in recs) == [("irsim", "I_D"), ("irsim", "R8"),
+                                                              ("maze", "I_D"), ("maze", "R8")]
+    assert all(r["iterations"] == 10 and r["world"] in ("M1-small", "irsim:M1-small") for r in recs)

@@ -14,4 +14,5 @@ imports them from here, never from another robot plugin.
 - :mod:`.antigens`: Table 1's antigens and their detector.
 - :mod:`.antibodies`: Table 2's sixteen behaviours.
 - :mod:`.rules`, :mod:`.reinforcer`: the RL scores (tau of Eq. 14) by the dominant antigen.
+- :mod:`.registration`: a robot's components and spec registered in one call.
 """

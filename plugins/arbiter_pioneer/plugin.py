@@ -5,6 +5,7 @@ detector (``pioneer-antigens``), the sixteen Table 2 antibodies, the RL scores
 (``pioneer-rl``) and the robot ``pioneer3dx`` that puts them together.
 """
 from arbiter_core import hookimpl
+from arbiter_core.robotkit.registration import register_robot
 
 from .robot import PIONEER3DX, components
 
@@ -12,10 +13,5 @@ from .robot import PIONEER3DX, components
 @hookimpl
 def arbiter_register(register):
     sensors, detector, antibodies, reinforcer = components()
-    for cls in sensors:
-        register.add_sensor(cls)
-    register.add_detector(detector)
-    for cls in antibodies:
-        register.add_antibody(cls)
-    register.add_reinforcer(reinforcer)
-    register.add_robot(PIONEER3DX)
+    register_robot(register, PIONEER3DX, sensors=sensors, detector=detector, antibodies=antibodies,
+                   reinforcer=reinforcer)

@@ -1,7 +1,7 @@
 """Reading recorded bags and writing MCAP files of ROS 2 messages.
 
-:func:`read_bag` reads an ``.mcap`` file (through ``mcap`` and ``mcap-ros2-support``'s
-decoder) or a rosbag2 directory, MCAP or SQLite storage (through ``rosbags``).
+:func:`read_bag` reads an ``.mcap`` file (through ``mcap``, its messages decoded by ``rosbags``)
+or a rosbag2 directory, MCAP or SQLite storage (through ``rosbags``).
 :class:`McapOut` writes an MCAP file of ROS 2 (CDR) messages with their Humble message
 definitions, to a temporary file renamed into place at the end: a failure leaves no
 half-written output.
@@ -40,18 +40,21 @@ class Bag:
 
 
 def _read_mcap_file(path: Path, wanted: Collection[str] | None) -> Bag:
+    """An MCAP file's messages, the CDR of each decoded by rosbags' typestore (ROS 2 Humble's
+    types, plus any the file's schemas define)."""
     reader_mod = require("mcap.reader")
-    decoder = require("mcap_ros2.decoder")
+    typesys = require("rosbags.typesys")
     try:
         with open(path, "rb") as fh:
-            reader = reader_mod.make_reader(fh, decoder_factories=[decoder.DecoderFactory()])
+            reader = reader_mod.make_reader(fh)
             summary = reader.get_summary()
             schemas = summary.schemas if summary else {}
             topics = {c.topic: schemas[c.schema_id].name if c.schema_id in schemas else ""
                       for c in (summary.channels.values() if summary else [])}
             chosen = None if wanted is None else [t for t in wanted if t in topics]
-            msgs = [BagMessage(ch.topic, sc.name if sc else "", int(m.log_time), dec)
-                    for sc, ch, m, dec in reader.iter_decoded_messages(topics=chosen, log_time_order=True)]
+            store = typestore(typesys, schemas.values())
+            msgs = [BagMessage(ch.topic, sc.name, int(m.log_time), store.deserialize_cdr(m.data, sc.name))
+                    for sc, ch, m in reader.iter_messages(topics=chosen, log_time_order=True)] if chosen != [] else []
             count = summary.statistics.message_count if summary and summary.statistics else len(msgs)
     except ArbiterInputError:
         raise
@@ -61,7 +64,36 @@ def _read_mcap_file(path: Path, wanted: Collection[str] | None) -> Bag:
     return Bag(path, topics, msgs, count)
 
 
+def typestore(typesys: Any, schemas: Any) -> Any:
+    """ROS 2 Humble's typestore with the message definitions of ``schemas`` it lacks added."""
+    store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
+    extra: dict = {}
+    for sc in schemas:
+        if sc.name not in store.types and sc.encoding == "ros2msg":
+            extra.update(typesys.get_types_from_msg(sc.data.decode(), sc.name))
+    if extra:
+        store.register(extra)
+    return store
+
+
+def check_rosbag2_dir(path: Path) -> None:
+    """One line for a directory that is no rosbag2 bag (it has no ``metadata.yaml``),
+    naming what it holds and what to do."""
+    if (path / "metadata.yaml").is_file():
+        return
+    mcaps, dbs = sorted(path.glob("*.mcap")), sorted(path.glob("*.db3"))
+    if mcaps:
+        raise ArbiterInputError(f"{path}: a rosbag2 directory needs its metadata.yaml, and this one has none; it "
+                                f"holds {mcaps[0].name}: give that file instead ({mcaps[0]})")
+    if dbs:
+        raise ArbiterInputError(f"{path}: a rosbag2 directory needs its metadata.yaml, and this one has none; it "
+                                f"holds {dbs[0].name} (SQLite storage): 'ros2 bag reindex {path}' writes one")
+    raise ArbiterInputError(f"{path}: not a rosbag2 directory (no metadata.yaml) and no .mcap file in it; "
+                            "expected an .mcap file or a rosbag2 directory")
+
+
 def _read_rosbag2_dir(path: Path, wanted: Collection[str] | None) -> Bag:
+    check_rosbag2_dir(path)
     highlevel = require("rosbags.highlevel")
     try:
         with highlevel.AnyReader([path]) as reader:

@@ -5,7 +5,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .export import MISSING, default_output, export_run
+from .export import MISSING, RERUN, default_output, export_run
 
 NAME = "export"
 HELP = "one recorded run of DIR as an MCAP file of ROS 2 messages (Foxglove)"
@@ -19,12 +19,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, host: Any) -> int:
-    """Write the run's pose, laser, sonars, commands, maze and arbiter state as ROS 2 messages
-    stamped in simulated time (extra ``ros2``)."""
+    """Write the run's pose, laser, sonars, camera sightings, commands, maze and arbiter state as
+    ROS 2 messages stamped in simulated time, running the run again where its experiment file
+    allows (extra ``ros2``)."""
     scene = host.load_run(args.dir, args.run_id)
     rid = scene.record["run_id"]
     out = Path(args.out) if args.out else default_output(rid)
-    counts = export_run(scene, out)
+    task, why = host.run_task(args.dir, rid)
+    counts, rerun = export_run(scene, out, task)
+    note = RERUN if rerun else (MISSING + (f" (not run again: {why})" if why else
+                                           " (not run again: the new run made other choices)"))
     print(f"wrote {out}: run {rid}, {sum(counts.values())} messages on {len(counts)} topics "
-          f"({counts.get('/scan', 0)} LaserScan); note: {MISSING}")
+          f"({counts.get('/scan', 0)} LaserScan); note: {note}")
     return 0

@@ -26,6 +26,9 @@ def absent_sensors(bag: Bag, robot: RobotInputs, topics: Mapping[str, str | None
     """(the sensors left out, one note per sensor saying so): a role given as ``none``, or an
     optional sensor whose default topic is not in the bag."""
     absent, notes = [], []
+    for role, what in (("scan", "its laser"), ("odom", "its odometry")):
+        if role in topics and topics[role] is None:
+            raise ArbiterInputError(f"--topics {role}=none: robot {robot.robot!r} cannot run without {what}")
     for role, entry in (("markers", robot.camera), ("sonar", robot.sonar)):
         if entry is None:
             continue

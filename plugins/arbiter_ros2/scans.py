@@ -8,7 +8,8 @@ whether it is the last beam). The frame's :class:`~.frames.Mount` turns the beam
 ``base_link`` bearings.
 
 Ranges (REP 117). A finite range in [``range_min``, ``range_max``] is a return; ``+inf``
-is no return, read as the model's maximum range; ``-inf`` is an object nearer than
+is no return, read as the scan's ``range_max`` (as far as the laser saw free; the model's
+maximum range if that is shorter); ``-inf`` is an object nearer than
 ``range_min``, read as ``range_min``; ``nan``, and any finite value outside the message's
 limits (a driver's 0), is no measurement: the beam takes the value of the nearest beam that
 has one, and a scan with none is invalid. None of them becomes open space by accident.
@@ -72,7 +73,7 @@ def clean_ranges(msg: object, max_range: float, codes: ScanCodes) -> np.ndarray 
     codes.no_return += int(no_return.sum())
     codes.too_close += int(too_close.sum())
     codes.invalid += int(invalid.sum())
-    out = np.where(no_return, max_range, np.where(too_close, lo, r))
+    out = np.where(no_return, min(hi, max_range), np.where(too_close, lo, r))
     if invalid.all():
         codes.invalid_scans += 1
         return None

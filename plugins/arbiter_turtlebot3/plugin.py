@@ -5,6 +5,7 @@ Registers the sensors (``lds-01``, ``tb3-odometry``, ``tb3-camera``), the Table 
 and the robot ``turtlebot3`` that puts them together.
 """
 from arbiter_core import hookimpl
+from arbiter_core.robotkit.registration import register_robot
 
 from .robot import TURTLEBOT3, components
 
@@ -12,10 +13,5 @@ from .robot import TURTLEBOT3, components
 @hookimpl
 def arbiter_register(register):
     sensors, detector, antibodies, reinforcer = components()
-    for cls in sensors:
-        register.add_sensor(cls)
-    register.add_detector(detector)
-    for cls in antibodies:
-        register.add_antibody(cls)
-    register.add_reinforcer(reinforcer)
-    register.add_robot(TURTLEBOT3)
+    register_robot(register, TURTLEBOT3, sensors=sensors, detector=detector, antibodies=antibodies,
+                   reinforcer=reinforcer)
