@@ -224,3 +224,37 @@ def test_a_folder_without_metadata_and_params_errors_name_what_is_wrong(bags, tm
     code, _, err = run_cli(["drive", bags["mcap"], "--robot", BURGER, "--params", "{k2: 1.5}", "-o",
                             tmp_path / "x.mcap"], capsys)
     assert code == 2 and err.startswith("arbiter drive: error: --params '{k2: 1.5}': ") and "k2" in err
+
+
+def test_the_pioneer_runs_without_its_sonar_and_camera_when_told(tmp_path, capsys):
+    from ros2_robot import ScriptedRobot, write_rosbag2
+
+    from arbiter_core.episode import Episode
+    robot = ScriptedRobot(time_limit=6.0)
+    Episode(robot, "R8", P, 3, robot="pioneer3dx", components={"laser": {"noise": 0.0}}).run()
+    bag = tmp_path / "p"
+    write_rosbag2(bag, robot.log)
+    code, stdout, err = run_cli(["drive", bag, "--robot", "pioneer3dx", "--topics", "markers=none", "sonar=none",
+                                 "-o", tmp_path / "d.mcap"], capsys)
+    assert code == 0, err
+    notes = [line for line in err.strip().splitlines() if "runs without" in line]
+    assert notes == ["arbiter drive: note: robot 'pioneer3dx' runs without sensor 'camera' (--topics markers=none): "
+                     "door marker seen never presents",
+                     "arbiter drive: note: robot 'pioneer3dx' runs without sensor 'sonar' (--topics sonar=none): "
+                     "blocked behind never presents"]
+    states = [json.loads(s.data) for _, s in decode(tmp_path / "d.mcap")["/arbiter/state"]]
+    assert len(states) == 12 and not {"door marker seen", "blocked behind"} & {a for s in states for a in s["presenting"]}
+
+
+def test_the_robot_is_named_by_every_caller():
+    from arbiter_core import run_episode
+    from arbiter_core.experiments import ConfigError, parse_experiment
+    with pytest.raises(TypeError, match="robot"):
+        run_episode("M1", "R8", P, 0)
+    with pytest.raises(TypeError, match="robot"):
+        drive_bag("bag", paratope=P)
+    with pytest.raises(ConfigError, match="missing required key 'robot'"):
+        parse_experiment("systems: {A: R8}\nstages: [{name: s, world: M1, systems: [A], runs: {D1: 1}}]\n")
+    with pytest.raises(SystemExit) as done:
+        main(["drive", "bag", "-o", "x.mcap"])
+    assert done.value.code == 2

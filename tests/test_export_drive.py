@@ -79,3 +79,26 @@ def test_the_export_carries_sightings_no_returns_and_the_end_state(exported):
         last = got["/maze"][-1][1].markers
         doors = [mk for mk in last if mk.ns == "doors"]
         assert sum(mk.color.r > 0.5 for mk in doors) == closed
+
+
+def test_a_completed_run_exports_its_last_door_closing_and_its_end_state(tmp_path):
+    from pathlib import Path
+    world = Path(__file__).resolve().parent / "fixtures" / "worlds" / "one_door.yaml"
+    (tmp_path / "run.yaml").write_text(
+        "name: done\nseed: 2\nrobot: pioneer3dx\ntime_limit: 120\n"
+        "systems: {HAND: {arbiter: table}}\n"
+        f"stages: [{{name: s, world: {world}, systems: [HAND], runs: {{D1: 1}}}}]\n"
+        "report: {trajectories: 0, plots: false}\n")
+    out = tmp_path / "out"
+    run_experiment(load_experiment(tmp_path / "run.yaml"), out, workers=1, progress=False, log=lambda s: None)
+    rec = read_runs(out / RUNS_FILE)[0]
+    assert rec["completed"] and rec["doors_crossed"] == 1
+    mcap = tmp_path / "done.mcap"
+    assert main(["export", str(out), "HAND", "-o", str(mcap)]) == 0
+    got = decode(mcap)
+    t_end = int(round(rec["T"] * 1e9))
+    assert got["/odom"][-1][0] == t_end and len(got["/odom"]) == rec["iterations"] + 1
+    (t0, first), (t1, last) = got["/maze"][0], got["/maze"][-1]
+    assert len(got["/maze"]) == 2 and t0 == 0 and t1 == t_end      # the last door closes at the end state
+    door = lambda arr: next(mk for mk in arr.markers if mk.ns == "doors")  # noqa: E731
+    assert door(first).color.g > 0.5 and door(last).color.r > 0.5  # open, then closed
