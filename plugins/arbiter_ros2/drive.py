@@ -162,25 +162,10 @@ def bag_world(inputs: BagInputs, window: tuple[int, int], robot: RobotInputs, dt
     return cls(inputs, window, laser_offset=robot.laser[1].offset, sonar_positions=positions, dt=dt)
 
 
-def real_sensors(registry: Registry, robot: str, components: Mapping[str, Mapping[str, Any]],
-                 noise: bool = False) -> dict[str, Any]:
-    """The robot's sensors with the experiment's parameters and, unless ``noise``, their
-    simulated noise off (and their reads eager)."""
-    spec = registry.get("robot", robot)
-    out = {}
-    for name in spec.sensors:
-        params = dict(components.get(name) or {})
-        accepted = inspect.signature(registry.get("sensor", name)).parameters
-        for key, off in REAL_DATA:
-            if key in accepted and key not in params and (key == "lazy" or not noise):
-                params[key] = off
-        out[name] = registry.create("sensor", name, **params)
-    return out
-
-
 def real_components(registry: Registry, robot: str, components: Mapping[str, Mapping[str, Any]] | None,
                     noise: bool = False) -> dict[str, dict[str, Any]]:
-    """``components`` with every sensor's noise off unless ``noise`` (what :func:`real_sensors` does)."""
+    """``components`` with every sensor's simulated noise off unless ``noise``, and its reads
+    eager (the parameters of :data:`REAL_DATA` a sensor takes and is not given)."""
     out = {k: dict(v) for k, v in (components or {}).items()}
     for name in registry.get("robot", robot).sensors:
         accepted = inspect.signature(registry.get("sensor", name)).parameters
@@ -188,6 +173,14 @@ def real_components(registry: Registry, robot: str, components: Mapping[str, Map
             if key in accepted and key not in out.get(name, {}) and (key == "lazy" or not noise):
                 out.setdefault(name, {})[key] = off
     return out
+
+
+def real_sensors(registry: Registry, robot: str, components: Mapping[str, Mapping[str, Any]],
+                 noise: bool = False) -> dict[str, Any]:
+    """The robot's sensors made with :func:`real_components`."""
+    comps = real_components(registry, robot, components, noise)
+    return {name: registry.create("sensor", name, **comps.get(name, {}))
+            for name in registry.get("robot", robot).sensors}
 
 
 def robot_inputs(registry: Registry, robot: str, components: Mapping[str, Mapping[str, Any]] | None,
