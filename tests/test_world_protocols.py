@@ -123,3 +123,20 @@ def test_a_sensor_with_a_new_query_is_served_by_the_worlds_that_implement_it():
     assert unserved(Warm(), {"thermo": Thermo()}) == []
     assert Thermo().read(Warm()) == pytest.approx(21.5)
     assert np.isfinite(Thermo().read(Warm(start=(0.5, 0.0, 0.0))))
+
+
+def test_validate_refuses_a_world_that_cannot_serve_the_robot_at_the_stage(tmp_path):
+    import types
+
+    from arbiter_core.experiments import ConfigError, parse_experiment
+    plugin = types.ModuleType("laser_only_world")
+    plugin.arbiter_register = hookimpl(lambda register: register.add_world(
+        "laser-only", lambda robot_radius=0.25, time_limit=60.0: LaserOnly(robot_radius=robot_radius,
+                                                                           time_limit=time_limit)))
+    reg = ac.registry_from_plugins([plugin], entry_points=True)
+    text = ("robot: pioneer3dx\nsystems: {A: R8}\n"
+            "stages: [{name: s, world: laser-only, systems: [A], runs: {D1: 1}}]\n")
+    with pytest.raises(ConfigError, match=r"stages\[0\]\.world: world 'laser-only' cannot serve robot 'pioneer3dx'"):
+        parse_experiment(text, filename="x.yaml", registry=reg)
+    ok = text.replace("pioneer3dx", "pioneer3dx").replace("world: laser-only", "world: M1")
+    assert parse_experiment(ok, filename="x.yaml", registry=reg).robot == "pioneer3dx"

@@ -16,6 +16,7 @@ from arbiter_core.experiments.executors import check_executor, executor_options
 from arbiter_core.experiments.model import Experiment, StageSpec
 from arbiter_core.experiments.paratopes import draw_generated
 from arbiter_core.experiments.schema import Path_, Source, fail_unknown
+from arbiter_core.episode import check_served
 from arbiter_core.worldcheck import check_world
 
 _PLUGIN_REGISTRIES: dict[tuple[tuple[str, ...], str | None], Registry] = {}
@@ -129,6 +130,8 @@ def check_components(exp: Experiment, src: Source | None = None,
         if callable(getattr(sim, "world_map", None)):   # the robot can do the world's task (worldcheck)
             attempt(("stages", i, "world"), lambda s=sim, r=opts["robot_radius"], w=st.world:
                     check_world(s.world_map(), r, where=f"world {w!r}, robot {exp.robot!r}: "))
+        attempt(("stages", i, "world"), lambda s=sim, w=st.world: check_served(
+            s, w, spec, {n: made[n] for n in spec.sensors}))
         check_delta(src, exp.delta if exp.delta is not None else spec.delta, sim, exp.delta is not None, i, st)
     executor = exp.executor
     attempt(("executor", "kind") if executor["kind"] not in registry.names("executor") else ("executor",),
