@@ -22,7 +22,7 @@ from arbiter_core.registry import Registry, get_registry
 
 from . import messages as m
 from .bags import McapOut
-from .drive import BagWorld, bag_world, open_bag, real_components
+from .drive import BagWorldCore, bag_world, open_bag, real_components
 from .frames import BASE_FRAME
 from .inputs import MAX_GAP
 
@@ -32,7 +32,7 @@ class Drive:
     """What a drive decided: per window of bag time, its world and one record per iteration;
     the commands (t_ns, v, omega) of all of them; the notes on what the bag lacked."""
 
-    windows: list[tuple[BagWorld, list[IterationRecord]]]
+    windows: list[tuple[BagWorldCore, list[IterationRecord]]]
     antibodies: tuple[str, ...]
     antigens: tuple[str, ...]
     notes: list[str] = field(default_factory=list)
@@ -46,7 +46,7 @@ class Drive:
         return [c for world, _ in self.windows for c in world.commands]
 
     @property
-    def world(self) -> BagWorld:
+    def world(self) -> BagWorldCore:
         return self.windows[0][0]
 
     @property

@@ -35,27 +35,29 @@ from typing import Any
 import numpy as np
 
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.protocols import MarkerSighting
+from arbiter_core.protocols import MarkerSighting, RangeScanner, SonarRays
 from arbiter_core.registry import Registry, get_registry
 
 from .bags import read_bag
 from .frames import BASE_FRAME, FrameTree, Mount
-from .inputs import MAX_GAP, ROLES, TF_TYPE, BagInputs, RobotInputs, Series, marker_cubes, odom_pose
+from .inputs import (MAX_GAP, ROLES, TF_TYPE, BagInputs, RobotInputs, Series, marker_cubes, odom_pose,
+                     parse_topics)
 from .loading import load_inputs, sonar_topics
-from .scans import ScanReader, range_value
+from .scans import LaserModel, ScanReader, range_value
 
 #: The sensors' parameters that turn their simulated noise off, and their lazy reads.
 REAL_DATA = (("noise", 0.0), ("noise_scale", 0.0), ("lazy", False))
 
 
-class BagWorld:
-    """A world of recorded messages in one window of bag time (module docstring); ``time``
-    runs from 0 at the window's start, ``time_limit`` is its length."""
+class BagWorldCore:
+    """A world of recorded messages in one window of bag time (module docstring): the stepping
+    part and the laser; ``time`` runs from 0 at the window's start, ``time_limit`` is its
+    length (default window: the inputs' ``start_ns`` to ``end_ns``)."""
 
-    def __init__(self, inputs: BagInputs, window: tuple[int, int], *, laser_offset: Sequence[float],
-                 sonar_positions: Any = (), dt: float = 0.1):
+    def __init__(self, inputs: BagInputs, window: tuple[int, int] | None = None, *,
+                 laser_offset: Sequence[float], sonar_positions: Any = (), dt: float = 0.1):
         self.inputs = inputs
-        self.window = window
+        self.window = (inputs.start_ns, inputs.end_ns) if window is None else window
         self.dt = float(dt)
         self.time_limit = (window[1] - window[0]) / 1e9
         self.laser_offset = (float(laser_offset[0]), float(laser_offset[1]))
@@ -144,7 +146,10 @@ class _MarkerBag:
         nearest first; none when the last message is older than the gap bound."""
         ox, oy = float(offset[0]), float(offset[1])
         out = []
-        for ident, x, y, w, h in self.inputs.markers.fresh(self.now_ns, self.inputs.max_gap_ns, ()):
+        markers = self.inputs.markers
+        seen = markers.fresh(self.now_ns, getattr(self.inputs, "max_gap_ns", int(MAX_GAP * 1e9)), ()) \
+            if hasattr(markers, "fresh") else markers.at(self.now_ns)
+        for ident, x, y, w, h in seen:
             d = math.hypot(x - ox, y - oy)
             bearing = math.atan2(y - oy, x - ox)
             if d <= 1e-9 or d > max_range or abs(bearing) > fov / 2:
@@ -154,10 +159,15 @@ class _MarkerBag:
         return out
 
 
-def bag_world(inputs: BagInputs, window: tuple[int, int], robot: RobotInputs, dt: float = 0.1) -> BagWorld:
-    """A :class:`BagWorld` serving what ``inputs`` has: sonar rays and markers only where present."""
+class BagWorld(_SonarBag, _MarkerBag, BagWorldCore):
+    """A world of recorded messages serving every protocol a bag can (a live feed's world);
+    :func:`bag_world` makes one serving only what a given bag has."""
+
+
+def bag_world(inputs: BagInputs, window: tuple[int, int], robot: RobotInputs, dt: float = 0.1) -> BagWorldCore:
+    """A bag world serving what ``inputs`` has: sonar rays and markers only where present."""
     mixins = ((_SonarBag,) if inputs.sonar is not None else ()) + ((_MarkerBag,) if inputs.markers is not None else ())
-    cls = type("BagWorld", (*mixins, BagWorld), {"__module__": __name__}) if mixins else BagWorld
+    cls = type("BagWorld", (*mixins, BagWorldCore), {"__module__": __name__}) if mixins else BagWorldCore
     positions = robot.sonar[1].positions if inputs.sonar is not None else ()
     return cls(inputs, window, laser_offset=robot.laser[1].offset, sonar_positions=positions, dt=dt)
 
@@ -186,6 +196,26 @@ def real_sensors(registry: Registry, robot: str, components: Mapping[str, Mappin
 def robot_inputs(registry: Registry, robot: str, components: Mapping[str, Mapping[str, Any]] | None,
                  noise: bool = False) -> RobotInputs:
     return RobotInputs.of(registry.get("robot", robot), real_sensors(registry, robot, dict(components or {}), noise))
+
+
+def laser_model(sensors: Mapping[str, Any]) -> Any:
+    """The robot's laser among ``sensors``: the first that requires a RangeScanner."""
+    return next((s for s in sensors.values() if RangeScanner in getattr(type(s), "requires", ())), None)
+
+
+def sonar_model(sensors: Mapping[str, Any]) -> Any:
+    """The robot's sonar ring among ``sensors``: the first that requires SonarRays."""
+    return next((s for s in sensors.values() if SonarRays in getattr(type(s), "requires", ())), None)
+
+
+def scan_ranges(msg: Any, bearings: np.ndarray, max_range: float, resample: bool = True, where: str = "scan",
+                mount: Mount | None = None) -> np.ndarray | None:
+    """One LaserScan read at robot-frame ``bearings`` on ROS conventions (:mod:`.scans`), the
+    laser at ``mount`` (default: where the model casts from); None for a scan without any
+    measurement."""
+    model = LaserModel((np.asarray(bearings, dtype=float) + math.pi) % (2 * math.pi) - math.pi, (0.0, 0.0),
+                       float(max_range))
+    return ScanReader(model, mount or Mount(0.0, 0.0), resample).read(msg, where)
 
 
 def open_bag(path: Any, *, robot: str, components: Mapping[str, Mapping[str, Any]] | None = None,
@@ -290,5 +320,6 @@ class LiveFeed:
         return world
 
 
-__all__ = ["BagWorld", "LiveFeed", "TF_TYPE", "bag_world", "open_bag", "real_sensors", "real_components",
-           "sighting_cube", "robot_inputs"]
+__all__ = ["BagWorld", "BagWorldCore", "LiveFeed", "Series", "TF_TYPE", "bag_world", "laser_model", "marker_cubes",
+           "odom_pose", "open_bag", "parse_topics", "real_components", "real_sensors", "robot_inputs", "scan_ranges",
+           "sighting_cube", "sonar_model"]
