@@ -55,8 +55,9 @@ def parse_topics(items: str | Sequence[str] | None) -> dict[str, str | None]:
         role, sep, topic = item.partition("=")
         known = role in ROLES or (role.startswith("sonar") and role[5:].isdigit())
         if not sep or not topic or not known:
+            hint = " (give the bag before --topics)" if not sep else ""
             raise ArbiterInputError(f"--topics: expected ROLE=/topic or ROLE=none items, ROLE one of "
-                                    f"{', '.join(ROLES)} or sonarN, got {item!r}")
+                                    f"{', '.join(ROLES)} or sonarN, got {item!r}{hint}")
         out[role] = None if topic.lower() == "none" else (topic if topic.startswith("/") else "/" + topic)
     return out
 
