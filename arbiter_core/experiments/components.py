@@ -6,7 +6,7 @@ import importlib
 import json
 import os
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +16,7 @@ from arbiter_core.errors import ArbiterInputError
 from arbiter_core.experiments.model import Experiment, StageSpec
 from arbiter_core.experiments.paratopes import draw_generated
 from arbiter_core.experiments.schema import Path_, Source, fail_unknown
+from arbiter_core.episode import check_served
 from arbiter_core.validation import is_finite_number
 from arbiter_core.worldcheck import check_world
 
@@ -110,17 +111,17 @@ def check_components(exp: Experiment, src: Source | None = None,
         exp.figures[label] = tuple(getattr(cls, "figures", ()) or ())
         if getattr(cls, "baseline", False):
             exp.baselines = exp.baselines | {label}
-    check_worlds(exp, src, registry, spec, attempt)
+    check_worlds(exp, src, registry, spec, {n: made[n] for n in spec.sensors}, attempt)
     executor = exp.executor
     attempt(("executor", "kind") if executor.kind not in registry.names("executor") else ("executor",),
             lambda: executor.check(registry))
     return registry
 
 
-def check_worlds(exp: Experiment, src: Source, registry: Registry, spec: Any,
+def check_worlds(exp: Experiment, src: Source, registry: Registry, spec: Any, sensors: Mapping[str, Any],
                  attempt: Callable[[Path_, Callable[[], Any]], Any]) -> None:
     """Open every stage's world once (per world, options and time limit), check that the
-    robot can do its task and that delta is whole physics steps of it, and keep each stage's
+    robot can do its task, that the world serves the robot's ``sensors`` and that delta is whole physics steps of it, and keep each stage's
     time limit and iteration length in ``exp.limits``."""
     opened: dict[tuple[str, str, float | None], float | None] = {}   # each world opened: its time limit
     delta = exp.delta if exp.delta is not None else spec.delta
@@ -142,6 +143,7 @@ def check_worlds(exp: Experiment, src: Source, registry: Registry, spec: Any,
         if callable(getattr(sim, "world_map", None)):   # the robot can do the world's task (worldcheck)
             attempt(("stages", i, "world"), lambda s=sim, r=opts["robot_radius"], w=st.world:
                     check_world(s.world_map(), r, where=f"world {w!r}, robot {exp.robot!r}: "))
+        attempt(("stages", i, "world"), lambda s=sim, w=st.world: check_served(s, w, spec, sensors))
         check_delta(src, delta, sim, exp.delta is not None, i, st)
 
 
