@@ -45,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, default=None,
                         help="stop after this many seconds of the node's clock (default: run until stopped)")
     parser.add_argument("--log", default=None, metavar="FILE",
-                        help="also write each iteration's /arbiter/state JSON as one line of FILE")
+                        help="also write each iteration's /arbiter/state JSON as one line of FILE (default: no log)")
 
 
 def quiet_components(registry: Any, robot: str) -> dict[str, dict[str, Any]]:

@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--distro", default="humble", choices=("humble", "jazzy"),
                         help="the ROS 2 distribution whose message layouts to use (default humble)")
     parser.add_argument("--result", default=None, metavar="FILE",
-                        help="write the run's outcome (T, completed, doors, pose, real-time factor) as JSON")
+                        help="write the run's outcome (T, completed, doors, pose, real-time factor) as JSON (default: none)")
 
 
 def run(args: argparse.Namespace, host: Any) -> int:
