@@ -6,7 +6,7 @@ half a second later), i.e. ``delta / dt`` physics steps of the world.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from typing import Any
 
 import numpy as np
@@ -16,7 +16,7 @@ from .errors import ArbiterInputError
 from .immune import matching, reinforce
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
 from .network import ImmuneNetwork, Presentation, Selection, as_matrix
-from .protocols import DoorStates
+from .protocols import SENSING_PROTOCOLS, DoorStates, offered, unserved
 from .records import EpisodeInfo, EpisodeResult, IterationRecord
 from .registry import Registry, get_registry
 from .validation import check_integer, check_number, is_finite_number
@@ -48,7 +48,7 @@ class Episode:
                  components: Mapping[str, Mapping[str, Any]] | None = None,
                  p_max: float = 1.0, record_trace: bool = True,
                  run_id: str | None = None, registry: Registry | None = None,
-                 notify: bool = True):
+                 notify: bool = True, absent: Collection[str] = ()):
         reg = registry or get_registry()
         spec: RobotSpec = reg.get("robot", robot)
         components = dict(components or {})
@@ -63,7 +63,7 @@ class Episode:
         steps = delta / dt
         if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
             raise ArbiterInputError(f"delta: expected a multiple of the world's dt={dt:g} s, got {delta:g}")
-        self.sensors, self.detector, self.antibodies, self.reinforcer = make_robot(reg, spec, components)
+        self.sensors, self.detector, self.antibodies, self.reinforcer = make_robot(reg, spec, components, absent)
         if isinstance(arbiter, str):
             arbiter_name = arbiter
             self.arbiter: Arbiter | None = reg.create("arbiter", arbiter, **dict(arbiter_params or {}))
@@ -83,6 +83,7 @@ class Episode:
         self._trace_doors = record_trace and isinstance(sim, DoorStates)
         streams = _seed_streams(seed)
         sim.reset(seed=streams["world"])
+        check_served(sim, world_name, spec, self.sensors)
         for s in self.sensors.values():
             s.reset(streams["sensors"])
         self.detector.reset()
@@ -131,7 +132,7 @@ class Episode:
             raise ArbiterInputError(f"arbiter {self.arbiter_name!r} chose antibody {chosen}, expected 0..{N - 1}")
         antibody = self.antibodies[chosen]
         antibody.start(readings)
-        needs = antibody.needs
+        needs = [name for name in antibody.needs if name in self.sensors]
         fresh = dict(readings) if needs else readings
         readers = [(name, self.sensors[name].read) for name in needs]
         command, advance = antibody.command, sim.step
@@ -223,26 +224,56 @@ def open_world(reg: Registry, world: Any, spec: RobotSpec, time_limit: float | N
     return world, getattr(world, "name", type(world).__name__)
 
 
-def make_robot(reg: Registry, spec: RobotSpec, components: Mapping[str, Mapping[str, Any]]) -> tuple[Any, ...]:
+def make_robot(reg: Registry, spec: RobotSpec, components: Mapping[str, Mapping[str, Any]],
+               absent: Collection[str] = ()) -> tuple[Any, ...]:
     """The robot's sensors (by name), detector, antibodies (Table 2 order) and reinforcer,
-    each created with its ``components`` parameters; every antibody's ``needs`` checked."""
+    each created with its ``components`` parameters; every antibody's ``needs`` checked.
+    The ``absent`` sensors (each one the robot lists as ``optional``) are left out."""
     unknown = set(components) - set(spec.sensors) - {spec.detector, spec.reinforcer} - set(spec.antibodies)
     if unknown:
         raise ArbiterInputError(f"components: unknown component {sorted(unknown)[0]!r} of robot {spec.name!r}")
+    absent = check_absent(spec, absent)
 
     def make(kind: str, name: str) -> Any:
         return reg.create(kind, name, **dict(components.get(name, {})))
 
-    sensors = {name: make("sensor", name) for name in spec.sensors}
+    sensors = {name: make("sensor", name) for name in spec.sensors if name not in absent}
     detector = make("detector", spec.detector)
     antibodies = [make("antibody", name) for name in spec.antibodies]
     for name, antibody in zip(spec.antibodies, antibodies):
-        missing = [n for n in antibody.needs if n not in sensors]
+        missing = [n for n in antibody.needs if n not in sensors and n not in absent]
         if missing:
             raise ArbiterInputError(
                 f"robot {spec.name!r}: antibody {name!r} needs sensor {missing[0]!r}, "
                 f"which the robot does not have (sensors: {', '.join(spec.sensors)})")
     return sensors, detector, antibodies, make("reinforcer", spec.reinforcer)
+
+
+def check_absent(spec: RobotSpec, absent: Collection[str]) -> frozenset[str]:
+    """``absent`` as a set of the robot's optional sensors, or an input error naming the one
+    the robot cannot run without."""
+    if isinstance(absent, str):
+        absent = (absent,)
+    for name in absent:
+        if name not in spec.optional:
+            can = ", ".join(spec.optional) or "none"
+            raise ArbiterInputError(f"absent: robot {spec.name!r} cannot run without sensor {name!r} "
+                                    f"(the sensors it can run without: {can})")
+    return frozenset(absent)
+
+
+def check_served(world: Any, world_name: str, spec: RobotSpec, sensors: Mapping[str, Any]) -> None:
+    """One input error, before the run, if ``world`` cannot serve every protocol the robot's
+    ``sensors`` require (:func:`~arbiter_core.protocols.unserved`)."""
+    missing = unserved(world, sensors)
+    if not missing:
+        return
+    needs = "; ".join(f"sensor {name!r} needs {proto.__name__} ({SENSING_PROTOCOLS.get(proto, 'a world query')})"
+                      for name, proto in missing)
+    offers = ", ".join(p.__name__ for p in offered(world)) or "none of them"
+    hint = f" (it can run without: {', '.join(spec.optional)})" if spec.optional else ""
+    raise ArbiterInputError(f"world {world_name!r} cannot serve robot {spec.name!r}: {needs}; "
+                            f"the world offers {offers}{hint}")
 
 
 def make_network(paratope: Any | None, idiotope: Any | None, shape: tuple[int, int],
@@ -280,7 +311,7 @@ def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *,
                 delta: float | None = None, world_options: Mapping[str, Any] | None = None,
                 components: Mapping[str, Mapping[str, Any]] | None = None, p_max: float = 1.0,
                 record_trace: bool = True, run_id: str | None = None, registry: Registry | None = None,
-                notify: bool = True) -> EpisodeResult:
+                notify: bool = True, absent: Collection[str] = ()) -> EpisodeResult:
     """Run one episode of ``arbiter`` driving ``robot`` (a registered robot's name) in ``world``
     to its end.
 
@@ -293,7 +324,8 @@ def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *,
     ``world_options`` go to the world's factory; ``components`` are constructor parameters
     per component name, e.g. ``{"laser": {"noise": 0.0}}``. ``record_trace`` keeps every
     :class:`IterationRecord`; ``run_id`` names the run to observers; ``registry`` defaults
-    to the process-wide one; with ``notify`` false no observer hook is called.
+    to the process-wide one; with ``notify`` false no observer hook is called. ``absent`` names sensors the robot
+    lists as ``optional`` to run without: their antigens never present.
     The seed fixes everything random: sensor noise, actuation noise and the
     arbiter's draws.
     """
@@ -301,4 +333,4 @@ def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *,
     return Episode(world, arbiter, paratope, seed, robot=robot, idiotope=idiotope, arbiter_params=arbiter_params,
                    time_limit=time_limit, delta=delta, world_options=world_options, components=components,
                    p_max=p_max, record_trace=record_trace, run_id=run_id, registry=registry,
-                   notify=notify).run()
+                   notify=notify, absent=absent).run()

@@ -1,32 +1,37 @@
 """``arbiter export DIR RUN_ID -o run.mcap``: one recorded run as ROS 2 messages in MCAP.
 
-Stamped in simulated time (ns from the run's start), one message per iteration (every
-``delta``, 0.5 s) on each of:
+Stamped in simulated time (ns from the run's start), one message per state of the run (its
+iterations, every ``delta``, then its end state at T where the trace has it) on each of:
 
 - ``/odom`` (nav_msgs/msg/Odometry) and ``/tf`` (tf2_msgs/msg/TFMessage, odom -> base_link):
-  the traced pose; the twist is the mean velocity over the iteration (next traced pose);
-- ``/scan`` (sensor_msgs/msg/LaserScan, frame ``laser``) and ``/sonar/N``
+  the pose; the twist is the mean velocity to the next state;
+- ``/scan`` (sensor_msgs/msg/LaserScan, in the laser's frame) and ``/sonar/N``
   (sensor_msgs/msg/Range, frames ``sonar_N``): the robot's laser and sonar models read
-  (noise off) at the traced pose against the geometry of that moment, closed doors included;
-- ``/cmd_vel`` (geometry_msgs/msg/Twist): the mean (v, omega) the robot achieved over the
-  iteration (zero for the last one);
-- ``/arbiter/state`` (std_msgs/msg/String): JSON of the iteration's dominant antigen, alpha
-  (Eq. 6), the chosen antibody, tau (Eq. 14), stall and collision flags, S1 and the
-  concentrations (Eq. 13) where traced.
+  (noise off) at the traced pose against the geometry of that moment, closed doors
+  included, on REP 117: a beam without return is ``+inf`` (and one nearer than the laser's
+  ``range_min`` is ``-inf``);
+- ``/markers`` (visualization_msgs/msg/MarkerArray): the camera model's sightings of the
+  cyan markers at the traced pose, one CUBE per marker in the frame ``camera`` (``id`` the
+  door, ``scale.y``/``scale.z`` its width and height), an empty array when none is in view:
+  the camera input of ``arbiter drive``;
+- ``/cmd_vel`` (geometry_msgs/msg/Twist): the antibody's commands (none for the end state);
+- ``/arbiter/state`` (std_msgs/msg/String): JSON with the fields ``arbiter drive`` writes
+  (:data:`~.messages.STATE_FIELDS`), one per iteration.
 
-Plus ``/tf_static`` (base_link -> laser, sonar_N) once and ``/maze``
-(visualization_msgs/msg/MarkerArray: walls, obstacles, doors, the cyan markers) at the start
-and again each time a door closes.
+Plus ``/tf_static`` (base_link -> the laser, sonar_N and camera frames) once and ``/maze``
+(visualization_msgs/msg/MarkerArray: walls, obstacles, doors, the cyan markers) at the
+start and again at each state where a door has closed, the end state's included.
 
-What the compact trace (``traces/*.npz``, the only trace a results directory keeps) lacks,
-and so the file cannot hold: the sensor readings as the robot got them (with their noise),
-the commands at 10 Hz, the set of antigens presented (only the dominant one is traced) and
-the paratope over time. The ranges are therefore recomputed, and /cmd_vel is what the
-robot did rather than what it was told.
+Where the run's experiment file is still there and unchanged, the run is run again
+(:func:`~.states.rerun_states`: a run is a function of its seed) and the file holds the
+readings the robot got (with their noise), every command at 10 Hz and the antigens
+presenting, once the new run is checked to make the trace's choices. Otherwise the file
+holds what the compact trace (``traces/*.npz``) allows: ranges and sightings recomputed
+noise-free at the traced poses, /cmd_vel the mean velocity the robot achieved, and
+``presenting`` null (only the dominant antigen is traced); ``arbiter export`` says which.
 """
 from __future__ import annotations
 
-import inspect
 import math
 import os
 from collections.abc import Mapping
@@ -36,66 +41,24 @@ from typing import Any
 import numpy as np
 
 from arbiter_core.errors import ArbiterInputError
-from arbiter_core.protocols import Placement
 
 from . import messages as m
 from .bags import McapOut
+from .drive import robot_inputs, sighting_cube
+from .states import RunState, rerun_states, traced_states
 
-#: What a compact trace does not hold (printed by ``arbiter export``).
-MISSING = ("the compact trace keeps no sensor readings, 10 Hz commands, presented antigen sets "
-           "or paratope history: /scan and /sonar/N are recomputed noise-free at the traced poses, "
-           "/cmd_vel is the achieved mean velocity")
+#: What ``arbiter export`` says of a file made from the compact trace alone, and of a re-run.
+MISSING = ("the compact trace keeps no sensor readings, 10 Hz commands or presented antigen sets: /scan, "
+           "/sonar/N and /markers are recomputed noise-free at the traced poses, /cmd_vel is the achieved mean "
+           "velocity")
+RERUN = ("the run was run again from its experiment file, with the trace's choices: /scan and /sonar/N are the "
+         "readings the robot got, /cmd_vel its commands at 10 Hz")
+#: The frames of the sensors on base_link (a laser sensor may name its own, as ``frame``).
+LASER_FRAME, CAMERA_FRAME = "laser", "camera"
 WALL_RGBA = (0.9, 0.9, 0.9, 1.0)
 OBSTACLE_RGBA = (0.6, 0.6, 0.6, 1.0)
 OPEN_DOOR_RGBA = (0.2, 0.8, 0.2, 0.6)
 CLOSED_DOOR_RGBA = (0.9, 0.2, 0.2, 1.0)
-
-
-class TracedWorld:
-    """A :class:`~arbiter_core.protocols.RangeScanner` at a traced iteration of a run: the
-    run's own world (the simulator's geometry and door rule) placed at that iteration's pose
-    with the doors closed by then (the scene's ``placed``)."""
-
-    def __init__(self, scene: Any):
-        if not isinstance(scene.sim, Placement):
-            raise ArbiterInputError(f"world {scene.record.get('world')!r} cannot be placed at a traced pose "
-                                    "(it implements no Placement protocol); arbiter export needs it to recompute ranges")
-        self.scene = scene
-        self.supports_ray_origins = bool(getattr(scene.sim, "supports_ray_origins", False))
-        self.at(0)
-
-    def at(self, i: int) -> None:
-        """Place the world at iteration ``i``."""
-        self.world = self.scene.placed(i)
-        self.pose = self.scene.pose_at(i)
-
-    def range_scan(self, bearings: np.ndarray, max_range: float, *, offset: Any = (0.0, 0.0)) -> np.ndarray:
-        """The placed world's own range scan."""
-        return self.world.range_scan(bearings, max_range, offset=offset)
-
-
-def _make_sensor(registry: Any, name: str, params: Mapping[str, Any]) -> Any:
-    """The sensor with the experiment's parameters, its noise turned off where it has one."""
-    params = dict(params)
-    cls = registry.get("sensor", name)
-    accepted = inspect.signature(cls).parameters
-    for key, off in (("noise", 0.0), ("lazy", False)):
-        if key in accepted:
-            params[key] = off
-    return registry.create("sensor", name, **params)
-
-
-def range_sensors(registry: Any, robot: str, components: Mapping[str, Mapping[str, Any]]) -> tuple[Any, Any]:
-    """The robot's laser (a sensor with ``fov``, ``samples``, ``max_range``) and sonar ring
-    (one with ``positions``, ``bearings``, ``cone``), or None for either it lacks."""
-    laser = sonar = None
-    for name in registry.get("robot", robot).sensors:
-        s = _make_sensor(registry, name, components.get(name) or {})
-        if laser is None and all(hasattr(s, a) for a in ("fov", "samples", "max_range")):
-            laser = s
-        elif sonar is None and all(hasattr(s, a) for a in ("positions", "bearings", "cone", "min_range")):
-            sonar = s
-    return laser, sonar
 
 
 def maze_markers(scene: Any, i: int, t_ns: int) -> dict:
@@ -119,81 +82,95 @@ def maze_markers(scene: Any, i: int, t_ns: int) -> dict:
     return m.marker_array(out)
 
 
-def _static_frames(laser: Any, sonar: Any) -> dict:
-    tfs = []
-    if laser is not None:
-        ox, oy = getattr(laser, "offset", (0.0, 0.0))
-        tfs.append(m.transform(0, "base_link", "laser", ox, oy, 0.0))
+def laser_frame(laser: Any) -> str:
+    return str(getattr(laser, "frame", LASER_FRAME))
+
+
+def _static_frames(laser: Any, sonar: Any, camera: Any) -> dict:
+    tfs = [m.transform(0, "base_link", laser_frame(laser), *laser.offset, 0.0)]
     if sonar is not None:
         for k, ((x, y), b) in enumerate(zip(sonar.positions, sonar.bearings)):
             tfs.append(m.transform(0, "base_link", f"sonar_{k}", x, y, b))
+    if camera is not None:
+        tfs.append(m.transform(0, "base_link", CAMERA_FRAME, *camera.offset, 0.0))
     return m.tf_message(tfs)
 
 
-def _velocities(trace: Mapping[str, np.ndarray], delta: float) -> tuple[np.ndarray, np.ndarray]:
-    """Mean (v, omega) over each iteration from consecutive traced poses (0 for the last)."""
-    x, y, th = (np.asarray(trace[k], dtype=float) for k in ("x", "y", "theta"))
-    v, w = np.zeros(len(x)), np.zeros(len(x))
-    if len(x) > 1:
-        dx, dy = np.diff(x), np.diff(y)
-        v[:-1] = (dx * np.cos(th[:-1]) + dy * np.sin(th[:-1])) / delta
-        w[:-1] = (np.diff(th) + math.pi) % (2 * math.pi) - math.pi
-        w[:-1] /= delta
-    return v, w
+def rep117(ranges: np.ndarray, laser: Any) -> np.ndarray:
+    """A laser model's ranges on REP 117: its maximum range (no return) as +inf, and a range
+    at or under its ``range_min`` (where it has one) as -inf."""
+    r = np.asarray(ranges, dtype=float)
+    lo = float(getattr(laser, "range_min", 0.0))
+    return np.where(r >= laser.max_range, np.inf, np.where((lo > 0) & (r <= lo), -np.inf, r))
 
 
-def _state(scene: Any, i: int) -> dict:
-    t = scene.trace
-    payload: dict[str, Any] = {
-        "iteration": i, "time": float(t["time"][i]),
-        "dominant": scene.antigen_name(int(t["dominant"][i])), "dominant_index": int(t["dominant"][i]),
-        "alpha": scene.antibody_name(int(t["alpha"][i])), "alpha_index": int(t["alpha"][i]),
-        "chosen": scene.antibody_name(int(t["chosen"][i])), "chosen_index": int(t["chosen"][i]),
-        "tau": float(t["tau"][i]), "stalled": bool(t["stalled"][i]), "collided": bool(t["collided"][i]),
-    }
-    for key in ("S1", "concentrations"):
-        payload[key] = [float(v) for v in t[key][i]] if key in t else None
-    return payload
+def scan_message(t_ns: int, laser: Any, ranges: np.ndarray, delta: float) -> dict:
+    b = np.asarray(laser.bearings if hasattr(laser, "bearings") else laser.geometry.bearings, dtype=float)
+    inc = float(b[1] - b[0]) if len(b) > 1 else 0.0
+    return m.laser_scan(t_ns, rep117(ranges, laser), angle_min=float(b[0]), angle_increment=inc,
+                        range_max=laser.max_range, range_min=float(getattr(laser, "range_min", 0.0)),
+                        frame=laser_frame(laser), scan_time=delta)
 
 
-def export_run(scene: Any, output: str | os.PathLike) -> dict[str, int]:
+def markers_message(t_ns: int, seen: list) -> dict:
+    """The camera's sightings as cubes in the camera's frame."""
+    return m.marker_array([m.sighting_marker(t_ns, *sighting_cube(s, (0.0, 0.0)), frame=CAMERA_FRAME) for s in seen])
+
+
+def run_states(scene: Any, task: Any = None) -> tuple[list[RunState], bool]:
+    """The run's states, re-run from ``task`` where it reproduces the trace, else from the
+    trace alone; and whether it was re-run."""
+    robot = robot_inputs(scene.registry, scene.robot, scene.components)
+    if task is not None:
+        states = rerun_states(scene, task)
+        if states is not None:
+            return states, True
+    return traced_states(scene, robot), False
+
+
+def export_run(scene: Any, output: str | os.PathLike, task: Any = None) -> tuple[dict[str, int], bool]:
     """Write the recorded run ``scene`` (what the command host's ``load_run`` gives) to the
-    MCAP file ``output``; return the number of messages per topic."""
+    MCAP file ``output``, re-run from its ``task`` (the host's ``run_task``) where given and
+    reproducing; the number of messages per topic, and whether it was re-run."""
     if scene.n == 0:
         raise ArbiterInputError(f"run {scene.record['run_id']} has an empty trace")
-    laser, sonar = range_sensors(scene.registry, scene.robot, scene.components)
-    world = TracedWorld(scene)
-    v, w = _velocities(scene.trace, scene.delta)
+    robot = robot_inputs(scene.registry, scene.robot, scene.components)
+    sensors = (robot.laser[1], robot.sonar and robot.sonar[1], robot.camera and robot.camera[1])
+    states, rerun = run_states(scene, task)
     with McapOut(output) as out:
-        out.write("/tf_static", m.TYPES["/tf_static"], 0, _static_frames(laser, sonar))
+        out.write("/tf_static", m.TYPES["/tf_static"], 0, _static_frames(*sensors))
         out.write("/maze", m.TYPES["/maze"], 0, maze_markers(scene, 0, 0))
-        for i in range(scene.n):
-            _write_iteration(out, scene, world, i, laser, sonar, (v[i], w[i]))
-    return dict(out.counts)
+        for i, state in enumerate(states):
+            nxt = states[i + 1] if i + 1 < len(states) else state
+            _write_state(out, scene, i, state, nxt, sensors)
+    return dict(out.counts), rerun
 
 
-def _write_iteration(out: McapOut, scene: Any, world: TracedWorld, i: int, laser: Any, sonar: Any,
-                     vel: tuple[float, float]) -> None:
-    t_ns = m.seconds_ns(scene.trace["time"][i])
-    world.at(i)
-    x, y, th = world.pose
+def _write_state(out: McapOut, scene: Any, i: int, state: RunState, nxt: RunState, sensors: tuple) -> None:
+    laser, sonar, camera = sensors
+    t_ns = m.seconds_ns(state.time)
+    x, y, th = state.pose
+    dt = max(nxt.time - state.time, 1e-9)
+    v = ((nxt.pose[0] - x) * math.cos(th) + (nxt.pose[1] - y) * math.sin(th)) / dt
+    w = ((nxt.pose[2] - th + math.pi) % (2 * math.pi) - math.pi) / dt
     if i and np.any(scene.door_closed_at == i):
         out.write("/maze", m.TYPES["/maze"], t_ns, maze_markers(scene, i, t_ns))
-    out.write("/odom", m.TYPES["/odom"], t_ns, m.odometry(t_ns, x, y, th, *vel))
+    out.write("/odom", m.TYPES["/odom"], t_ns, m.odometry(t_ns, x, y, th, v, w))
     out.write("/tf", m.TYPES["/tf"], t_ns, m.tf_message([m.transform(t_ns, "odom", "base_link", x, y, th)]))
-    if laser is not None:
-        half = math.radians(laser.fov) / 2
-        out.write("/scan", m.TYPES["/scan"], t_ns,
-                  m.laser_scan(t_ns, laser.read(world).as_array(), angle_min=-half, angle_max=half,
-                               range_max=laser.max_range, scan_time=scene.delta))
+    out.write("/scan", m.TYPES["/scan"], t_ns, scan_message(t_ns, laser, state.scan, scene.delta))
     if sonar is not None:
         fov = math.radians(sonar.cone)
-        for k, r in enumerate(sonar.read(world).as_array()):
+        for k, r in enumerate(state.sonar):
             out.write(f"/sonar/{k}", m.TYPES["/sonar"], t_ns,
                       m.sonar_range(t_ns, r, frame=f"sonar_{k}", field_of_view=fov,
                                     min_range=sonar.min_range, max_range=sonar.max_range))
-    out.write("/cmd_vel", m.TYPES["/cmd_vel"], t_ns, m.twist(*vel))
-    out.write("/arbiter/state", m.TYPES["/arbiter/state"], t_ns, m.state_message(_state(scene, i)))
+    if camera is not None:
+        out.write("/markers", m.TYPES["/markers"], t_ns, markers_message(t_ns, state.sightings))
+    for t, cv, cw in state.commands:
+        out.write("/cmd_vel", m.TYPES["/cmd_vel"], m.seconds_ns(t), m.twist(cv, cw))
+    if state.decision is not None:
+        payload = m.state_payload(**state.decision, antibodies=scene.antibodies, antigens=scene.antigens)
+        out.write("/arbiter/state", m.TYPES["/arbiter/state"], t_ns, m.state_message(payload))
 
 
 def default_output(run_id: str) -> Path:
