@@ -12,8 +12,8 @@ import pytest
 
 import experiment_fakes as fakes
 from arbiter_core.cli import app as cli
-from arbiter_core.experiments import ConfigError, parse_experiment, run_experiment
-from arbiter_core.experiments.experiment import plan
+from arbiter_core.experiments import ConfigError, ExecutorSettings, parse_experiment, run_experiment
+from arbiter_core.experiments.planning import plan
 from arbiter_core.experiments.replications import Replications, replication_seed
 from arbiter_core.results.stats import analyse
 from arbiter_core.views.report import build_report
@@ -31,9 +31,9 @@ def test_each_replication_is_the_file_with_its_own_seed():
         assert cell.cell == {"replication": k} and cell.systems == single.systems and cell.stages == single.stages
     tasks, complete = plan(reps, [])
     assert not complete                                           # the later stage waits for its own first
-    ids = [t["run_id"] for t in tasks]
+    ids = [t.run_id for t in tasks]
     assert len(ids) == len(set(ids)) and all(re.match(r"^replication=\d/", i) for i in ids)
-    assert len({t["seed"] for t in tasks}) == len(tasks)
+    assert len({t.seed for t in tasks}) == len(tasks)
     assert parse_experiment(TEXT).fingerprint == reps.fingerprint != parse_experiment(
         fakes.CONFIG + "replications: 4\n").fingerprint
 
@@ -54,13 +54,13 @@ def test_replications_run_resume_and_report(tmp_path):
     out = tmp_path / "out"
     first = parse_experiment(fakes.CONFIG + "replications: 2\n")
     assert first.seeds == {k: reps.seeds[k] for k in (0, 1)}     # a replication's seed does not depend on K
-    run_experiment(reps, out, workers=1, progress=False, log=lambda m: None)
+    run_experiment(reps, out, executor=ExecutorSettings(workers=1), progress=False, log=lambda m: None)
     recs = [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()]
     assert len(recs) == reps.total_runs and {r["cell"]["replication"] for r in recs} == {0, 1, 2}
     lines = (out / "runs.jsonl").read_text().splitlines()
     (out / "runs.jsonl").write_text("\n".join(lines[:25]) + "\n")  # as if stopped part way
     messages = []
-    summary = run_experiment(reps, out, workers=1, progress=False, log=messages.append, report=build_report)
+    summary = run_experiment(reps, out, executor=ExecutorSettings(workers=1), progress=False, log=messages.append, report=build_report)
     assert "25 already in" in messages[0] and summary["n_runs"] == reps.total_runs
     for k in range(3):                                            # each replication's tables: its own analysis
         mine = [r for r in recs if r["cell"]["replication"] == k]
