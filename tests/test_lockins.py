@@ -152,6 +152,10 @@ def test_the_diagnostic_shows_the_locked_antibody_held_up_by_s3():
     assert lo["S3"] > 1.0 and lo["S3"] > alt["Sg"] - lo["S1"] + 0.65 * lo["S2"]   # S3 is what holds it there
     assert alt["S3"] == 0.0                                          # the best alternative is alpha: no network term
     assert res["locked_is_alpha_share"] == 0.0 and res["stalled_share"] > 0.8
+    span = np.arange(3000 - 1738, 3000)
+    column = P[span, :, tr["dominant"][span].astype(int)]
+    assert res["floor_share"] == pytest.approx(np.mean(column[:, 4] == 0))      # fast-left-15's stall score
+    assert res["column_floor_share"] == pytest.approx(np.mean(column.max(axis=1) == 0))
     text = " ".join(lockin_markdown({"lockins": res}))
     assert "1 in 1 of 1 runs, 1738 iterations" in text and "ab4 with ag5 dominant" in text and "S3" in text
 
@@ -181,3 +185,20 @@ def test_analyze_lockins_only_writes_the_lockins_alone(tmp_path):
         ("M2", "I_D", 1, 1738)]
     text = (out / "lockins.md").read_text()
     assert "|  | M2 | I_D | 1 | 1 | 1 | 57.9 |" in text and "**Lock-ins**" in text
+
+
+def test_a_lockin_says_how_often_the_locked_score_sat_at_the_floor():
+    """``floor_share``: the locked antibody's P for the dominant antigen at 0 (Eq. 14 cannot
+    lower it); ``column_floor_share``: every antibody's at 0."""
+    from arbiter_core.results.lockins import LockinGroup
+    chosen, tau, S1 = arrays([2] * 40, [-0.1] * 40)
+    P = np.full((40, 4, 3), 0.3)
+    P[:, 2, 1] = np.where(np.arange(40) < 10, 0.2, 0.0)              # antibody 2's score for antigen 1: 0 from t = 10
+    P[30:, :, 1] = 0.0                                               # everyone's from t = 30
+    trace = {"chosen": chosen, "tau": tau, "S1": S1, "alpha": chosen, "dominant": np.ones(40, np.int8)}
+    group = LockinGroup()
+    group.add("hand", trace, paratopes=lambda: P)
+    res = group.result()
+    assert res["count"] == 1 and res["floor_share"] == pytest.approx(0.75) and res["column_floor_share"] == 0.25
+    group.add("no paratopes", trace)
+    assert group.result()["floor_share"] == pytest.approx(0.75)     # a lock-in without P does not count

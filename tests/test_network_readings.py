@@ -98,3 +98,16 @@ def test_the_reduced_study_runs_and_names_what_fails(tmp_path):
     assert head[:8] == ["total", "step", "b", "stimulation", "stall", "marker", "rank", "system"]
     records = [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()]
     assert len(records) == 4 and all(r["lockins"] is not None for r in records)
+    report = (out / "report.md").read_text()
+    assert "### Which requirements fail" in report and "0 of 2 cells meet every requirement" in report
+    assert "| m2.completed_pct | [90, 100] | 2 | 2 |" in report                      # failing in both cells
+    assert "| stimulation | paratope | 1 | 0 |" in report                            # per axis value
+    assert cli.main(["analyze", str(out), "--lockins-only"]) == 0
+    pooled = json.loads((out / "lockins.json").read_text())["by_axis"]
+    assert {(r["axis"], r["value"], r["world"]) for r in pooled} >= {
+        ("stimulation", "paratope", "M1"), ("stimulation", "complement", "M2"), ("total", "null", "M1")}
+    total_m1 = next(r for r in pooled if (r["axis"], r["world"]) == ("total", "M1"))["lockins"]
+    cells_m1 = [g["lockins"] for g in json.loads((out / "lockins.json").read_text())["groups"] if g["world"] == "M1"]
+    assert total_m1["runs"] == sum(g["runs"] for g in cells_m1) == 2          # one value: every cell pooled
+    assert total_m1["count"] == sum(g["count"] for g in cells_m1)
+    assert "## By axis value" in (out / "lockins.md").read_text()

@@ -12,7 +12,7 @@ import pytest
 import experiment_fakes as fakes
 from arbiter_core.experiments.execution import ExecutorSettings
 from arbiter_core.experiments import ConfigError, parse_experiment, run_experiment
-from arbiter_core.results.sweep_rank import target_columns, target_distances
+from arbiter_core.results.sweep_rank import failures_by_axis, requirement_failures, target_columns, target_distances
 from arbiter_core.views.report import build_report
 
 TWO = {"system": "I", "scale": "spread", "stages": {
@@ -99,3 +99,21 @@ def test_bad_stage_targets_are_one_line_errors(targets, words):
         "sweep:\n  b: {path: systems.I_D.params.b, values: [10, 80]}\n" f"report:\n  targets: {targets}\n")
     with pytest.raises(ConfigError, match=re.escape(words)):
         parse_experiment(text)
+
+
+def test_requirement_failures_count_cells_per_requirement_and_axis_value():
+    targets = {"system": "A", "stages": {"s1": {"values": {"T": 1}, "require": {"completed_pct": [90, 100]}},
+                                          "s2": {"values": {"T": 1}, "require": {"lockins": [0, 0]}}}}
+    rows = [{"x": 1, "feasible": False, "s1.completed_pct": 80.0, "s2.lockins": 0},
+            {"x": 2, "feasible": False, "s1.completed_pct": 85.0, "s2.lockins": 3},
+            {"x": 2, "feasible": True, "s1.completed_pct": 95.0, "s2.lockins": 0},
+            {"x": 1, "feasible": False, "s1.completed_pct": None, "s2.lockins": 1}]
+    got = {r["requirement"]: r for r in requirement_failures(rows, targets)}
+    assert got["s1.completed_pct"]["failing"] == 3 and got["s1.completed_pct"]["closest"] == 95.0
+    assert got["s2.lockins"]["failing"] == 2 and got["s2.lockins"]["closest"] == 0
+    rows[2]["s1.completed_pct"] = 89.0                               # nobody meets it: the nearest miss
+    assert requirement_failures(rows, targets)[0]["closest"] == 89.0
+    by = {(r["axis"], r["value"]): r for r in failures_by_axis(["x"], rows, targets)}
+    assert by[("x", "1")] == {"axis": "x", "value": "1", "cells": 2, "feasible": 0, "s1.completed_pct": 2,
+                              "s2.lockins": 1}
+    assert by[("x", "2")]["feasible"] == 1 and by[("x", "2")]["s1.completed_pct"] == 2

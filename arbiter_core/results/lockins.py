@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from arbiter_core.experiments.sweep import format_value
 from arbiter_core.lockins import MIN_LENGTH, lockin_stretches
 from arbiter_core.results.reader import load_output
 from arbiter_core.results.run_traces import run_traces
@@ -60,10 +61,8 @@ class LockinGroup:
         conc = tr.get("concentrations")
         match = getattr(arbiter, "global_match", None)
         found = lockin_stretches(chosen, tau, S1, self.min_length)
-        if found and callable(paratopes) and conc is not None and match is not None:
-            paratopes = paratopes()
-        elif callable(paratopes):
-            paratopes = None
+        if callable(paratopes):
+            paratopes = paratopes() if found else None
         for st in found:
             span = slice(st.start, st.start + st.length)
             dominant = tr["dominant"][span].astype(int)
@@ -72,11 +71,18 @@ class LockinGroup:
                     "antigen": int(np.bincount(dominant).argmax()),
                     "stalled_share": float(np.mean(tr["stalled"][span])) if "stalled" in tr else None,
                     "locked_is_alpha_share": float(np.mean(tr["alpha"][span] == st.antibody)),
-                    "collided_share": float(np.mean(tr["collided"][span])) if "collided" in tr else None}
+                    "collided_share": float(np.mean(tr["collided"][span])) if "collided" in tr else None,
+                    **_floor_shares(paratopes, span, st.antibody, dominant)}
             if conc is not None:
                 item.update(self._network(st, tr, conc.astype(float), paratopes, idiotope, match,
                                           start_concentrations))
             self.found.append(item)
+
+    def absorb(self, other: "LockinGroup") -> None:
+        """Add ``other``'s runs and lock-ins to this group's (a pooled group)."""
+        self.runs += other.runs
+        self.iterations += other.iterations
+        self.found += other.found
 
     @staticmethod
     def _network(st: Any, tr: Mapping[str, np.ndarray], conc: np.ndarray, paratopes: np.ndarray | None,
@@ -117,8 +123,22 @@ class LockinGroup:
                 "stalled_share": _weighted_share(self.found, "stalled_share"),
                 "collided_share": _weighted_share(self.found, "collided_share"),
                 "locked_is_alpha_share": _weighted_share(self.found, "locked_is_alpha_share"),
+                "floor_share": _weighted_share(self.found, "floor_share"),
+                "column_floor_share": _weighted_share(self.found, "column_floor_share"),
                 "by_antibody_antigen": by_pair, "network": network,
                 "longest": sorted(self.found, key=lambda x: -x["length"])[:LISTED]}
+
+
+def _floor_shares(paratopes: np.ndarray | None, span: slice, locked: int, dominant: np.ndarray) -> dict[str, Any]:
+    """The shares of a lock-in's iterations in which the locked antibody's score for the
+    dominant antigen, P[locked, d], is at Eq. 14's floor 0 (``floor_share``: a failure
+    cannot lower it), and in which every antibody's is (``column_floor_share``: S1 then
+    comes from the other presenting antigens alone, Eq. 3); None without the paratopes."""
+    if paratopes is None:
+        return {"floor_share": None, "column_floor_share": None}
+    column = paratopes[np.arange(span.start, span.stop), :, dominant]        # P[t, :, d_t]
+    return {"floor_share": float(np.mean(column[:, locked] == 0)),
+            "column_floor_share": float(np.mean(column.max(axis=1) == 0))}
 
 
 def _name(names: Sequence[str], i: int) -> str:
@@ -152,7 +172,8 @@ def lockin_markdown(g: Mapping[str, Any]) -> list[str]:
     text = (f"{head} {lk['count']} in {lk['runs_with']} of {lk['runs']} runs, {lk['iterations']} iterations "
             f"({100 * lk['share']:.1f}% of the group's); {_pct(lk['stalled_share'])} of them stalled, "
             f"{_pct(lk['collided_share'])} collisions; the locked antibody was alpha in "
-            f"{_pct(lk['locked_is_alpha_share'])}. By antibody and dominant antigen: {pairs}.")
+            f"{_pct(lk['locked_is_alpha_share'])}; its score for the dominant antigen was at 0 (Eq. 14's floor) in "
+            f"{_pct(lk.get('floor_share'))}, every antibody's in {_pct(lk.get('column_floor_share'))}. By antibody and dominant antigen: {pairs}.")
     net = lk.get("network")
     if net:
         lo, al = net["locked"], net["alternative"]
@@ -168,6 +189,10 @@ def lockin_markdown(g: Mapping[str, Any]) -> list[str]:
     return [text, ""]
 
 
+def _share(x: float | None) -> str:
+    return "n/a" if x is None else f"{100 * x:.0f}"
+
+
 def _pct(x: float | None) -> str:
     return "n/a" if x is None else f"{100 * x:.0f}%"
 
@@ -178,18 +203,60 @@ def _num(x: float | None) -> str:
 
 def lockins_of(out_dir: str | os.PathLike, *, registry: Any = None) -> dict[str, Any]:
     """The lock-ins alone of every group (world, system, cell) of ``out_dir``: what
-    ``arbiter analyze --lockins-only`` writes (much faster than the whole analysis)."""
+    ``arbiter analyze --lockins-only`` writes (much faster than the whole analysis). In a
+    sweep's directory also ``by_axis``: the groups pooled per value of each axis (every cell
+    with that value, per world and system)."""
     meta = load_output(out_dir)[0]
     groups: dict[tuple[str, str, str], LockinGroup] = {}
+    pooled: dict[tuple[str, str, str, str], LockinGroup] = {}
     order: dict[str, int] = {}
     for run in run_traces(out_dir, registry=registry):
-        key = (run.cell, run.record["world"], run.record["system"])
+        rec = run.record
         order.setdefault(run.cell, run.cell_index)
-        run.add_lockins(groups.setdefault(key, LockinGroup()))
+        one = LockinGroup()
+        run.add_lockins(one)
+        groups.setdefault((run.cell, rec["world"], rec["system"]), LockinGroup()).absorb(one)
+        if run.cell:
+            for axis, value in (rec.get("cell") or {}).items():
+                pooled.setdefault((axis, format_value(value), rec["world"], rec["system"]), LockinGroup()).absorb(one)
     names = (meta.get("antibodies", []), meta.get("antigens", []))
-    return {"source": str(out_dir), "experiment": meta.get("name"),
-            "groups": [{**({"cell": k[0]} if k[0] else {}), "world": k[1], "system": k[2], "lockins": g.result(*names)}
-                       for k, g in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
+    out = {"source": str(out_dir), "experiment": meta.get("name"),
+           "groups": [{**({"cell": k[0]} if k[0] else {}), "world": k[1], "system": k[2], "lockins": g.result(*names)}
+                      for k, g in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 0), kv[0]))]}
+    if pooled:
+        first = {k: i for i, k in enumerate(pooled)}                 # axes and values in the order met
+        axis_order = {a: min(i for k, i in first.items() if k[0] == a) for a, *_ in pooled}
+        value_order = {k[:2]: min(i for q, i in first.items() if q[:2] == k[:2]) for k in pooled}
+        out["by_axis"] = [{"axis": k[0], "value": k[1], "world": k[2], "system": k[3], "lockins": g.result(*names)}
+                          for k, g in sorted(pooled.items(),
+                                             key=lambda kv: (axis_order[kv[0][0]], value_order[kv[0][:2]], kv[0][2:]))]
+    return out
+
+
+def by_axis_markdown(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """lockins.md's table of the lock-ins pooled per axis value: how many, how much of the
+    time, whether the locked antibody was alpha, and its S1, C and Sg against the best
+    alternative's (means over the lock-in iterations)."""
+    lines = ["## By axis value", "",
+             "Every cell with the axis value pooled, per world and system. Locked / alternative: the "
+             "locked antibody's mean against the best alternative's (the antibody of highest S1 besides "
+             "it) over the lock-in iterations.", "",
+             "| Axis | Value | World | System | Runs | Lock-ins | Runs with one | Iterations in them (%) | "
+             "Locked is alpha (%) | Its P[d] at 0 (%) | S1 locked / alt. | C locked / alt. | Sg locked / alt. | "
+             "S2, S3 locked |",
+             "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lk = r["lockins"]
+        net = lk.get("network") or {}
+        lo, al = net.get("locked") or {}, net.get("alternative") or {}
+        pair = (lambda k: f"{_num(lo.get(k))} / {_num(al.get(k))}" if lo else "n/a")
+        share = "n/a" if lk["share"] is None else f"{100 * lk['share']:.1f}"
+        alpha, floor = (_share(lk.get(k)) for k in ("locked_is_alpha_share", "floor_share"))
+        terms = f"{_num(lo.get('S2'))}, {_num(lo.get('S3'))}" if lo else "n/a"
+        lines.append(f"| {r['axis']} | {r['value']} | {r['world']} | {r['system']} | {lk['runs']} | {lk['count']} | "
+                     f"{lk['runs_with']} | {share} | {alpha} | {floor} | {pair('S1')} | {pair('C')} | {pair('Sg')} | "
+                     f"{terms} |")
+    return [*lines, ""]
 
 
 def lockins_report(result: Mapping[str, Any]) -> str:
@@ -203,6 +270,8 @@ def lockins_report(result: Mapping[str, Any]) -> str:
         lines.append(f"| {g.get('cell', '')} | {g['world']} | {g['system']} | {lk['runs']} | {lk['count']} | "
                      f"{lk['runs_with']} | {share} |")
     lines.append("")
+    if result.get("by_axis"):
+        lines += by_axis_markdown(result["by_axis"])
     for g in result["groups"]:
         lines += [f"## {g['system']} in {g['world']}" + (f", cell {g['cell']}" if g.get("cell") else ""), "",
                   *lockin_markdown(g)]

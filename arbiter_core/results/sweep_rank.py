@@ -13,6 +13,9 @@ Both work on the rows of ``sweep.csv`` (:func:`arbiter_core.views.sweep_report.s
   stages: {ST: {values, require}, ...}}`` the stages' distances add up per cell. The
   calibration study (examples/calibration.yaml) uses it to fix the readings the paper
   leaves open from the paper's own numbers for I_D alone.
+* :func:`requirement_failures`: per requirement of the targets, how many cells fail it
+  and the value that came closest to its bounds; :func:`failures_by_axis`: the same count
+  per value of each axis, so that a study no cell passes says which requirement fails where.
 """
 from __future__ import annotations
 
@@ -96,10 +99,7 @@ def multi_stage_distances(axes: Sequence[str], rows: Sequence[Mapping[str, Any]]
             cell[f"{stage}.distance"] = r["distance"]
             for m in dict.fromkeys([*t["values"], *t["require"]]):
                 cell[f"{stage}.{m}"] = row.get(m)
-            for m, (lo, hi) in t["require"].items():
-                v = row.get(m)
-                if v is None or not lo <= float(v) <= hi:
-                    cell["failed"].append(f"{stage}.{m}")
+            cell["failed"] += [f"{stage}.{m}" for m, (lo, hi) in t["require"].items() if fails(row, m, lo, hi)]
     out = []
     for cell in cells.values():
         if cell.pop("stages") < len(targets["stages"]):
@@ -112,6 +112,49 @@ def multi_stage_distances(axes: Sequence[str], rows: Sequence[Mapping[str, Any]]
     for i, x in enumerate(out, 1):
         x["rank"] = i
     return out
+
+
+def requirements(targets: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
+    """The targets' requirements by the name ``failed`` gives them (``metric``, or
+    ``STAGE.metric`` with targets per stage), each with its [low, high]."""
+    if targets.get("stages"):
+        return {f"{stage}.{m}": tuple(b) for stage, t in targets["stages"].items() for m, b in t["require"].items()}
+    return {m: tuple(b) for m, b in (targets.get("require") or {}).items()}
+
+
+def requirement_failures(distances: Sequence[Mapping[str, Any]], targets: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Per requirement (in the targets' order): the cells that fail it (``failing`` of
+    ``cells``; a cell without the value fails) and ``closest``, the cells' value nearest
+    its [low, high] (inside it where some cell meets it), from :func:`target_distances`' rows."""
+    out = []
+    for name, (lo, hi) in requirements(targets).items():
+        values = [float(r[name]) for r in distances if r.get(name) is not None]
+        gap = [max(lo - v, v - hi, 0.0) for v in values]
+        out.append({"requirement": name, "low": lo, "high": hi, "cells": len(distances),
+                    "failing": sum(1 for r in distances if fails(r, name, lo, hi)),
+                    "closest": values[int(np.argmin(gap))] if values else None})
+    return out
+
+
+def failures_by_axis(axes: Sequence[str], distances: Sequence[Mapping[str, Any]],
+                     targets: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Per axis and value: its cells, how many are feasible, and how many fail each
+    requirement (a column per requirement, named as :func:`requirements` names it)."""
+    need = requirements(targets)
+    out = []
+    for a in axes:
+        for value in dict.fromkeys(format_value(r[a]) for r in distances):
+            mine = [r for r in distances if format_value(r[a]) == value]
+            out.append({"axis": a, "value": value, "cells": len(mine),
+                        "feasible": sum(1 for r in mine if r.get("feasible")),
+                        **{n: sum(1 for r in mine if fails(r, n, lo, hi)) for n, (lo, hi) in need.items()}})
+    return out
+
+
+def fails(row: Mapping[str, Any], name: str, low: float, high: float) -> bool:
+    """Whether ``row`` fails the requirement ``name`` in [low, high] (a missing value fails)."""
+    v = row.get(name)
+    return v is None or not low <= float(v) <= high
 
 
 def stage_target_distances(axes: Sequence[str], rows: Sequence[Mapping[str, Any]], targets: Mapping[str, Any],
@@ -138,9 +181,9 @@ def stage_target_distances(axes: Sequence[str], rows: Sequence[Mapping[str, Any]
             v = r.get(metric)
             d += math.inf if v is None else (abs(float(v) - target) / scales[metric] if scales[metric] > 0
                                              else 0.0)   # a metric no cell moves ranks no cell
-        feasible = all(r.get(m) is not None and lo <= float(r[m]) <= hi for m, (lo, hi) in require.items())
+        feasible = not any(fails(r, m, lo, hi) for m, (lo, hi) in require.items())
         out.append({**{a: r[a] for a in axes}, "stage": r["stage"], "system": system, "feasible": feasible,
-                    "distance": d, **{m: r.get(m) for m in values}})
+                    "distance": d, **{m: r.get(m) for m in dict.fromkeys([*values, *require])}})
     out.sort(key=lambda x: (not x["feasible"], x["distance"]))
     for i, x in enumerate(out, 1):
         x["rank"] = i

@@ -29,8 +29,8 @@ from arbiter_core.figures import RunFigure
 from arbiter_core.results.declared import declared_figures, figure_samples, union
 from arbiter_core.results.sweep_effects import (EFFECT_COLUMNS, EFFECT_METRICS, REGION_COLUMNS, REGION_METRICS,
                                                 axis_effects, region_contrast, region_text)
-from arbiter_core.results.sweep_rank import (RANK_COLUMNS, reference_ranks, table_csv, table_markdown, target_columns,
-                                             target_distances)
+from arbiter_core.results.sweep_rank import (RANK_COLUMNS, failures_by_axis, reference_ranks, requirement_failures,
+                                             table_csv, table_markdown, target_columns, target_distances)
 
 #: Digits of n and each metric in report.md (sweep.csv keeps full precision).
 #: A declared figure's column (``<name>_pct``) shows one decimal, under its heading and ``(%)``.
@@ -253,6 +253,25 @@ def _targets_section(axes: Sequence[str], t: Mapping[str, Any], distances: Seque
              + (", added over the stages" if t.get("stages") else "")
              + ". The 10 closest cells (all: [sweep_targets.csv](sweep_targets.csv)):", ""]
     lines.append(table_markdown(axes, distances[:10], target_columns(t)))
+    if t.get("stages") or t.get("require"):
+        lines += _failures_section(axes, t, distances)
+    return lines
+
+
+def _failures_section(axes: Sequence[str], t: Mapping[str, Any], distances: Sequence[Mapping[str, Any]]) -> list[str]:
+    """report.md's "Which requirements fail": per requirement the cells failing it and the
+    value closest to its bounds, then the failures per value of each axis."""
+    feasible = sum(1 for r in distances if r.get("feasible"))
+    rows = [{**r, "bounds": f"[{r['low']:g}, {r['high']:g}]",
+             "closest": None if r["closest"] is None else float(f"{r['closest']:.3g}")}
+            for r in requirement_failures(distances, t)]
+    lines = ["", "### Which requirements fail", "",
+             f"{feasible} of {len(distances)} cells meet every requirement. Per requirement, the cells that "
+             "fail it and the value of the cell that came closest to its bounds:", "",
+             table_markdown(["requirement"], rows, ["bounds", "failing", "cells", "closest"]),
+             "The cells failing each requirement, per value of each axis:", "",
+             table_markdown(["axis", "value"], failures_by_axis(axes, distances, t),
+                            ["cells", "feasible", *(r["requirement"] for r in rows)])]
     return lines
 
 
