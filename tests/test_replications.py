@@ -98,3 +98,6 @@ def test_the_paper_replications_file_reduced_runs_through_the_cli(tmp_path, caps
     m1 = [r for r in summary["ranks"] if r["stage"] == "m1"]
     assert len(m1) == 10 and {r["system"] for r in m1} == {"I_D", *(f"R{i}" for i in range(1, 10))}  # HAND: baseline
     assert any(p["claim"].startswith("I_D has the lowest mean F of the learners in m2") for p in summary["power"])
+    assert cli.main(["report", str(out), "--no-plots"]) == 0                 # the report again, from the directory
+    again = capsys.readouterr().out
+    assert "m1 I_D: best in" in again and "Table 5 pooled over the replications" in again

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 from arbiter_core.cli.options import add_no_plots, non_negative_int
-from arbiter_core.cli.run import print_sweep, print_tables
+from arbiter_core.cli.run import print_replications, print_sweep, print_tables
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.experiments.output import LOCK_FILE, META_FILE, RUNS_FILE, OutputLock
 from arbiter_core.views.html_report import write_html_report
@@ -67,6 +67,8 @@ def run(args: argparse.Namespace) -> int:
         summary = build_report(out, plots=False if args.no_plots else None)
         if summary.get("sweep"):
             print_sweep(summary, out)
+        elif "per_replication" in summary:
+            print_replications(summary, out)
         else:
             print_tables(summary)
             print(f"report in {out / 'report.md'}")
