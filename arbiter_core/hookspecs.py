@@ -134,8 +134,8 @@ def arbiter_add_commands(commands: CommandTable) -> None:
     of states ``states`` (the end state last, where recorded), ``pose_at(i)``,
     ``time_at(i)``, ``doors_at(i)`` and ``placed(i)`` (the run's world with the robot
     at state ``i``); ``host.run_task(out_dir, run_id)`` is ``(task, "")``, the task that ran
-    that run planned anew from the experiment's file (what an episode needs to run it
-    again), or ``(None, why not)``; ``host.paratope(value)`` is a built-in paratope (D1, D2,
+    that run planned anew from the experiment's file, as the arguments of an
+    ``Episode(**task)`` that runs it again, or ``(None, why not)``; ``host.paratope(value)`` is a built-in paratope (D1, D2,
     D3) or a CSV file's matrix. Bad input is an :class:`~arbiter_core.ArbiterInputError`: the
     command line prints it as one line and exits 2.
 

@@ -54,7 +54,7 @@ def test_plugins_shows_whole_first_sentences(capsys):
     code, out, _ = run_cli(capsys, "plugins")
     line = next(row for row in out.splitlines() if row.split()[:1] == ["track-blobs"])
     assert line.endswith("turning toward the tracked (largest) marker's bearing; "
-                         "straight ahead when no marker is in view."), line
+                         "straight ahead when no marker is in view, or when the robot runs without its camera."), line
     memory = next(row for row in out.splitlines() if row.split()[:2] == ["memory", "memory"])
     assert memory.endswith("Alpha by S1 (Eq. 6), or an alternative drawn by S1, use-memory and similarity."), memory
 

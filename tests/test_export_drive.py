@@ -13,6 +13,7 @@ pytest.importorskip("mcap_ros2")
 pytest.importorskip("rosbags")
 
 from arbiter_core.cli import main  # noqa: E402
+from arbiter_core.experiments.execution import ExecutorSettings
 from arbiter_core.experiments import RUNS_FILE, load_experiment, read_runs, run_experiment  # noqa: E402
 
 from test_ros2 import decode  # noqa: E402
@@ -38,7 +39,7 @@ def exported(request, tmp_path_factory):
     tmp = tmp_path_factory.mktemp(robot)
     (tmp / "run.yaml").write_text(RUN.format(robot=robot, world=world, limit=limit))
     out = tmp / "out"
-    run_experiment(load_experiment(tmp / "run.yaml"), out, workers=1, progress=False, log=lambda s: None)
+    run_experiment(load_experiment(tmp / "run.yaml"), out, executor=ExecutorSettings(workers=1), progress=False, log=lambda s: None)
     rec = read_runs(out / RUNS_FILE)[0]
     with np.load(out / rec["trace"]) as z:
         trace = {k: z[k] for k in z.files}
@@ -90,7 +91,7 @@ def test_a_completed_run_exports_its_last_door_closing_and_its_end_state(tmp_pat
         f"stages: [{{name: s, world: {world}, systems: [HAND], runs: {{D1: 1}}}}]\n"
         "report: {trajectories: 0, plots: false}\n")
     out = tmp_path / "out"
-    run_experiment(load_experiment(tmp_path / "run.yaml"), out, workers=1, progress=False, log=lambda s: None)
+    run_experiment(load_experiment(tmp_path / "run.yaml"), out, executor=ExecutorSettings(workers=1), progress=False, log=lambda s: None)
     rec = read_runs(out / RUNS_FILE)[0]
     assert rec["completed"] and rec["doors_crossed"] == 1
     mcap = tmp_path / "done.mcap"

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from scipy import stats as scipy_stats
 
 from arbiter_core.cli import app as cli
+from arbiter_core.experiments.execution import ExecutorSettings
 from arbiter_core.experiments import load_experiment, run_experiment
 from arbiter_core.results.stats import table6_rule, welch_p
 from arbiter_core.results.tables import table6_markdown
@@ -68,7 +69,7 @@ def test_report_md_terminal_html_and_csv_carry_the_labels(tmp_path, capsys):
     cfg = tmp_path / "labels.yaml"
     cfg.write_text(CONFIG)
     out = tmp_path / "out"
-    run_experiment(load_experiment(cfg), out, workers=1, progress=False, log=lambda m: None)
+    run_experiment(load_experiment(cfg), out, executor=ExecutorSettings(workers=1), progress=False, log=lambda m: None)
     assert cli.main(["report", str(out), "--html", "--html-runs", "0"]) == 0
     terminal = capsys.readouterr().out
     rule = table6_rule("I_D")

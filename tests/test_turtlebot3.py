@@ -133,13 +133,14 @@ def test_the_example_file_runs_both_stages_reduced(tmp_path):
     pytest.importorskip("irsim")
     from pathlib import Path
 
+    from arbiter_core.experiments.execution import ExecutorSettings
     from arbiter_core.experiments import RUNS_FILE, load_experiment, read_runs, run_experiment
 
     example = Path(__file__).resolve().parents[1] / "examples" / "turtlebot3.yaml"
     exp = load_experiment(example, overrides=["time_limit=5", "stages.0.runs={D1: 1}", "stages.1.runs={D2: 1}",
                                               "report.trajectories=0", "report.plots=false"])
     assert exp.robot == "turtlebot3"
-    run_experiment(exp, tmp_path / "out", workers=1, progress=False, log=lambda s: None)
+    run_experiment(exp, tmp_path / "out", executor=ExecutorSettings(workers=1), progress=False, log=lambda s: None)
     recs = read_runs(tmp_path / "out" / RUNS_FILE)
     assert sorted((r["stage"], r["system"]) for r in recs) == [("irsim", "I_D"), ("irsim", "R8"),
                                                               ("maze", "I_D"), ("maze", "R8")]

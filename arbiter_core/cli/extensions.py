@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from arbiter_core.errors import ArbiterInputError, PluginError
-from arbiter_core.experiments.experiment import plan
+from arbiter_core.experiments.planning import plan
 from arbiter_core.experiments.loading import load_experiment
 from arbiter_core.experiments.paratopes import load_builtin_paratope, read_matrix
 from arbiter_core.registry import Registry
@@ -34,9 +34,10 @@ class CommandHost:
         return load_run(out_dir, run)
 
     def run_task(self, out_dir: str | os.PathLike, run_id: str) -> tuple[dict[str, Any] | None, str]:
-        """The task that ran ``run_id`` (what an episode needs to run it again), planned anew
-        from the experiment's file, or None and why not (the file is gone, or no longer the
-        configuration the directory was run with)."""
+        """The task that ran ``run_id`` as the arguments of an :class:`~arbiter_core.episode.Episode`
+        that runs it again (:meth:`~arbiter_core.experiments.tasks.RunTask.episode_arguments`),
+        planned anew from the experiment's file; or None and why not (the file is gone, or no
+        longer the configuration the directory was run with)."""
         meta, records = load_output(out_dir)
         path = meta.get("config_file")
         if not path or not Path(path).is_file():
@@ -48,8 +49,8 @@ class CommandHost:
         if getattr(exp, "fingerprint", None) != meta.get("fingerprint"):
             return None, f"its experiment file {path} has changed since the run"
         tasks, _ = plan(exp, records)
-        task = next((t for t in tasks if t["run_id"] == run_id), None)
-        return (task, "") if task is not None else (None, f"{path} plans no run {run_id}")
+        task = next((t for t in tasks if t.run_id == run_id), None)
+        return (task.episode_arguments(), "") if task is not None else (None, f"{path} plans no run {run_id}")
 
     def paratope(self, value: str) -> np.ndarray:
         """A built-in paratope (D1, D2, D3) by name, or a CSV file's matrix."""

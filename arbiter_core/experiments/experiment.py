@@ -70,12 +70,8 @@ def execute_task(task: RunTask, registry: Registry | None = None) -> RunResult:
 
 def _episode(task: RunTask, reg: Registry) -> Any:
     from arbiter_core.episode import run_episode
-    s = task.settings
-    return run_episode(task.world, task.arbiter, np.asarray(task.paratope_values, dtype=float), task.seed,
-                       robot=s.robot, idiotope=None if s.idiotope is None else np.asarray(s.idiotope, dtype=float),
-                       arbiter_params=dict(task.params), time_limit=task.time_limit, delta=s.delta,
-                       world_options=dict(task.world_options), components=dict(s.components), p_max=s.p_max,
-                       record_trace=s.trace, run_id=task.run_id, registry=reg)
+    return run_episode(**task.episode_arguments(), record_trace=task.settings.trace, run_id=task.run_id,
+                       registry=reg)
 
 
 def run_record(task: RunTask, res: Any, wall_time: float, trace: Mapping[str, np.ndarray] | None) -> RunRecord:

@@ -74,6 +74,18 @@ class RunTask:
         return (f"run {self.run_id} (stage {self.stage}, system {self.system}, paratope {self.paratope}, "
                 f"seed {self.seed})")
 
+    def episode_arguments(self) -> dict[str, Any]:
+        """The run as the arguments of :func:`~arbiter_core.episode.run_episode` (and of
+        :class:`~arbiter_core.episode.Episode`): ``world``, ``arbiter``, ``paratope`` and
+        ``seed``, and the keyword options that fix what the run computes."""
+        s = self.settings
+        return {"world": self.world, "arbiter": self.arbiter,
+                "paratope": np.asarray(self.paratope_values, dtype=float), "seed": self.seed,
+                "robot": s.robot, "idiotope": None if s.idiotope is None else np.asarray(s.idiotope, dtype=float),
+                "arbiter_params": dict(self.params), "time_limit": self.time_limit, "delta": s.delta,
+                "world_options": dict(self.world_options), "components": {k: dict(v) for k, v in s.components.items()},
+                "p_max": s.p_max}
+
 
 @dataclass(frozen=True)
 class RunRecord:

@@ -107,11 +107,7 @@ def traced_states(scene: Any, robot: RobotInputs) -> list[RunState]:
 def rerun_states(scene: Any, task: Mapping[str, Any]) -> list[RunState] | None:
     """Every state of the run, the run run again from ``task`` (module docstring); None when
     the new run does not make the trace's choices (other code, other plugins)."""
-    ep = Episode(task["world"], task["arbiter"], np.asarray(task["paratope_values"], dtype=float), task["seed"],
-                 robot=task["robot"], idiotope=task.get("idiotope"), arbiter_params=task.get("params") or {},
-                 time_limit=task.get("time_limit"), delta=task.get("delta"),
-                 world_options=task.get("world_options") or {}, components=task.get("components") or {},
-                 p_max=task.get("p_max", 1.0), record_trace=True, registry=scene.registry, notify=False)
+    ep = Episode(**task, record_trace=True, registry=scene.registry, notify=False)
     sim, commands = ep.sim, []
     step = sim.step
 
