@@ -59,7 +59,7 @@ class BagWorldCore:
         self.inputs = inputs
         self.window = (inputs.start_ns, inputs.end_ns) if window is None else window
         self.dt = float(dt)
-        self.time_limit = (window[1] - window[0]) / 1e9
+        self.time_limit = (self.window[1] - self.window[0]) / 1e9
         self.laser_offset = (float(laser_offset[0]), float(laser_offset[1]))
         self.sonar_positions = [tuple(map(float, p)) for p in np.asarray(sonar_positions, dtype=float).reshape(-1, 2)]
         self.name = "bag"
