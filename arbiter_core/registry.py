@@ -77,7 +77,7 @@ def registry_from_plugins(plugins: Iterable[Any], *, entry_points: bool = False)
     return build_registry(pm, tolerate=loaded, failures=failures)
 
 
-_lock = threading.Lock()
+_lock = threading.RLock()   # re-entrant: a plugin's hook may ask for the process-wide registry while one is built
 #: The one registry cache: the entry points' registry under (), and with extra plugins under them.
 _registries: dict[tuple[Any, ...], Registry] = {}
 

@@ -162,7 +162,7 @@ def affordable(cfg: Path) -> str | None:
         return f"plan of {exp.total_runs} runs"
     if any(t is not None and not (finite(t) and t <= 30) for t in limits):
         return "time limit over 30 s"
-    if base.executor.get("kind") not in (None, "local"):
+    if base.executor.kind not in (None, "local"):
         return "not the local executor"
     return None
 
@@ -296,7 +296,10 @@ def fuzz_world(fam: Family, rng: random.Random) -> None:
     name = rng.choice(sorted(WORLD_TEXT))
     text, done = WORLD_TEXT[name], []
     for _ in range(rng.randint(1, 2)):
-        data = yaml.safe_load(text) if rng.random() < 0.8 else None
+        try:
+            data = yaml.safe_load(text) if rng.random() < 0.8 else None
+        except yaml.YAMLError:          # an earlier round made it unreadable: mutate the text
+            data = None
         if isinstance(data, dict) and rng.random() < 0.5:
             data, what = move_geometry(data, rng)
             text = dump(data)

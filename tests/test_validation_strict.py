@@ -154,7 +154,7 @@ def config_error(tmp_path, text, name="exp.yaml"):
     return str(info.value)
 
 
-STAGES = "stages: [{name: s1, world: M1, systems: [I_D], runs: {D1: 1}}]\n"
+STAGES = "stages: [{name: s1, world: M1, systems: [I_D], runs: {D1: 1}}]\nrobot: pioneer3dx\n"
 
 
 def test_an_empty_mapping_is_not_called_a_mapping(tmp_path):
