@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from . import kernels
+from . import fused, kernels
 from .errors import ArbiterInputError
-from .immune import check_presentation, reinforce, strength_of_match
+from .immune import OVERFLOW_MESSAGE, check_presentation, reinforce, strength_of_match
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
 from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as_matrix
 from .protocols import DoorStates
@@ -195,6 +195,17 @@ class Episode:
         """True once the world is completed or out of time."""
         return self.sim.done
 
+    @property
+    def observed(self) -> bool:
+        """Whether an observer hook watches every iteration (``arbiter_iteration``)."""
+        return bool(self._observe)
+
+    def counters(self) -> tuple[int, ...]:
+        """(iterations, mu, stalls, stall iterations, stall differences, collisions, stalled in
+        the last iteration), as :meth:`step` keeps them."""
+        return (self.iterations, self.mu, self.stalls, self.stall_iters, self.stall_diffs, self.collisions,
+                int(self._was_stalled))
+
     def step(self, chosen: int | None = None) -> IterationRecord:
         """Run one iteration and return its record (kept in the trace if ``record_trace``)."""
         sim, readings, presentation = self.sim, self.readings, self.presentation
@@ -264,10 +275,35 @@ class Episode:
         return record
 
     def run(self) -> EpisodeResult:
-        """Step until the episode is done and return its result."""
+        """Step until the episode is done and return its result: in one compiled loop where
+        every component offers a fused part (:mod:`arbiter_core.fused`), else by :meth:`step`;
+        both give the same result."""
+        found = None if self.sim.done else fused.parts(self)
+        if found is not None:
+            self._absorb(fused.run(self, found))
         while not self.sim.done:
             self.step()
         return self.result()
+
+    def _absorb(self, out: fused.FusedRun) -> None:
+        """The counters and trace the fused loop left, as :meth:`step` would have kept them."""
+        if out.status == fused.OVERFLOW:
+            raise ArbiterInputError(OVERFLOW_MESSAGE)
+        if out.status == fused.OUT_OF_RANGE:
+            N = len(self.antibodies)
+            raise ArbiterInputError(f"arbiter {self.arbiter_name!r} chose antibody "
+                                    f"{int(out.counts[fused.CHOSEN])}, expected 0..{N - 1}")
+        if out.status:
+            raise RuntimeError(f"the fused episode loop stopped with status {out.status}")
+        base = self.iterations
+        (self.iterations, self.mu, self.stalls, self.stall_iters, self.stall_diffs, self.collisions,
+         was) = (int(c) for c in out.counts[:7])
+        self._was_stalled = bool(was)
+        self.usage = [int(u) for u in out.usage]
+        self.network.last_tau = out.last_tau
+        if out.rows:
+            self.trace.extend(fused_records(out, base, self.network.paratope.shape[1], self._keep_conc,
+                                            self._trace_doors))
 
     def result(self) -> EpisodeResult:
         """The result so far (call once done); notifies ``arbiter_episode_end`` the first time."""
@@ -288,6 +324,22 @@ class Episode:
 
     def _arbiter_statistics(self) -> dict[str, float | None]:
         return {} if self.arbiter is None else check_statistics(self.arbiter_name, self.arbiter.statistics())
+
+
+def fused_records(out: fused.FusedRun, base: int, L: int, concentrations: bool,
+                  doors: bool) -> list[IterationRecord]:
+    """The fused loop's trace rows as :class:`IterationRecord` objects (from index ``base``;
+    ``L`` antigens)."""
+    n = out.rows
+    f, i = out.trace["f"][:n].tolist(), out.trace["i"][:n].tolist()
+    C = out.trace["C"][:n].tolist() if concentrations else [None] * n
+    S1 = out.trace["S1"][:n].tolist()
+    closed = out.trace["doors"][:n].tolist() if doors else [None] * n
+    return [IterationRecord(base + q, fq[0], (fq[1], fq[2], fq[3]),
+                            tuple(j for j in range(L) if iq[0] >> j & 1), iq[1], iq[2], iq[3], fq[4],
+                            bool(iq[4]), bool(iq[5]), None if c is None else tuple(c), tuple(s),
+                            None if dq is None else tuple(dq))
+            for q, (fq, iq, c, s, dq) in enumerate(zip(f, i, C, S1, closed))]
 
 
 def _doors_closed(sim: Any) -> tuple[bool, ...] | None:

@@ -25,6 +25,9 @@ from .validation import check_index, check_number
 DOMINANT_WEIGHT = 2.0
 #: G's value for every other presenting antigen (Eq. 3).
 PRESENTING_WEIGHT = 0.25
+#: The error of a step whose concentrations became NaN or inf.
+OVERFLOW_MESSAGE = ("idiotypic step: concentrations became NaN or inf; expected finite paratope, "
+                    "idiotope and concentrations (and b small enough not to overflow)")
 
 
 def antigen_array(paratope: np.ndarray, presentation: Presentation) -> np.ndarray:
@@ -115,9 +118,7 @@ def _step(network: ImmuneNetwork, presentation: Presentation, b: float, k1: floa
                                            _others(presentation), float(b), float(k1), float(k2), float(h),
                                            float(N if total is None else total), out)
     if not ok:
-        raise ArbiterInputError(
-            "idiotypic step: concentrations became NaN or inf; expected finite paratope, "
-            "idiotope and concentrations (and b small enough not to overflow)")
+        raise ArbiterInputError(OVERFLOW_MESSAGE)
     return out, alpha, beta, memory
 
 

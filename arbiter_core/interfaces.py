@@ -171,7 +171,8 @@ class RobotSpec:
 
     ``antibodies`` is ordered: its index is the antibody index i of P[i, j].
     ``delta`` is the iteration length (s): how long a chosen antibody runs before
-    its result is scored.
+    its result is scored. ``fused`` optionally builds the robot's part of a compiled
+    episode (:mod:`arbiter_core.fused`); without one the robot runs on the plugin path.
     """
 
     name: str
@@ -182,3 +183,4 @@ class RobotSpec:
     radius: float = 0.25
     delta: float = 0.5
     description: str = ""
+    fused: Any = None

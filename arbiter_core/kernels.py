@@ -25,10 +25,11 @@ source tree or a results directory.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import types
 import weakref
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -76,9 +77,13 @@ except ArbiterInputError as exc:
 KERNELS = "numba" if _REQUESTED == "numba" and numba_present() else "numpy"
 #: True when the compiled kernels run.
 COMPILED = KERNELS == "numba"
+#: True when episodes whose every component offers a compiled part run as one compiled loop
+#: (:mod:`arbiter_core.fused`): with the compiled kernels, unless ``ARBITER_FUSED=0``.
+FUSED = COMPILED and os.environ.get("ARBITER_FUSED", "1").strip() != "0"
 
-#: The numba dispatchers made so far, by source function (a helper is compiled once).
-_DISPATCHERS: dict[Callable, Any] = {}
+#: The numba dispatchers made so far, by source function and the bindings it uses (a helper
+#: is compiled once).
+_DISPATCHERS: dict[tuple, Any] = {}
 #: Every kernel declared, so that :func:`running` can send their calls elsewhere.
 _KERNELS: "weakref.WeakSet[Kernel]" = weakref.WeakSet()
 #: The path :func:`running` forces, or None for the process's own (:data:`COMPILED`).
@@ -92,24 +97,80 @@ def jitable(fn: Callable) -> Callable:
     return fn
 
 
-def compiled(source: Callable) -> Any:
+def _callee(value: Any) -> Callable | None:
+    """The Python source a twin calls for ``value``: a kernel's twin source or a jitable helper."""
+    if isinstance(value, Kernel):
+        return value.source
+    return value if getattr(value, "__arbiter_jitable__", False) else None
+
+
+def _bound(source: Callable, bindings: Mapping[str, Any], seen: set | None = None) -> set[str]:
+    """The names of ``bindings`` that ``source`` calls, directly or through what it calls."""
+    seen = set() if seen is None else seen
+    if source in seen:
+        return set()
+    seen.add(source)
+    used: set[str] = set()
+    for name in source.__code__.co_names:
+        if name in bindings:
+            used.add(name)
+            value = bindings[name]
+        else:
+            value = source.__globals__.get(name)
+        fn = _callee(value)
+        if fn is not None:
+            used |= _bound(fn, bindings, seen)
+    return used
+
+
+def _fingerprint(source: Callable, bindings: Mapping[str, Any], out: Any, seen: set) -> None:
+    """Feed ``out`` (a hash) with what the compiled code of ``source`` depends on: its code,
+    the constants it reads from its module, and the same for everything it calls."""
+    if source in seen:
+        return
+    seen.add(source)
+    code = source.__code__
+    out.update(f"{source.__module__}.{source.__qualname__}".encode())
+    out.update(code.co_code)
+    out.update(repr([c for c in code.co_consts if not isinstance(c, types.CodeType)]).encode())
+    for name in code.co_names:
+        value = bindings[name] if name in bindings else source.__globals__.get(name)
+        fn = _callee(value)
+        if fn is not None:
+            out.update(f"{name}->".encode())
+            _fingerprint(fn, bindings, out, seen)
+        elif isinstance(value, (bool, int, float, str, tuple)):
+            out.update(f"{name}={value!r}".encode())
+
+
+def compiled(source: Callable, bindings: Mapping[str, Any] | None = None) -> Any:
     """numba's dispatcher for ``source`` (a twin's source or a :func:`jitable` helper), in a
-    namespace where every kernel and jitable helper it names is compiled too (the module's
-    own namespace is left as it is); made once per process."""
-    hit = _DISPATCHERS.get(source)
+    namespace where every kernel and jitable helper it names is compiled too, and each name
+    of ``bindings`` it (or anything it calls) uses stands for that binding's kernel or helper:
+    that is how parts from different plugins are linked into one compiled loop. The module's
+    own namespace is left as it is. Made once per process and source; numba's on-disk cache
+    is named after a fingerprint of everything the code depends on, so an edit to any of it
+    (a callee in another module too) compiles afresh instead of loading stale code."""
+    bindings = bindings or {}
+    used = _bound(source, bindings)
+    link = {n: bindings[n] for n in used}
+    key = (source, tuple(sorted((n, id(v)) for n, v in link.items())))
+    hit = _DISPATCHERS.get(key)
     if hit is None:
         os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
         import numba
         space = dict(source.__globals__)
         for name in source.__code__.co_names:
-            value = space.get(name)
-            if isinstance(value, Kernel):
-                space[name] = value.twin
-            elif getattr(value, "__arbiter_jitable__", False) and value is not source:
-                space[name] = compiled(value)
+            value = link[name] if name in link else space.get(name)
+            fn = _callee(value)
+            if fn is not None and fn is not source:
+                space[name] = compiled(fn, link)
+        digest = hashlib.sha1()
+        _fingerprint(source, link, digest, set())
         fn = types.FunctionType(source.__code__, space, source.__name__, source.__defaults__, source.__closure__)
-        fn.__qualname__, fn.__module__, fn.__doc__ = source.__qualname__, source.__module__, source.__doc__
-        hit = _DISPATCHERS[source] = numba.njit(cache=True, nogil=True)(fn)
+        fn.__qualname__ = f"{source.__qualname__}_{digest.hexdigest()[:12]}"
+        fn.__module__, fn.__doc__ = source.__module__, source.__doc__
+        hit = _DISPATCHERS[key] = numba.njit(cache=True, nogil=True)(fn)
     return hit
 
 

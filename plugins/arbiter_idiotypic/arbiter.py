@@ -1,6 +1,8 @@
 """The idiotypic arbiter: alpha by Eq. 6, then the network step of Eqs. 7-13 picks beta."""
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Presentation, Selection
@@ -72,6 +74,14 @@ class IdiotypicArbiter(Arbiter):
         self._memory_sum += step.memory
         self._steps += 1
         return Selection(step.alpha, step.beta)
+
+    def fused(self, network: ImmuneNetwork) -> Any:
+        """This arbiter's part of a compiled episode (:mod:`arbiter_core.fused`); None for a
+        subclass, whose selection the compiled part may not share."""
+        if type(self) is not IdiotypicArbiter:
+            return None
+        from .fused import arbiter_part
+        return arbiter_part(self, *network.paratope.shape)
 
     def statistics(self) -> dict[str, float | None]:
         """``concentration_memory``: the mean carried share of this episode's steps (None before any)."""

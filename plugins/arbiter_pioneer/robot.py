@@ -6,6 +6,7 @@ from arbiter_core import RobotSpec
 from .antibodies import ANTIBODIES
 from .camera import BlobCamera
 from .detector import PioneerDetector
+from .fused_build import robot_part
 from .laser import LaserSensor
 from .odometry import OdometrySensor
 from .reinforcer import PioneerReinforcer
@@ -22,6 +23,7 @@ PIONEER3DX = RobotSpec(
     radius=0.25,
     delta=0.5,
     description="Pioneer 3-DX: SICK laser, 8 rear sonars, blob camera, odometry; Tables 1 and 2",
+    fused=robot_part,
 )
 
 

@@ -303,6 +303,14 @@ class ProbabilisticArbiter(Arbiter):
         c = self._first if tau is None else self._cases[0 if tau > 0 else 1]
         return c[3]["condition"]
 
+    def fused(self, network: ImmuneNetwork) -> Any:
+        """This arbiter's part of a compiled episode (:mod:`arbiter_core.fused`); None for a
+        subclass other than the registered presets, whose selection may differ."""
+        if type(self) not in ARBITERS:
+            return None
+        from .fused import arbiter_part
+        return arbiter_part(self, *network.paratope.shape)
+
     # -- the hot path -----------------------------------------------------------
     def select(self, network: ImmuneNetwork, presentation: Presentation,
                rng: np.random.Generator | None = None) -> Selection:

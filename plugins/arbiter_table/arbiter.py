@@ -89,3 +89,10 @@ class TableArbiter(Arbiter):
         if antibodies is None:
             return Selection(alpha, alpha)
         return Selection(alpha, antibodies[k % len(antibodies)])
+
+    def fused(self, network: ImmuneNetwork) -> Any:
+        """This arbiter's part of a compiled episode (:mod:`arbiter_core.fused`); None for a subclass."""
+        if type(self) is not TableArbiter:
+            return None
+        from .fused import arbiter_part
+        return arbiter_part(self, *network.paratope.shape)

@@ -21,6 +21,9 @@ from arbiter_core.kernels import jitable, kernel
 #: Smallest line distance for which an edge is considered (the origin on an edge's
 #: line sees it edge-on: zero width).
 S_MIN = 1e-12
+#: No door owns these edges (every edge counts): the static walls' ``owner`` and ``closed``.
+NO_OWNER = np.zeros(0, dtype=np.int64)
+NO_DOORS = np.zeros(0, dtype=np.bool_)
 
 
 # -- the uniform scan (a laser): per edge, the beams its bearing interval spans ------------------
@@ -98,17 +101,17 @@ def _bearing(px, py, vid, angles, ox, oy, c, d, end, e):
     return B
 
 
-@kernel(oracle=scan_uniform_numpy)
-def scan_uniform(px, py, nx, ny, vid, n_vertices, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
-                 m_x, m_y, R, cull, res):
-    """:func:`scan_uniform_numpy` one edge at a time: the beams its bearing interval spans
-    (slots k and k + n are beam k), the nearest hit per slot. (Arrays are passed in rather
-    than returned: boxing a new array costs more than the arithmetic.)"""
-    n2 = len(m_x)
-    n = n2 // 2
-    out = np.full(n2, R)
+@jitable
+def scan_edges(px, py, nx, ny, vid, n_vertices, owner, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
+               m_x, m_y, R, cull, out):
+    """The edge loop of :func:`scan_uniform` into ``out`` (2n slots, the nearest hit so far):
+    per edge, the beams its bearing interval spans (slots k and k + n are beam k). With
+    ``owner`` (each edge's door), only the edges of doors ``closed`` count."""
+    n = len(out) // 2
     angles = np.full(n_vertices, np.nan)
     for e in range(len(nx)):
+        if len(owner) and not closed[owner[e]]:
+            continue
         zx0, zy0 = px[0, e] - ox, py[0, e] - oy
         s = -(nx[e] * zx0) - ny[e] * zy0
         if not s > S_MIN or (cull and not s <= R):
@@ -124,6 +127,18 @@ def scan_uniform(px, py, nx, ny, vid, n_vertices, ox, oy, c, d, ch, sh, inv_step
             dist = s / (m_x[k] * wx - m_y[k] * wy)
             if dist < out[k]:
                 out[k] = dist
+
+
+@kernel(oracle=scan_uniform_numpy)
+def scan_uniform(px, py, nx, ny, vid, n_vertices, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
+                 m_x, m_y, R, cull, res):
+    """:func:`scan_uniform_numpy` one edge at a time (:func:`scan_edges`), then the nearer of
+    each beam's two slots. (Arrays are passed in rather than returned: boxing a new array
+    costs more than the arithmetic.)"""
+    n = len(res)
+    out = np.full(2 * n, R)
+    scan_edges(px, py, nx, ny, vid, n_vertices, NO_OWNER, NO_DOORS, ox, oy, c, d, ch, sh, inv_step, off_top,
+               off_bot, m_x, m_y, R, cull, out)
     for k in range(n):
         res[k] = out[k] if out[k] < out[k + n] else out[k + n]
 
@@ -196,15 +211,27 @@ def cast_from_numpy(ax, ay, ex, ey, ox, oy, ux, uy, R):
     return _nearest_numpy(zx, zy, ex, ey, ux[:, None], uy[:, None], R, True)
 
 
+@jitable
+def nearest_from(ax, ay, ex, ey, owner, closed, ox, oy, ux, uy, best):
+    """The edge loop of :func:`cast_from` into ``best`` (per ray, the nearest hit so far);
+    with ``owner`` (each edge's door), only the edges of doors ``closed`` count."""
+    for r in range(len(ux)):
+        b = best[r]
+        for e in range(len(ax)):
+            if len(owner) and not closed[owner[e]]:
+                continue
+            b = _nearest(ax[e] - ox[r], ay[e] - oy[r], ex[e], ey[e], ux[r], uy[r], b, True)
+        best[r] = b
+
+
 @kernel(oracle=cast_from_numpy)
 def cast_from(ax, ay, ex, ey, ox, oy, ux, uy, R):
-    """:func:`cast_from_numpy` one ray at a time."""
+    """:func:`cast_from_numpy` one ray at a time (:func:`nearest_from`)."""
+    best = np.full(len(ux), np.inf)
+    nearest_from(ax, ay, ex, ey, NO_OWNER, NO_DOORS, ox, oy, ux, uy, best)
     out = np.empty(len(ux))
     for r in range(len(ux)):
-        best = np.inf
-        for e in range(len(ax)):
-            best = _nearest(ax[e] - ox[r], ay[e] - oy[r], ex[e], ey[e], ux[r], uy[r], best, True)
-        out[r] = best if best < R else R
+        out[r] = best[r] if best[r] < R else R
     return out
 
 
@@ -220,10 +247,13 @@ def clear_numpy(px, py, ex, ey, ox, oy, dx, dy):
     return not np.any((side[0] * side[1] < 0) & (k * (m - k) > 0))
 
 
-@kernel(oracle=clear_numpy)
-def clear(px, py, ex, ey, ox, oy, dx, dy):
-    """:func:`clear_numpy` one edge at a time."""
+@jitable
+def clear_edges(px, py, ex, ey, owner, closed, ox, oy, dx, dy):
+    """The edge loop of :func:`clear`; with ``owner`` (each edge's door), only the edges of
+    doors ``closed`` count."""
     for e in range(len(ex)):
+        if len(owner) and not closed[owner[e]]:
+            continue
         zx0, zy0 = px[0, e] - ox, py[0, e] - oy
         zx1, zy1 = px[1, e] - ox, py[1, e] - oy
         side0 = dx * zy0 - dy * zx0
@@ -233,6 +263,12 @@ def clear(px, py, ex, ey, ox, oy, dx, dy):
         if side0 * side1 < 0 and k * (m - k) > 0:
             return False
     return True
+
+
+@kernel(oracle=clear_numpy)
+def clear(px, py, ex, ey, ox, oy, dx, dy):
+    """:func:`clear_numpy` one edge at a time (:func:`clear_edges`)."""
+    return clear_edges(px, py, ex, ey, NO_OWNER, NO_DOORS, ox, oy, dx, dy)
 
 
 # -- the physics step ---------------------------------------------------------------------------

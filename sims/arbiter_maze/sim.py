@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -99,6 +100,14 @@ class MazeSim(SimulationState):
 
     def world_map(self) -> WorldMap:
         return self.world.world_map(self.robot_radius)
+
+    def fused_world(self) -> Any:
+        """This simulator as the world of a compiled episode (:mod:`arbiter_core.fused`); None
+        for a subclass, whose behaviour the compiled part may not share."""
+        if type(self) is not MazeSim:
+            return None
+        from .fused import world_part
+        return world_part(self)
 
     def _overlaps(self, x: float, y: float) -> bool:
         grid, starts, entries = self._static.packed

@@ -1,0 +1,48 @@
+"""The idiotypic arbiter in a compiled episode (:mod:`arbiter_core.fused`): Eqs. 6-13 by
+:func:`arbiter_core.immune.network_step`, as :meth:`IdiotypicArbiter.select` runs them."""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from arbiter_core.fused import OVERFLOW, FusedPart
+from arbiter_core.immune import network_step
+from arbiter_core.kernels import jitable
+
+#: The attributes of an IdiotypicArbiter that the compiled step reproduces; an arbiter with any
+#: other (an option added since) stays on the plugin path.
+KNOWN = frozenset({"b", "k1", "k2", "step", "total", "_memory_sum", "_steps"})
+
+
+def arbiter_part(arbiter: Any, n_antibodies: int, n_antigens: int) -> FusedPart | None:
+    """``arbiter``'s parameters, memory-share sum and work arrays; None for an option it does not know."""
+    if not set(vars(arbiter)) <= KNOWN:
+        return None
+    total = float(n_antibodies if arbiter.total is None else arbiter.total)
+    f = np.array([arbiter.b, arbiter.k1, arbiter.k2, arbiter.step, total])
+    memory = np.array([arbiter._memory_sum, float(arbiter._steps)])
+    state = (f, memory, np.zeros((5, n_antibodies)), np.zeros(n_antigens, dtype=np.int64))
+
+    def finish() -> None:
+        arbiter._memory_sum, arbiter._steps = float(memory[0]), int(memory[1])
+
+    return FusedPart(functions={"arbiter_select": arbiter_select}, state=state, finish=finish)
+
+
+@jitable
+def arbiter_select(A, P, I, C, S1, dominant, presenting, last_tau, rng):
+    """Eqs. 6-13: the concentrations updated in place, (alpha, beta, status)."""
+    f, memory, out, others = A
+    m = 0
+    for j in range(len(presenting)):
+        if presenting[j] and j != dominant:
+            others[m] = j
+            m += 1
+    alpha, beta, share, ok = network_step(P, I, C, dominant, others[:m], f[0], f[1], f[2], f[3], f[4], out)
+    if not ok:
+        return alpha, beta, OVERFLOW
+    C[:] = out[4]
+    memory[0] += share
+    memory[1] += 1.0
+    return alpha, beta, 0
