@@ -162,7 +162,7 @@ class FusedRun:
 def parts(episode: Any) -> tuple[FusedPart, FusedPart, FusedPart] | None:
     """The world's, robot's and arbiter's parts of ``episode``, or None where one has none
     (or the fused path is off, or an observer watches every iteration)."""
-    if not kernels.FUSED or episode.network is None or episode.arbiter is None or episode.observed:
+    if not kernels.fused_path() or episode.network is None or episode.arbiter is None or episode.observed:
         return None
     offer = getattr(episode.sim, "fused_world", None)
     world = offer() if callable(offer) else None

@@ -16,7 +16,9 @@ helper functions marked :func:`jitable` (plain Python everywhere else); nothing 
 Python's.
 
 ``ARBITER_KERNELS`` chooses once per process, when this module is first imported: ``numba``
-(default) or ``numpy``; any other value is an input error (:func:`check`). Without numba the
+(default) or ``numpy``; ``ARBITER_FUSED`` (``1``, default, or ``0``) whether an episode whose
+every component offers a compiled part runs as one compiled loop (:mod:`arbiter_core.fused`)
+with the compiled kernels. Any other value is an input error (:func:`check`). Without numba the
 numpy path runs and :data:`KERNELS` says so. numba is imported, and a twin compiled or loaded
 from numba's on-disk cache, on its first call. The cache is ``$NUMBA_CACHE_DIR`` when the
 user set it, else ``$XDG_CACHE_HOME/arbiter/numba`` (``~/.cache/arbiter/numba``): never the
@@ -69,25 +71,33 @@ def check() -> None:
         raise ArbiterInputError(_BAD)
 
 
+def fused_requested() -> bool:
+    """Whether ``ARBITER_FUSED`` asks for the fused path (``1``, the default) or not (``0``)."""
+    value = os.environ.get("ARBITER_FUSED", "").strip() or "1"
+    if value not in ("0", "1"):
+        raise ArbiterInputError(f"ARBITER_FUSED: expected 0 or 1, got {value!r}")
+    return value == "1"
+
+
 try:
-    _REQUESTED, _BAD = requested(), None
+    _REQUESTED, _FUSED, _BAD = requested(), fused_requested(), None
 except ArbiterInputError as exc:
-    _REQUESTED, _BAD = "numpy", str(exc)
+    _REQUESTED, _FUSED, _BAD = "numpy", False, str(exc)
 #: The kernels in use in this process: "numba" or "numpy".
 KERNELS = "numba" if _REQUESTED == "numba" and numba_present() else "numpy"
 #: True when the compiled kernels run.
 COMPILED = KERNELS == "numba"
 #: True when episodes whose every component offers a compiled part run as one compiled loop
 #: (:mod:`arbiter_core.fused`): with the compiled kernels, unless ``ARBITER_FUSED=0``.
-FUSED = COMPILED and os.environ.get("ARBITER_FUSED", "1").strip() != "0"
+FUSED = COMPILED and _FUSED
 
 #: The numba dispatchers made so far, by source function and the bindings it uses (a helper
 #: is compiled once).
 _DISPATCHERS: dict[tuple, Any] = {}
 #: Every kernel declared, so that :func:`running` can send their calls elsewhere.
 _KERNELS: "weakref.WeakSet[Kernel]" = weakref.WeakSet()
-#: The path :func:`running` forces, or None for the process's own (:data:`COMPILED`).
-_FORCED: list[str] = []
+#: What :func:`running` forces, innermost last: (kernels, fused); empty for the process's own.
+_FORCED: list[tuple[str, bool]] = []
 
 
 def jitable(fn: Callable) -> Callable:
@@ -202,7 +212,7 @@ class Kernel:
     def __call__(self, *args: Any) -> Any:
         run = self._run
         if run is None:
-            twin = _FORCED[-1] == "numba" if _FORCED else COMPILED     # the switch, read here only
+            twin = _FORCED[-1][0] == "numba" if _FORCED else COMPILED     # the switch, read here only
             run = self._run = self.twin if twin else self.oracle
         return run(*args)
 
@@ -219,19 +229,27 @@ def kernel(source: Callable | None = None, *, oracle: Callable | None = None) ->
 
 
 @contextlib.contextmanager
-def running(choice: str) -> Iterator[None]:
+def running(choice: str, *, fused: bool = True) -> Iterator[None]:
     """Within the block, every kernel called from Python runs its twin (``"numba"``) or its
-    oracle (``"numpy"``) whatever ``ARBITER_KERNELS`` says: a whole simulator or episode
-    under either path in one process (tests, benchmarks). Not for concurrent threads."""
+    oracle (``"numpy"``) whatever ``ARBITER_KERNELS`` says, and episodes take the fused path
+    only with ``"numba"`` and ``fused``: a whole simulator or episode under any path in one
+    process (tests, benchmarks). Not for concurrent threads."""
     if choice not in CHOICES:
         raise ArbiterInputError(f"kernels: expected one of {', '.join(CHOICES)}, got {choice!r}")
-    _FORCED.append(choice)
+    _FORCED.append((choice, bool(fused)))
     _forget()
     try:
         yield
     finally:
         _FORCED.pop()
         _forget()
+
+
+def fused_path() -> bool:
+    """Whether episodes take the fused path here and now (:data:`FUSED`, or what :func:`running` forces)."""
+    if _FORCED:
+        return _FORCED[-1][0] == "numba" and _FORCED[-1][1] and numba_present()
+    return FUSED
 
 
 def _forget() -> None:

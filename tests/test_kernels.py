@@ -192,8 +192,13 @@ def test_idiotypic_step_is_bit_identical(case):
     assert np.array_equal(S1_fast, S1_slow) and np.array_equal(S1_fast, out_fast[0])
 
 
-def run_protocol(out: Path, choice: str) -> Path:
-    env = {**os.environ, "ARBITER_KERNELS": choice, "MPLBACKEND": "Agg"}
+#: The three paths: (ARBITER_KERNELS, ARBITER_FUSED).
+PATHS = {"fused": ("numba", "1"), "plugin": ("numba", "0"), "numpy": ("numpy", "0")}
+
+
+def run_protocol(out: Path, path: str) -> Path:
+    kernels_, fused_ = PATHS[path]
+    env = {**os.environ, "ARBITER_KERNELS": kernels_, "ARBITER_FUSED": fused_, "MPLBACKEND": "Agg"}
     subprocess.run([sys.executable, "-c", "import sys; from arbiter_core.cli import main; sys.exit(main())",
                     "run", str(ROOT / "examples" / "paper.yaml"),
                     "--set", "time_limit=120", "--set", "stages.0.runs={D1: 1, D2: 1}",
@@ -207,10 +212,11 @@ def run_protocol(out: Path, choice: str) -> Path:
 WALL_CLOCK = {"wall_time"}
 
 
-def test_reduced_paper_protocol_is_identical_under_both_kernels(tmp_path):
-    """Both stages, two runs per system, 120 s: every record field but wall-clock ones, and
-    every trace array, the same bits whichever kernels ran."""
-    dirs = [run_protocol(tmp_path / k, k) for k in kernels.CHOICES]
+def test_reduced_paper_protocol_is_identical_on_every_path(tmp_path):
+    """Both stages, two runs per system, 120 s, on the fused path, the plugin path with the
+    compiled kernels and the plugin path with the numpy oracles: every record field but
+    wall-clock ones, and every trace array, the same bits."""
+    dirs = [run_protocol(tmp_path / p, p) for p in PATHS]
     records = []
     for d in dirs:
         rows = [json.loads(line) for line in (d / "runs.jsonl").read_text().splitlines()]
@@ -218,14 +224,17 @@ def test_reduced_paper_protocol_is_identical_under_both_kernels(tmp_path):
                               key=lambda r: r["run_id"]))
     # 11 systems (R1-R9, I_D, the HAND baseline) x 2 in M1, I_D, the best R and HAND x 2 in M2
     assert len(records[0]) == 28 and {r["stage"] for r in records[0]} == {"m1", "m2"}
-    assert records[0] == records[1]
+    assert records[0] == records[1] == records[2]
     traces = [sorted(p.name for p in (d / "traces").glob("*.npz")) for d in dirs]
-    assert traces[0] == traces[1] and len(traces[0]) == 28
+    assert traces[0] == traces[1] == traces[2] and len(traces[0]) == 28
     for name in traces[0]:
-        with np.load(dirs[0] / "traces" / name) as a, np.load(dirs[1] / "traces" / name) as b:
-            assert sorted(a.files) == sorted(b.files)
+        with np.load(dirs[0] / "traces" / name) as a, np.load(dirs[1] / "traces" / name) as b, \
+                np.load(dirs[2] / "traces" / name) as c:
+            assert sorted(a.files) == sorted(b.files) == sorted(c.files)
             for key in a.files:
-                assert np.array_equal(a[key], b[key], equal_nan=a[key].dtype.kind == "f"), (name, key)
+                nan = a[key].dtype.kind == "f"
+                assert np.array_equal(a[key], b[key], equal_nan=nan), (name, key)
+                assert np.array_equal(a[key], c[key], equal_nan=nan), (name, key)
 
 
 @compiled
