@@ -69,44 +69,67 @@ def others(pres):
 
 @st.composite
 def scenes(draw):
-    """Random two-sided walls, an origin, a heading and a laser or sonar fan."""
+    """Random two-sided walls and doors (some closed), an origin, a heading and a laser or sonar fan."""
     segs = np.array(draw(st.lists(st.tuples(coord, coord, coord, coord), min_size=0, max_size=30)),
                     dtype=float).reshape(-1, 2, 2)
+    doors = np.array(draw(st.lists(st.tuples(coord, coord, coord, coord), min_size=0, max_size=4)),
+                     dtype=float).reshape(-1, 2, 2)
+    closed = np.array(draw(st.lists(st.booleans(), min_size=len(doors), max_size=len(doors))), dtype=np.bool_)
     ox, oy, heading = draw(coord), draw(coord), draw(st.floats(-4.0, 4.0))
     n = draw(st.sampled_from([16, 31, 181]))
     half = draw(st.floats(0.1, math.pi / 2))
-    return segs, ox, oy, heading, np.linspace(-half, half, n), draw(st.floats(0.5, 10.0))
+    return segs, doors, closed, ox, oy, heading, np.linspace(-half, half, n), draw(st.floats(0.5, 10.0))
 
 
-def scan_args(rc: RayCaster, ox, oy, heading, bearings, R, cull):
+def scan_args(rc: RayCaster, closed, ox, oy, heading, bearings, R, cull):
     plan = rc._plan_of(bearings)
     a = heading + plan.centre
-    return (rc._px, rc._py, rc._nx, rc._ny, rc._vid, rc._n_vertices, ox, oy, math.cos(a), math.sin(a),
+    return (rc.walls.arrays, rc.index, rc.doors.arrays, closed, ox, oy, math.cos(a), math.sin(a),
             math.cos(heading), math.sin(heading), plan.inv_step, plan.off_top, plan.off_bot, plan.m_x, plan.m_y,
             R, cull, np.empty(plan.n))
 
 
 @compiled
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=120, deadline=None)
 @given(scenes(), st.booleans())
 def test_scans_are_bit_identical(scene, cull):
-    segs, ox, oy, heading, bearings, R = scene
-    rc = RayCaster(two_sided(segs))
+    """The indexed scan (walls nearest first, the ones behind passed over), the casts and the
+    line of sight, walls and closed doors: the twin's bits are the oracle's."""
+    segs, doors, closed, ox, oy, heading, bearings, R = scene
+    rc = RayCaster(two_sided(segs), doors)
     for b in (bearings, bearings[::-1].copy()):
-        *_, (fast,), (slow,) = same(maze_kernels.scan_uniform, *scan_args(rc, ox, oy, heading, b, R, cull),
-                                    copy=(19,))
+        *_, (fast,), (slow,) = same(maze_kernels.scan_uniform, *scan_args(rc, closed, ox, oy, heading, b, R, cull),
+                                    copy=(17,))
         assert np.array_equal(fast, slow)
     angles = heading + bearings[::3]
     ux, uy = np.cos(angles), np.sin(angles)
-    fast, slow, *_ = same(maze_kernels.cast, rc._px[0], rc._py[0], rc._ex, rc._ey, rc._nx, rc._ny, ox, oy,
-                          ux, uy, R)
+    W, D = rc.walls.arrays, rc.doors.arrays
+    fast, slow, *_ = same(maze_kernels.cast, W, D, closed, ox, oy, ux, uy, R)
     assert np.array_equal(fast, slow)
     ox_r, oy_r = ox + 0.1 * np.cos(angles), oy + 0.1 * np.sin(angles)
-    fast, slow, *_ = same(maze_kernels.cast_from, rc._px[0], rc._py[0], rc._ex, rc._ey, ox_r, oy_r, ux, uy, R)
+    fast, slow, *_ = same(maze_kernels.cast_from, W, D, closed, ox_r, oy_r, ux, uy, R)
     assert np.array_equal(fast, slow)
-    fast, slow, *_ = same(maze_kernels.clear, rc._px, rc._py, rc._ex, rc._ey, ox, oy,
-                          R * math.cos(heading), R * math.sin(heading))
+    fast, slow, *_ = same(maze_kernels.clear, W, D, closed, ox, oy, R * math.cos(heading), R * math.sin(heading))
     assert fast is slow or fast == slow
+
+
+@compiled
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["M1", "M2"]))
+def test_the_indexed_scan_in_the_mazes_is_the_oracles(seed, world):
+    """At random free poses in M1 and M2, doors closed at random: the 181-beam scan's bits."""
+    sim = ac.get_registry().open_world(world, time_limit=1e9)
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = sim.world.bounds
+    closed = rng.random(sim.n_doors) < 0.5
+    rc = sim._static.caster
+    bearings = np.linspace(-math.pi / 2, math.pi / 2, 181)
+    for _ in range(10):
+        x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
+        *_, (fast,), (slow,) = same(maze_kernels.scan_uniform,
+                                    *scan_args(rc, closed, x, y, rng.uniform(-4, 4), bearings, 8.0, False),
+                                    copy=(17,))
+        assert np.array_equal(fast, slow)
 
 
 @compiled

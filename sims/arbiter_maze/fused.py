@@ -3,10 +3,8 @@
 :func:`world_part` packs a :class:`~arbiter_maze.sim.MazeSim` into a state tuple ``W`` and
 binds the world functions the fused loop and a robot's sensors call. Each does what the
 simulator's method of the same job does, with the same kernels (:mod:`arbiter_maze.kernels`)
-in the same order, so both give the same bits. Closed doors are not merged into the ray
-caster as the Python simulator does (a new :class:`~arbiter_maze.raycast.RayCaster` per door):
-the walls and the doors' edges are cast separately into one nearest-hit buffer, which is the
-same minimum.
+in the same order (the simulator's own ray caster's arrays, walls, their index and doors'
+edges), so both give the same bits.
 
 What the robot's sensors ask: ``world_scan(W, plan, offx, offy, max_range, out)`` (a uniform
 fan from the robot-frame point (offx, offy); ``plan`` from ``offers["scan_plan"](bearings)``),
@@ -25,14 +23,13 @@ from arbiter_core.fused import FusedPart
 from arbiter_core.geometry import hypot, wrap
 from arbiter_core.kernels import jitable
 
-from .geometry import two_sided
-from .kernels import advance, clear_edges, nearest_from, scan_edges
+from .kernels import advance, clear_edges, nearest_from, scan_doors, scan_walls
 from .raycast import CULL_ABOVE, RayCaster
 
 # The slots of the state tuple W.
 POSE, COUNTS, ODO, PARAMS, RNG, GRID, STARTS, ENTRIES = range(8)
 LINES, CLOSED, TRANSIT, CLOSING, ORDER, CLOSED_LINES = range(8, 14)
-WALLS, DOOR_EDGES, MARKERS = range(14, 17)
+WALLS, INDEX, DOOR_EDGES, MARKERS, CULL = range(14, 19)
 # COUNTS: steps, doors crossed, collided; PARAMS: dt, time limit, radius, actuation noise.
 STEPS, CROSSED, COLLIDED = range(3)
 DT, LIMIT, RADIUS, NOISE = range(4)
@@ -40,16 +37,10 @@ DT, LIMIT, RADIUS, NOISE = range(4)
 TIME_SLACK = 1e-9
 
 
-def _caster_arrays(rc: RayCaster, owner: np.ndarray) -> tuple:
-    return (rc._px, rc._py, rc._nx, rc._ny, rc._ex, rc._ey, rc._vid, rc._n_vertices, owner)
-
-
 def world_part(sim: Any) -> FusedPart:
     """``sim``'s state and world functions; ``finish`` writes the state back into ``sim``."""
-    doors = sim.doors
+    doors, caster = sim.doors, sim._static.caster
     K = doors.n
-    door_rc = RayCaster(two_sided(doors.lines)) if K else RayCaster(np.zeros((0, 2, 2)))
-    owner = np.concatenate([np.arange(K), np.arange(K)]).astype(np.int64) if K else np.zeros(1, np.int64)[:0]
     pts = [np.array(p, dtype=float) for p in sim._marker_pts]
     M = max((len(p) for p in pts), default=0)
     marker_pts = np.zeros((K, M, 2))
@@ -67,8 +58,7 @@ def world_part(sim: Any) -> FusedPart:
              np.array([sim._odometer]), np.array([sim.dt, sim.time_limit, sim.robot_radius, sim.actuation_noise]),
              sim._rng, (float(grid[0]), int(grid[1]), int(grid[2]), int(grid[3]), int(grid[4])), starts, entries,
              doors.lines, doors.closed, doors.transit, doors.closing, order, closed_lines,
-             _caster_arrays(sim._static.caster, np.zeros(1, np.int64)[:0]), _caster_arrays(door_rc, owner),
-             markers)
+             caster.walls.arrays, caster.index, caster.doors.arrays, markers, len(caster) > CULL_ABOVE)
 
     def finish() -> None:
         pose, counts = state[POSE], state[COUNTS]
@@ -176,10 +166,9 @@ def world_scan(W, plan, offx, offy, R, out):
     c, d, ch, sh = math.cos(a), math.sin(a), math.cos(th), math.sin(th)
     n = len(out)
     buf = np.full(2 * n, R)
-    closed = W[CLOSED]
-    for px, py, nx, ny, ex, ey, vid, nv, owner in (W[WALLS], W[DOOR_EDGES]):
-        scan_edges(px, py, nx, ny, vid, nv, owner, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
-                   m_x, m_y, R, len(W[WALLS][2]) > CULL_ABOVE, buf)
+    scan_walls(W[WALLS], W[INDEX], ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, W[CULL], buf)
+    scan_doors(W[DOOR_EDGES], W[CLOSED], ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, W[CULL],
+               buf)
     for k in range(n):
         r = buf[k] if buf[k] < buf[k + n] else buf[k + n]
         out[n - 1 - k if reverse else k] = r
@@ -199,20 +188,16 @@ def world_cast_from(W, bearings, offsets, R, out):
         a = bearings[r] + th
         ux[r], uy[r] = math.cos(a), math.sin(a)
     best = np.full(n, np.inf)
-    closed = W[CLOSED]
-    for px, py, nx, ny, ex, ey, vid, nv, owner in (W[WALLS], W[DOOR_EDGES]):
-        nearest_from(px[0], py[0], ex, ey, owner, closed, ox, oy, ux, uy, best)
+    nearest_from(W[WALLS], W[CLOSED], ox, oy, ux, uy, best)
+    nearest_from(W[DOOR_EDGES], W[CLOSED], ox, oy, ux, uy, best)
     for r in range(n):
         out[r] = best[r] if best[r] < R else R
 
 
 @jitable
 def _clear(W, ox, oy, tx, ty):
-    closed = W[CLOSED]
-    for px, py, nx, ny, ex, ey, vid, nv, owner in (W[WALLS], W[DOOR_EDGES]):
-        if not clear_edges(px, py, ex, ey, owner, closed, ox, oy, tx - ox, ty - oy):
-            return False
-    return True
+    return (clear_edges(W[WALLS], W[CLOSED], ox, oy, tx - ox, ty - oy)
+            and clear_edges(W[DOOR_EDGES], W[CLOSED], ox, oy, tx - ox, ty - oy))
 
 
 @jitable

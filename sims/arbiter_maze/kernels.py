@@ -21,23 +21,39 @@ from arbiter_core.kernels import jitable, kernel
 #: Smallest line distance for which an edge is considered (the origin on an edge's
 #: line sees it edge-on: zero width).
 S_MIN = 1e-12
-#: No door owns these edges (every edge counts): the static walls' ``owner`` and ``closed``.
-NO_OWNER = np.zeros(0, dtype=np.int64)
-NO_DOORS = np.zeros(0, dtype=np.bool_)
+#: The relative slack on a line distance that bounds an edge's hits from below (rounding of s / -(u . n)).
+BOUND_SLACK = 1e-12
+TWO_PI = 2.0 * math.pi
+#: The widening of a bearing interval in beams (raycast.EPS_BEAM): off_top is (n - 1) / 2 + this.
+EPS_BEAM_K = 1e-9
+
+
+# The edge sets the kernels take (:class:`arbiter_maze.raycast.EdgeSet`): a tuple
+# (px, py, nx, ny, ex, ey, vid, n_vertices, owner): end points (2 x E), free-side normals,
+# edge vectors, each end point's vertex and how many vertices, and each edge's door (empty for
+# walls: every edge counts). A door's edges count while the door is ``closed``.
+# The walls' index (:func:`arbiter_maze.raycast.edge_index`): (origin and 1 / cell, cells along
+# x and y, per cell the walls in order of their distance from it, those distances).
+
+
+def _active(walls, doors, closed):
+    """The walls and the closed doors' edges as one set of arrays (the oracles' view)."""
+    keep = closed[doors[8]] if len(doors[8]) else np.zeros(0, dtype=bool)
+    return tuple(np.concatenate([w, d[..., keep]], axis=-1) for w, d in zip(walls[:6], doors[:6]))
 
 
 # -- the uniform scan (a laser): per edge, the beams its bearing interval spans ------------------
 
-def scan_uniform_numpy(px, py, nx, ny, vid, n_vertices, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
+def scan_uniform_numpy(walls, index, doors, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
                        m_x, m_y, R, cull, res):
-    """Evenly spaced bearings from one origin, into ``res`` (n beams). Edges (end points
-    ``px``, ``py``: 2 x E; free-side normals ``nx``, ``ny``) are culled to those seen from
-    their free side (and, with ``cull``, whose line is within ``R``); each edge's end-point
-    bearings (``c``, ``d``: the scan centre's direction) in beam units (``inv_step``, the
-    offsets ``off_top``/``off_bot`` widen the interval) give the beams it can hit; the
-    hit along beam k is s / -(u_k . n) (``m_x``, ``m_y``: minus the robot-frame ray
-    directions per slot; ``ch``, ``sh``: the heading), the nearest per beam wins.
-    ``vid``, ``n_vertices`` serve the twin only."""
+    """Evenly spaced bearings from one origin, into ``res`` (n beams). Edges are culled to
+    those seen from their free side (and, with ``cull``, whose line is within ``R``); each
+    edge's end-point bearings (``c``, ``d``: the scan centre's direction) in beam units
+    (``inv_step``, the offsets ``off_top``/``off_bot`` widen the interval) give the beams it
+    can hit; the hit along beam k is s / -(u_k . n) (``m_x``, ``m_y``: minus the robot-frame
+    ray directions per slot; ``ch``, ``sh``: the heading), the nearest per beam wins. The
+    walls' ``index`` serves the twin only."""
+    px, py, nx, ny, _, _ = _active(walls, doors, closed)
     n = len(res)
     zx, zy = px - ox, py - oy                            # end points relative to the origin
     s = -(nx * zx[0]) - ny * zy[0]                       # origin's distance from each line, free side > 0
@@ -102,43 +118,135 @@ def _bearing(px, py, vid, angles, ox, oy, c, d, end, e):
 
 
 @jitable
-def scan_edges(px, py, nx, ny, vid, n_vertices, owner, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
-               m_x, m_y, R, cull, out):
-    """The edge loop of :func:`scan_uniform` into ``out`` (2n slots, the nearest hit so far):
-    per edge, the beams its bearing interval spans (slots k and k + n are beam k). With
-    ``owner`` (each edge's door), only the edges of doors ``closed`` count."""
+def _scan_edge(edges, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out):
+    """Edge e (line distance ``s`` from the origin) into ``out`` (2n slots): the beams its
+    bearing interval spans (slots k and k + n are beam k), the nearer hit per slot."""
+    px, py, nx, ny, _, _, vid, _, _ = edges
     n = len(out) // 2
-    angles = np.full(n_vertices, np.nan)
-    for e in range(len(nx)):
-        if len(owner) and not closed[owner[e]]:
-            continue
-        zx0, zy0 = px[0, e] - ox, py[0, e] - oy
-        s = -(nx[e] * zx0) - ny[e] * zy0
+    B0 = _bearing(px, py, vid, angles, ox, oy, c, d, 0, e)
+    B1 = _bearing(px, py, vid, angles, ox, oy, c, d, 1, e)
+    bot = _beam(B1, inv_step, off_bot, n)
+    cnt = _beam(B0, inv_step, off_top, n) - bot
+    if B0 < B1:
+        cnt += n
+    wx, wy = nx[e] * ch + ny[e] * sh, nx[e] * sh - ny[e] * ch
+    for k in range(bot + 1, bot + cnt + 1):
+        dist = s / (m_x[k] * wx - m_y[k] * wy)
+        if dist < out[k]:
+            out[k] = dist
+
+
+@jitable
+def _line_distance(edges, e, ox, oy):
+    px, py, nx, ny = edges[0], edges[1], edges[2], edges[3]
+    return -(nx[e] * (px[0, e] - ox)) - ny[e] * (py[0, e] - oy)
+
+
+@jitable
+def _farthest(out):
+    """The largest over beams of the nearer of a beam's two slots: no edge whose hits are all
+    farther can change the scan."""
+    n = len(out) // 2
+    far = 0.0
+    for k in range(n):
+        v = out[k] if out[k] < out[k + n] else out[k + n]
+        far = v if v > far else far
+    return far
+
+
+#: An edge's bearings are widened by at most this many beam spacings (the scan's EPS_BEAM,
+#: doubled for the rounding of atan2 and floor): the bound on how far beyond its ends it is hit.
+WIDENING = 2e-9
+#: Processed edges between two recomputations of the farthest beam (a stale one is larger: safe).
+REFRESH = 8
+
+
+@jitable
+def _lower_bound(s, bound, reach, inv_step):
+    """A lower bound on every hit distance of an edge whose line is ``s`` from the origin and
+    whose segment is at least ``bound`` away and its ends at most ``reach``: s / -(u . n) >= s;
+    a beam through the segment hits at least ``bound`` away, one widened past an end (by an
+    angle eps) at least bound (1 - eps reach / s)."""
+    lb = s * (1.0 - BOUND_SLACK)
+    seg = bound * (1.0 - WIDENING * reach / (inv_step * s)) - BOUND_SLACK
+    return seg if seg > lb else lb
+
+
+@jitable
+def _hidden(out, lb, start, width, a, inv_step, half):
+    """Whether every beam the bearing hull [start, start + width] (world frame) can reach
+    already holds a hit nearer than ``lb``: then the edge cannot change the scan."""
+    if width != width:
+        return False
+    n = len(out) // 2
+    rel = (start - a + math.pi) % TWO_PI - math.pi
+    if rel + width > math.pi:
+        return False
+    k0 = int(math.floor(rel * inv_step + half)) - 1
+    k1 = int(math.floor((rel + width) * inv_step + half)) + 2
+    k0 = 0 if k0 < 0 else k0
+    k1 = n - 1 if k1 > n - 1 else k1
+    for k in range(k0, k1 + 1):
+        v = out[k] if out[k] < out[k + n] else out[k + n]
+        if not v < lb:
+            return False
+    return True
+
+
+@jitable
+def scan_walls(walls, index, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out):
+    """The walls into ``out``, nearest first by the index of the origin's cell. An edge none of
+    whose hits can be nearer than what its beams already hold (:func:`_lower_bound` against
+    the farthest beam, or against the beams its cell's bearing hull reaches) is passed over
+    without its bearings (the atan2s that cost most): the same minimum as every edge in order,
+    so the same bits."""
+    gf, gi, order, bound, reach, start, width = index
+    E = len(walls[2])
+    angles = np.full(walls[7], np.nan)
+    i = math.floor((ox - gf[0]) * gf[2])
+    j = math.floor((oy - gf[1]) * gf[2])
+    indexed = order.shape[1] == E and 0 <= i < gi[0] and 0 <= j < gi[1]
+    row = int(i * gi[1] + j) if indexed else 0
+    a, half = math.atan2(d, c), off_top - EPS_BEAM_K
+    far, since = R, 0
+    for q in range(E):
+        e = order[row, q] if indexed else q
+        s = _line_distance(walls, e, ox, oy)
         if not s > S_MIN or (cull and not s <= R):
             continue
-        B0 = _bearing(px, py, vid, angles, ox, oy, c, d, 0, e)
-        B1 = _bearing(px, py, vid, angles, ox, oy, c, d, 1, e)
-        bot = _beam(B1, inv_step, off_bot, n)
-        cnt = _beam(B0, inv_step, off_top, n) - bot
-        if B0 < B1:
-            cnt += n
-        wx, wy = nx[e] * ch + ny[e] * sh, nx[e] * sh - ny[e] * ch
-        for k in range(bot + 1, bot + cnt + 1):
-            dist = s / (m_x[k] * wx - m_y[k] * wy)
-            if dist < out[k]:
-                out[k] = dist
+        if indexed:
+            lb = _lower_bound(s, bound[row, q], reach[row, q], inv_step)
+            if since >= REFRESH and lb <= far:
+                far, since = _farthest(out), 0
+            if lb > far or _hidden(out, lb, start[row, q], width[row, q], a, inv_step, half):
+                continue
+        _scan_edge(walls, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out)
+        since += 1
+
+
+@jitable
+def scan_doors(doors, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out):
+    """The closed doors' edges into ``out``, in order."""
+    angles = np.full(doors[7], np.nan)
+    owner = doors[8]
+    for e in range(len(doors[2])):
+        if not closed[owner[e]]:
+            continue
+        s = _line_distance(doors, e, ox, oy)
+        if s > S_MIN and not (cull and not s <= R):
+            _scan_edge(doors, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out)
 
 
 @kernel(oracle=scan_uniform_numpy)
-def scan_uniform(px, py, nx, ny, vid, n_vertices, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
+def scan_uniform(walls, index, doors, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
                  m_x, m_y, R, cull, res):
-    """:func:`scan_uniform_numpy` one edge at a time (:func:`scan_edges`), then the nearer of
-    each beam's two slots. (Arrays are passed in rather than returned: boxing a new array
-    costs more than the arithmetic.)"""
+    """:func:`scan_uniform_numpy` one edge at a time (:func:`scan_walls`, :func:`scan_doors`),
+    then the nearer of each beam's two slots. (Arrays are passed in rather than returned:
+    boxing a new array costs more than the arithmetic.)"""
     n = len(res)
     out = np.full(2 * n, R)
-    scan_edges(px, py, nx, ny, vid, n_vertices, NO_OWNER, NO_DOORS, ox, oy, c, d, ch, sh, inv_step, off_top,
-               off_bot, m_x, m_y, R, cull, out)
+    scan_walls(walls, index, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out)
+    scan_doors(doors, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out)
     for k in range(n):
         res[k] = out[k] if out[k] < out[k + n] else out[k + n]
 
@@ -172,74 +280,79 @@ def _nearest(zx, zy, ex, ey, ux, uy, best, check_side):
     return best
 
 
-def cast_numpy(ax, ay, ex, ey, nx, ny, ox, oy, ux, uy, R):
-    """Dense exact casts from one origin along unit vectors (ux, uy) against the edges
-    (start points ``ax``, ``ay``; vectors ``ex``, ``ey``) whose line is within ``R`` on its
-    free side."""
-    zx, zy = ax - ox, ay - oy
+def cast_numpy(walls, doors, closed, ox, oy, ux, uy, R):
+    """Dense exact casts from one origin along unit vectors (ux, uy) against the edges whose
+    line is within ``R`` on its free side."""
+    px, py, nx, ny, ex, ey = _active(walls, doors, closed)
+    zx, zy = px[0] - ox, py[0] - oy
     s = -(nx * zx) - ny * zy
     sel = np.flatnonzero((s > S_MIN) & (s <= R))
     zx, zy = zx[sel], zy[sel]
     return _nearest_numpy(zx[None, :], zy[None, :], ex[sel], ey[sel], ux[:, None], uy[:, None], R, False)
 
 
-@kernel(oracle=cast_numpy)
-def cast(ax, ay, ex, ey, nx, ny, ox, oy, ux, uy, R):
-    """:func:`cast_numpy` one ray at a time."""
-    sel = np.empty(len(ax), dtype=np.int64)
-    m = 0
-    for e in range(len(ax)):
-        s = -(nx[e] * (ax[e] - ox)) - ny[e] * (ay[e] - oy)
+@jitable
+def _cast_edges(edges, closed, ox, oy, ux, uy, R, best):
+    px, py, nx, ny, ex, ey, _, _, owner = edges
+    for e in range(len(nx)):
+        if len(owner) and not closed[owner[e]]:
+            continue
+        s = -(nx[e] * (px[0, e] - ox)) - ny[e] * (py[0, e] - oy)
         if s > S_MIN and s <= R:
-            sel[m] = e
-            m += 1
-    out = np.empty(len(ux))
+            for r in range(len(ux)):
+                best[r] = _nearest(px[0, e] - ox, py[0, e] - oy, ex[e], ey[e], ux[r], uy[r], best[r], False)
+
+
+@kernel(oracle=cast_numpy)
+def cast(walls, doors, closed, ox, oy, ux, uy, R):
+    """:func:`cast_numpy` one edge at a time."""
+    best = np.full(len(ux), np.inf)
+    _cast_edges(walls, closed, ox, oy, ux, uy, R, best)
+    _cast_edges(doors, closed, ox, oy, ux, uy, R, best)
     for r in range(len(ux)):
-        best = np.inf
-        for q in range(m):
-            e = sel[q]
-            best = _nearest(ax[e] - ox, ay[e] - oy, ex[e], ey[e], ux[r], uy[r], best, False)
-        out[r] = best if best < R else R
-    return out
+        best[r] = best[r] if best[r] < R else R
+    return best
 
 
-def cast_from_numpy(ax, ay, ex, ey, ox, oy, ux, uy, R):
+def cast_from_numpy(walls, doors, closed, ox, oy, ux, uy, R):
     """Dense exact casts, one origin (ox[r], oy[r]) per ray, each seeing an edge only from
     its free side."""
-    zx = ax[None, :] - ox[:, None]                       # rays x edges
-    zy = ay[None, :] - oy[:, None]
+    px, py, _, _, ex, ey = _active(walls, doors, closed)
+    zx = px[0][None, :] - ox[:, None]                    # rays x edges
+    zy = py[0][None, :] - oy[:, None]
     return _nearest_numpy(zx, zy, ex, ey, ux[:, None], uy[:, None], R, True)
 
 
 @jitable
-def nearest_from(ax, ay, ex, ey, owner, closed, ox, oy, ux, uy, best):
-    """The edge loop of :func:`cast_from` into ``best`` (per ray, the nearest hit so far);
-    with ``owner`` (each edge's door), only the edges of doors ``closed`` count."""
+def nearest_from(edges, closed, ox, oy, ux, uy, best):
+    """The edge loop of :func:`cast_from` into ``best`` (per ray, the nearest hit so far)."""
+    px, py, _, _, ex, ey, _, _, owner = edges
     for r in range(len(ux)):
         b = best[r]
-        for e in range(len(ax)):
+        for e in range(len(ex)):
             if len(owner) and not closed[owner[e]]:
                 continue
-            b = _nearest(ax[e] - ox[r], ay[e] - oy[r], ex[e], ey[e], ux[r], uy[r], b, True)
+            b = _nearest(px[0, e] - ox[r], py[0, e] - oy[r], ex[e], ey[e], ux[r], uy[r], b, True)
         best[r] = b
 
 
 @kernel(oracle=cast_from_numpy)
-def cast_from(ax, ay, ex, ey, ox, oy, ux, uy, R):
+def cast_from(walls, doors, closed, ox, oy, ux, uy, R):
     """:func:`cast_from_numpy` one ray at a time (:func:`nearest_from`)."""
     best = np.full(len(ux), np.inf)
-    nearest_from(ax, ay, ex, ey, NO_OWNER, NO_DOORS, ox, oy, ux, uy, best)
-    out = np.empty(len(ux))
+    nearest_from(walls, closed, ox, oy, ux, uy, best)
+    nearest_from(doors, closed, ox, oy, ux, uy, best)
     for r in range(len(ux)):
-        out[r] = best[r] if best[r] < R else R
-    return out
+        best[r] = best[r] if best[r] < R else R
+    return best
 
 
 # -- line of sight -----------------------------------------------------------------------------
 
-def clear_numpy(px, py, ex, ey, ox, oy, dx, dy):
+def clear_numpy(walls, doors, closed, ox, oy, dx, dy):
     """Whether the sight line (ox, oy) + [0, 1] (dx, dy) crosses no edge: they cross when
     each one's ends lie strictly either side of the other."""
+    px, py, _, _, ex, ey = _active(walls, doors, closed)
     zx, zy = px - ox, py - oy
     side = dx * zy - dy * zx                             # each end point's side of the sight line
     k = ex * zy[0] - ey * zx[0]                          # cross(e, z1): the origin's side of each edge
@@ -248,9 +361,9 @@ def clear_numpy(px, py, ex, ey, ox, oy, dx, dy):
 
 
 @jitable
-def clear_edges(px, py, ex, ey, owner, closed, ox, oy, dx, dy):
-    """The edge loop of :func:`clear`; with ``owner`` (each edge's door), only the edges of
-    doors ``closed`` count."""
+def clear_edges(edges, closed, ox, oy, dx, dy):
+    """The edge loop of :func:`clear`."""
+    px, py, _, _, ex, ey, _, _, owner = edges
     for e in range(len(ex)):
         if len(owner) and not closed[owner[e]]:
             continue
@@ -266,9 +379,9 @@ def clear_edges(px, py, ex, ey, owner, closed, ox, oy, dx, dy):
 
 
 @kernel(oracle=clear_numpy)
-def clear(px, py, ex, ey, ox, oy, dx, dy):
+def clear(walls, doors, closed, ox, oy, dx, dy):
     """:func:`clear_numpy` one edge at a time (:func:`clear_edges`)."""
-    return clear_edges(px, py, ex, ey, NO_OWNER, NO_DOORS, ox, oy, dx, dy)
+    return clear_edges(walls, closed, ox, oy, dx, dy) and clear_edges(doors, closed, ox, oy, dx, dy)
 
 
 # -- the physics step ---------------------------------------------------------------------------

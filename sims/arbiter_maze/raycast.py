@@ -73,32 +73,112 @@ def _make_plan(b: np.ndarray):
     return _UniformPlan(b, step)
 
 
-class RayCaster:
-    """Ray casts against ``edges`` (``E x 2 x 2``, solid on the left of a->b)."""
+class EdgeSet:
+    """One-sided edges (``E x 2 x 2``, solid on the left of a->b; zero-length ones dropped) as
+    the arrays the kernels take (:attr:`arrays`): end points, free-side normals, edge vectors,
+    each end point's vertex (equal bits, equal vertex: the scan's atan2 once per vertex) and,
+    for doors' edges, each edge's door (``owner``; empty: every edge counts)."""
 
-    def __init__(self, edges: np.ndarray):
+    def __init__(self, edges: np.ndarray, owner: np.ndarray | None = None):
         edges = np.asarray(edges, dtype=float).reshape(-1, 2, 2)
         e = edges[:, 1] - edges[:, 0]
         length = np.hypot(e[:, 0], e[:, 1])
         keep = length > 0
         edges, e, length = edges[keep], e[keep], length[keep]
         self.edges = edges
-        self._px = np.ascontiguousarray(edges[:, :, 0].T)      # 2 x E: end a, end b
-        self._py = np.ascontiguousarray(edges[:, :, 1].T)
-        self._ex = self._px[1] - self._px[0]                   # edge vectors a -> b
-        self._ey = self._py[1] - self._py[0]
-        self._nx = e[:, 1] / length                            # right-hand normal: the free side
-        self._ny = -e[:, 0] / length
-        # each end point's vertex (equal bits, equal vertex): the kernel's atan2 once per vertex
-        bits = np.ascontiguousarray(np.stack([self._px, self._py], axis=-1)).view(np.int64).reshape(-1, 2)
+        px = np.ascontiguousarray(edges[:, :, 0].T)            # 2 x E: end a, end b
+        py = np.ascontiguousarray(edges[:, :, 1].T)
+        nx, ny = e[:, 1] / length, -e[:, 0] / length           # right-hand normal: the free side
+        bits = np.ascontiguousarray(np.stack([px, py], axis=-1)).view(np.int64).reshape(-1, 2)
         _, vid = np.unique(bits, axis=0, return_inverse=True)
-        self._vid = np.ascontiguousarray(vid.reshape(2, -1), dtype=np.int64)
-        self._n_vertices = int(vid.max()) + 1 if len(vid) else 0
+        vid = np.ascontiguousarray(vid.reshape(2, -1), dtype=np.int64)
+        owner = np.zeros(0, dtype=np.int64) if owner is None else np.asarray(owner, dtype=np.int64)[keep]
+        self.arrays = (px, py, np.ascontiguousarray(nx), np.ascontiguousarray(ny), px[1] - px[0], py[1] - py[0],
+                       vid, int(vid.max()) + 1 if vid.size else 0, np.ascontiguousarray(owner))
+
+    def __len__(self) -> int:
+        return len(self.edges)
+
+
+#: The index's cell (m); larger in big worlds, so that cells x edges stays under INDEX_BUDGET.
+INDEX_CELL = 0.5
+INDEX_BUDGET = 1_500_000
+#: Widening of a cell's bearing hull of an edge (rad): numpy's arctan2 against the kernels' atan2.
+HULL_SLACK = 1e-9
+
+
+def edge_index(walls: EdgeSet, cell: float = INDEX_CELL) -> tuple:
+    """A grid over the walls, for :func:`arbiter_maze.kernels.scan_walls`: per cell, every wall
+    in order of its distance from the cell, and per (cell, wall) that distance (a lower bound
+    for any origin in the cell), how far the wall's ends can be from such an origin, and the
+    hull of the wall's bearings from anywhere in the cell (its start and width, rad; NaN where
+    the cell is too near the wall for one). Empty for no walls, or too many to index."""
+    empty = (np.zeros(3), np.zeros(2, dtype=np.int64), np.zeros((1, 0), dtype=np.int64)) + (np.zeros((1, 0)),) * 4
+    E = len(walls)
+    pts = walls.edges.reshape(-1, 2)
+    if not E:
+        return empty
+    lo, hi = pts.min(axis=0) - cell, pts.max(axis=0) + cell
+    while math.prod(np.ceil((hi - lo) / cell)) * E > INDEX_BUDGET:
+        cell *= 2.0
+        if cell > 8.0:
+            return empty
+    ni, nj = (int(v) for v in np.ceil((hi - lo) / cell))
+    centres = np.stack(np.meshgrid(lo[0] + (np.arange(ni) + 0.5) * cell, lo[1] + (np.arange(nj) + 0.5) * cell,
+                                   indexing="ij"), axis=-1).reshape(-1, 2)
+    a, b = walls.edges[:, 0], walls.edges[:, 1]
+    d = b - a
+    rel = centres[:, None, :] - a[None, :, :]
+    t = np.clip(np.einsum("cek,ek->ce", rel, d) / np.einsum("ek,ek->e", d, d), 0.0, 1.0)
+    half_diag = cell * math.sqrt(0.5)
+    near = np.hypot(*np.moveaxis(rel - t[..., None] * d, -1, 0))
+    bound = np.maximum(near - half_diag, 0.0)
+    reach = half_diag + np.maximum(np.hypot(*np.moveaxis(rel, -1, 0)),
+                                   np.hypot(*np.moveaxis(centres[:, None, :] - b[None, :, :], -1, 0)))
+    start, width = _hulls(lo, ni, nj, a, b, cell, bound)
+    order = np.argsort(near, axis=1, kind="stable").astype(np.int64)
+    pick = lambda v: np.ascontiguousarray(np.take_along_axis(v, order, axis=1))
+    return (np.array([lo[0], lo[1], 1.0 / cell]), np.array([ni, nj], dtype=np.int64), order,
+            pick(bound), pick(reach), pick(start), pick(width))
+
+
+def _hulls(lo: np.ndarray, ni: int, nj: int, a: np.ndarray, b: np.ndarray, cell: float,
+           bound: np.ndarray) -> tuple:
+    """Per (cell, wall), the bearings of the wall from the cell's corners (the extremes over the
+    cell: a bearing to a point moves monotonically along a straight side) as (start, width),
+    widened by HULL_SLACK; NaN where the cell comes within a tenth of its size of the wall or
+    the hull is wider than 90 degrees. Each grid corner's bearings are computed once."""
+    gx, gy = lo[0] + np.arange(ni + 1) * cell, lo[1] + np.arange(nj + 1) * cell
+    ends = np.concatenate([a, b])                                        # 2E x 2
+    ang = np.arctan2(ends[None, None, :, 1] - gy[None, :, None], ends[None, None, :, 0] - gx[:, None, None])
+    corners = np.stack([ang[:-1, :-1], ang[1:, :-1], ang[1:, 1:], ang[:-1, 1:]], axis=-1)  # ni x nj x 2E x 4
+    E = len(a)
+    corners = corners.reshape(ni * nj, 2, E, 4).transpose(0, 2, 1, 3).reshape(ni * nj, E, 8)
+    ref = corners[..., :1]
+    dev = (corners - ref + math.pi) % (2 * math.pi) - math.pi             # around one of them
+    start = ref[..., 0] + dev.min(axis=-1) - HULL_SLACK
+    width = dev.max(axis=-1) - dev.min(axis=-1) + 2 * HULL_SLACK
+    bad = (bound < 0.1 * cell) | (width > 0.5 * math.pi)
+    return np.where(bad, np.nan, start), np.where(bad, np.nan, width)
+
+
+class RayCaster:
+    """Ray casts against walls (``edges``, ``E x 2 x 2``, solid on the left of a->b) and,
+    optionally, doors (``door_lines``, K x 2 x 2, both sides solid) that count only where the
+    ``closed`` mask passed to a cast says so."""
+
+    def __init__(self, edges: np.ndarray, door_lines: np.ndarray | None = None):
+        self.walls = EdgeSet(edges)
+        self.index = edge_index(self.walls)
+        lines = np.zeros((0, 2, 2)) if door_lines is None else np.asarray(door_lines, dtype=float).reshape(-1, 2, 2)
+        self.doors = EdgeSet(np.concatenate([lines, lines[:, ::-1]]), np.tile(np.arange(len(lines)), 2))
+        self.no_doors = np.zeros(len(lines), dtype=np.bool_)
+        self.edges = self.walls.edges
         self._plans: dict[bytes, _UniformPlan | None] = {}
         self._last: tuple[np.ndarray | None, _UniformPlan | None] = (None, None)
 
     def __len__(self) -> int:
-        return len(self.edges)
+        return len(self.walls) + len(self.doors)
 
     def _plan(self, b: np.ndarray) -> _UniformPlan | None:
         last, plan = self._last
@@ -120,47 +200,52 @@ class RayCaster:
             plan = self._plans[key] = _make_plan(b)
             return plan
 
-    def scan(self, ox: float, oy: float, heading: float, bearings: np.ndarray, max_range: float) -> np.ndarray:
-        """Distances from (ox, oy) along ``heading + bearings`` to the first edge, at most ``max_range``."""
+    def _closed(self, closed: np.ndarray | None) -> np.ndarray:
+        return self.no_doors if closed is None else closed
+
+    def scan(self, ox: float, oy: float, heading: float, bearings: np.ndarray, max_range: float,
+             closed: np.ndarray | None = None) -> np.ndarray:
+        """Distances from (ox, oy) along ``heading + bearings`` to the first edge, at most
+        ``max_range`` (the doors ``closed`` says count, none by default)."""
         b = np.asarray(bearings, dtype=float)
         plan = self._plan(b) if b.ndim == 1 else None
         if plan is None:
-            return self.cast(ox, oy, b.ravel() + heading, max_range).reshape(b.shape)
+            return self.cast(ox, oy, b.ravel() + heading, max_range, closed).reshape(b.shape)
         out = np.empty(plan.n)
-        if not len(self.edges):
-            out[:] = max_range
-        else:
-            a = heading + plan.centre
-            kernels.scan_uniform(
-                self._px, self._py, self._nx, self._ny, self._vid, self._n_vertices, float(ox), float(oy),
-                math.cos(a), math.sin(a), math.cos(heading), math.sin(heading), plan.inv_step, plan.off_top,
-                plan.off_bot, plan.m_x, plan.m_y, float(max_range), len(self._nx) > CULL_ABOVE, out)
+        a = heading + plan.centre
+        kernels.scan_uniform(
+            self.walls.arrays, self.index, self.doors.arrays, self._closed(closed), float(ox), float(oy),
+            math.cos(a), math.sin(a), math.cos(heading), math.sin(heading), plan.inv_step, plan.off_top,
+            plan.off_bot, plan.m_x, plan.m_y, float(max_range), len(self) > CULL_ABOVE, out)
         return out[::-1].copy() if plan.reverse else out
 
-    def cast(self, ox: float, oy: float, angles: np.ndarray, max_range: float) -> np.ndarray:
+    def cast(self, ox: float, oy: float, angles: np.ndarray, max_range: float,
+             closed: np.ndarray | None = None) -> np.ndarray:
         """Exact dense ray casts from (ox, oy) along world ``angles`` (any spacing)."""
         angles = np.asarray(angles, dtype=float).ravel()
         R = float(max_range)
-        if not len(self.edges) or not len(angles):
+        if not len(self) or not len(angles):
             return np.full(angles.shape, R)
         ux, uy = np.cos(angles), np.sin(angles)
-        return kernels.cast(self._px[0], self._py[0], self._ex, self._ey, self._nx, self._ny,
-                            float(ox), float(oy), ux, uy, R)
+        return kernels.cast(self.walls.arrays, self.doors.arrays, self._closed(closed), float(ox), float(oy),
+                            ux, uy, R)
 
-    def cast_from(self, origins: np.ndarray, angles: np.ndarray, max_range: float) -> np.ndarray:
+    def cast_from(self, origins: np.ndarray, angles: np.ndarray, max_range: float,
+                  closed: np.ndarray | None = None) -> np.ndarray:
         """Exact dense ray casts, one origin (complex x + iy) per world angle."""
         o = np.asarray(origins, dtype=complex).ravel()
         ox, oy = np.ascontiguousarray(o.real), np.ascontiguousarray(o.imag)
         angles = np.asarray(angles, dtype=float).ravel()
         R = float(max_range)
-        if not len(self.edges) or not len(angles):
+        if not len(self) or not len(angles):
             return np.full(angles.shape, R)
         ux, uy = np.cos(angles), np.sin(angles)
-        return kernels.cast_from(self._px[0], self._py[0], self._ex, self._ey, ox, oy, ux, uy, R)
+        return kernels.cast_from(self.walls.arrays, self.doors.arrays, self._closed(closed), ox, oy, ux, uy, R)
 
-    def clear(self, ox: float, oy: float, tx: float, ty: float) -> bool:
+    def clear(self, ox: float, oy: float, tx: float, ty: float, closed: np.ndarray | None = None) -> bool:
         """Whether the straight line from (ox, oy) to (tx, ty) crosses no edge (touching
         an edge's end or ending on an edge does not count as crossing)."""
-        if not len(self.edges):
+        if not len(self):
             return True
-        return kernels.clear(self._px, self._py, self._ex, self._ey, float(ox), float(oy), tx - ox, ty - oy)
+        return kernels.clear(self.walls.arrays, self.doors.arrays, self._closed(closed), float(ox), float(oy),
+                             tx - ox, ty - oy)

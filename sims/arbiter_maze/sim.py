@@ -32,7 +32,7 @@ from arbiter_core.simstate import SimulationState, check_command
 from arbiter_core.validation import check_number
 
 from . import kernels
-from .geometry import SegmentGrid, end_caps, two_sided
+from .geometry import SegmentGrid, end_caps
 from .raycast import RayCaster
 from .world import MazeWorld
 
@@ -48,7 +48,7 @@ class _StaticGeometry:
         n_walls = len(world.walls)
         caps = end_caps(world.walls, edges[2 * n_walls:])
         self.edges = np.concatenate([edges, caps])
-        self.caster = RayCaster(self.edges)
+        self.caster = RayCaster(self.edges, np.array([d.line for d in world.doors], dtype=float).reshape(-1, 2, 2))
         # the grid needs each wall once: solid_edges lists the walls both ways first
         self.grid = SegmentGrid(edges[len(world.walls):], reach=radius)
         self.packed = self.grid.packed()
@@ -132,10 +132,8 @@ class MazeSim(SimulationState):
         self._walls_changed()
 
     def _walls_changed(self) -> None:
-        """The closed doors' lines as walls, for motion and for scans."""
+        """The closed doors' lines as walls, for motion (scans read :attr:`doors` directly)."""
         self._closed_lines = self.doors.closed_lines()
-        self._caster = (RayCaster(np.concatenate([self._static.edges, two_sided(self._closed_lines)]))
-                        if len(self._closed_lines) else self._static.caster)
 
     # -- motion -----------------------------------------------------------------------
     def step(self, v: float, omega: float) -> bool:
@@ -180,12 +178,12 @@ class MazeSim(SimulationState):
         bearing (a ring of sonar transducers in one call)."""
         if isinstance(offset, tuple) and len(offset) == 2:
             ox, oy = self._origin(offset)
-            return self._caster.scan(ox, oy, self._th, bearings, max_range)
+            return self._caster.scan(ox, oy, self._th, bearings, max_range, self.doors.closed)
         b = np.asarray(bearings, dtype=float)
         off = np.asarray(offset, dtype=float)
         if off.shape == (2,):
             ox, oy = self._origin((float(off[0]), float(off[1])))
-            return self._caster.scan(ox, oy, self._th, b, max_range)
+            return self._caster.scan(ox, oy, self._th, b, max_range, self.doors.closed)
         if off.shape != (b.size, 2):
             raise ArbiterInputError(f"range_scan: offset: expected (x, y) or one (x, y) per bearing "
                                     f"({b.size} x 2), got shape {off.shape}")
@@ -193,7 +191,7 @@ class MazeSim(SimulationState):
         origins = np.empty(len(off), dtype=complex)             # real arithmetic (see raycast)
         origins.real = self._x + (c * off[:, 0] - s * off[:, 1])
         origins.imag = self._y + (s * off[:, 0] + c * off[:, 1])
-        return self._caster.cast_from(origins, b.ravel() + self._th, max_range).reshape(b.shape)
+        return self._caster.cast_from(origins, b.ravel() + self._th, max_range, self.doors.closed).reshape(b.shape)
 
     def visible_markers(self, fov: float, max_range: float, *,
                         offset: tuple[float, float] = (0.0, 0.0)) -> list[MarkerSighting]:
@@ -214,7 +212,7 @@ class MazeSim(SimulationState):
             bearing = wrap(centre - self._th)
             if abs(bearing) > half:
                 continue
-            if not self._caster.clear(ox, oy, cx, cy):
+            if not self._caster.clear(ox, oy, cx, cy, closed):
                 continue
             rel = [wrap(math.atan2(py - oy, px - ox) - centre) for px, py in self._marker_pts[i]]
             width = max(rel) - min(rel)
