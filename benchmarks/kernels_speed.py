@@ -56,7 +56,8 @@ t = time.perf_counter()
 import arbiter_core as ac
 from arbiter_core import kernels
 from arbiter_core.experiments import load_builtin_paratope
-ac.run_episode("M1", "idiotypic", load_builtin_paratope("D1"), 1, time_limit=30.0, record_trace=False)
+ac.run_episode("M1", "idiotypic", load_builtin_paratope("D1"), 1, robot="pioneer3dx", time_limit=30.0,
+               record_trace=False)
 wall = time.perf_counter() - t
 ks = kernels.compiled_kernels()
 print(json.dumps({"wall_s": wall, "kernels": kernels.KERNELS,

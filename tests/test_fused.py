@@ -23,7 +23,7 @@ RESULT_FIELDS = ("T", "stalls", "completed", "iterations", "mu_count", "stall_it
 def episode(path: str, world: str, arbiter, paratope, seed: int, **options):
     """One episode on ``path`` ("fused", "plugin" or "numpy"), run to its end."""
     with kernels.running("numpy" if path == "numpy" else "numba", fused=path == "fused"):
-        ep = Episode(world, arbiter, paratope, seed, **options)
+        ep = Episode(world, arbiter, paratope, seed, robot="pioneer3dx", **options)
         took_fused = fused.parts(ep) is not None
         return ep.run(), took_fused
 
@@ -76,7 +76,7 @@ def test_the_numpy_oracle_episode_is_the_fused_episode():
 
 def test_an_episode_started_on_the_plugin_path_finishes_fused_the_same():
     with kernels.running("numba", fused=True):
-        a = Episode("M1", "idiotypic", P1, 3, time_limit=200.0)
+        a = Episode("M1", "idiotypic", P1, 3, time_limit=200.0, robot="pioneer3dx")
         for _ in range(37):
             a.step()
         a = a.run()
@@ -105,24 +105,24 @@ def test_anything_not_built_in_stays_on_the_plugin_path():
 
     with kernels.running("numba", fused=True):
         for arbiter in (Mine(), Subclassed()):
-            assert fused.parts(Episode("M1", arbiter, P1, 1, time_limit=5.0)) is None
-        ep = Episode("M1", "idiotypic", P1, 1, time_limit=5.0)
+            assert fused.parts(Episode("M1", arbiter, P1, 1, time_limit=5.0, robot="pioneer3dx")) is None
+        ep = Episode("M1", "idiotypic", P1, 1, time_limit=5.0, robot="pioneer3dx")
         assert fused.parts(ep) is not None
         ep.sensors["laser"] = Noisier()
         assert fused.parts(ep) is None
         from arbiter_core.testing import FakeWorld
         world = FakeWorld()
-        assert fused.parts(Episode(world, "idiotypic", P1, 1, time_limit=5.0)) is None
-        ep = Episode("M1", "idiotypic", P1, 1, time_limit=5.0)
+        assert fused.parts(Episode(world, "idiotypic", P1, 1, time_limit=5.0, robot="pioneer3dx")) is None
+        ep = Episode("M1", "idiotypic", P1, 1, time_limit=5.0, robot="pioneer3dx")
         ep.arbiter.reading = "new option"            # an option the compiled step does not know
         assert fused.parts(ep) is None
 
 
 def test_a_third_party_arbiter_runs_as_before():
     with kernels.running("numba", fused=True):
-        res = Episode("M1", Mine(), P1, 2, time_limit=30.0).run()
+        res = Episode("M1", Mine(), P1, 2, time_limit=30.0, robot="pioneer3dx").run()
     with kernels.running("numba", fused=False):
-        ref = Episode("M1", Mine(), P1, 2, time_limit=30.0).run()
+        ref = Episode("M1", Mine(), P1, 2, time_limit=30.0, robot="pioneer3dx").run()
     assert_same(ref, res)
     assert res.antibody_usage[3] == res.iterations
 
@@ -130,7 +130,7 @@ def test_a_third_party_arbiter_runs_as_before():
 def test_an_observer_of_every_iteration_keeps_the_plugin_path():
     reg = ac.get_registry()
     with kernels.running("numba", fused=True):
-        ep = Episode("M1", "idiotypic", P1, 1, time_limit=5.0, registry=reg)
+        ep = Episode("M1", "idiotypic", P1, 1, time_limit=5.0, registry=reg, robot="pioneer3dx")
         ep._observe = True
         assert ep.observed and fused.parts(ep) is None
 
@@ -138,7 +138,7 @@ def test_an_observer_of_every_iteration_keeps_the_plugin_path():
 def test_an_overflowing_network_is_the_same_error_on_both_paths():
     for path in ("plugin", "fused"):
         with kernels.running("numba", fused=path == "fused"):
-            ep = Episode("M1", "idiotypic", P1, 1, time_limit=60.0)
+            ep = Episode("M1", "idiotypic", P1, 1, time_limit=60.0, robot="pioneer3dx")
             ep.network.concentrations[2] = np.inf
             with pytest.raises(ac.ArbiterInputError, match="concentrations became NaN or inf"):
                 ep.run()
@@ -165,7 +165,7 @@ def test_the_comparison_fails_when_a_single_threshold_differs(where, index, shif
     from arbiter_pioneer.fused import DET_F, RULE_OPTS
     slots = {"detector": DET_F, "rule_opts": RULE_OPTS, "f": 0}
     with kernels.running("numba", fused=True):
-        ep = Episode("M1", "idiotypic", P1, 4, time_limit=600.0)
+        ep = Episode("M1", "idiotypic", P1, 4, time_limit=600.0, robot="pioneer3dx")
         parts = fused.parts(ep)
         state = (parts[1] if where == "robot" else parts[2]).state
         values = state[slots[index[0]]]

@@ -25,7 +25,7 @@ P1 = load_builtin_paratope("D1")
 
 def parts(arbiter="idiotypic", seed=1, **options):
     with kernels.running("numba", fused=True):
-        ep = Episode("M1", arbiter, P1, seed, time_limit=1e6, **options)
+        ep = Episode("M1", arbiter, P1, seed, time_limit=1e6, robot="pioneer3dx", **options)
         found = fused.parts(ep)
     assert found is not None
     return ep, found
