@@ -124,8 +124,8 @@ def episode_loop(W, R, A, P, I, C, rng, last_tau, p_max, n_steps, stall, counts,
             tr_f[row, 0], tr_f[row, 1], tr_f[row, 2], tr_f[row, 3], tr_f[row, 4] = t0, x0, y0, th0, tau
             tr_i[row, 0], tr_i[row, 1], tr_i[row, 2], tr_i[row, 3] = bits, d, alpha, chosen
             tr_i[row, 4], tr_i[row, 5] = collided, stalled
-            tr_C[row, :] = C
-            tr_S1[row, :] = S1
+            for i in range(N):                 # element by element: no broadcasting machinery to compile
+                tr_C[row, i], tr_S1[row, i] = C[i], S1[i]
         row += 1
         robot_advance(R, W, world_done(W))
     return 0

@@ -176,7 +176,8 @@ def network_step(P, I, C, dominant, others, b, k1, k2, h, total, out):
         grown = C_next[0] if i == 0 else grown + C_next[i]
     if not (grown > 0 and grown != np.inf):
         if grown == 0:
-            C_next[:] = total / N
+            for i in range(N):
+                C_next[i] = total / N
             return alpha, _first_max(C_next), 0.0, True
         return alpha, 0, 0.0, False
     keep = 1.0 - hk2

@@ -13,10 +13,12 @@ As the peer does: 20 warm-up steps, then ``steps`` timed steps, ``repeats`` time
 simulation each time); the figure is the median rate. Prints one JSON line:
 {"sim": "arbiter_maze", "steps_per_s": median, "runs": [...], ...}.
 
-``--compare`` also runs the peer script (needs ``pip install ir-sim==2.12.0``, the
+``--fused`` steps and scans in one compiled loop through the simulator's fused part
+(:mod:`arbiter_maze.fused`, what a fused episode runs) instead of from Python, one call
+per step. ``--compare`` also runs the peer script (needs ``pip install ir-sim==2.12.0``, the
 ``irsim`` extra) right after, in the same sitting, and adds its figure and the ratio.
 
-Usage: python benchmarks/peer_scenario.py [steps] [repeats] [--compare]
+Usage: python benchmarks/peer_scenario.py [steps] [repeats] [--fused] [--compare]
 """
 from __future__ import annotations
 
@@ -30,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arbiter_core import kernels
 from arbiter_maze import MazeSim, world_from_dict
 
 PEER = Path(__file__).resolve().parents[1].parent / "shared" / "bench" / "irsim_peer.py"
@@ -64,12 +67,42 @@ def run(steps: int = 2000, repeats: int = 5) -> dict:
             "final_distance_from_circle_centre": math.hypot(x - 3.6, y - 3.6)}
 
 
+def drive(W, plan, steps, out):
+    """``steps`` steps of the scenario's command, each followed by a scan (the fused world's
+    functions, bound when compiled); the number of refused steps."""
+    refused = 0
+    for _ in range(steps):
+        refused += world_step(W, 0.3, 0.5)  # noqa: F821 - bound by kernels.compiled
+        world_scan(W, plan, 0.0, 0.0, 8.0, out)  # noqa: F821
+    return refused
+
+
+def run_fused(steps: int = 2000, repeats: int = 5) -> dict:
+    world = world_from_dict(peer_world(), source="peer")
+    bearings = np.linspace(-math.pi / 2, math.pi / 2, 181)
+    rates, collisions, out = [], 0, np.empty(181)
+    for _ in range(repeats):
+        sim = MazeSim(world, robot_radius=0.25, dt=0.1, time_limit=1e9)
+        part = sim.fused_world()
+        plan = part.offers["scan_plan"](bearings)
+        loop = kernels.compiled(drive, part.functions)
+        loop(part.state, plan, 20, out)
+        start = time.perf_counter()
+        collisions += loop(part.state, plan, steps, out)
+        rates.append(steps / (time.perf_counter() - start))
+        part.finish()
+    x, y, _ = sim.pose
+    return {"sim": "arbiter_maze (fused)", "steps_per_s": statistics.median(rates), "runs": rates,
+            "steps": steps, "repeats": repeats, "collisions": collisions,
+            "final_distance_from_circle_centre": math.hypot(x - 3.6, y - 3.6)}
+
+
 def main(argv: list[str]) -> None:
-    compare = "--compare" in argv
-    args = [a for a in argv if a != "--compare"]
+    compare, fused = "--compare" in argv, "--fused" in argv
+    args = [a for a in argv if a not in ("--compare", "--fused")]
     steps = int(args[0]) if args else 2000
     repeats = int(args[1]) if len(args) > 1 else 5
-    out = run(steps, repeats)
+    out = (run_fused if fused else run)(steps, repeats)
     if compare:
         if not PEER.is_file():
             raise SystemExit(f"peer benchmark not found at {PEER}")

@@ -5,8 +5,9 @@ scans at each pose ``repeat`` times with ``timeit``. A pose's time is the best o
 repeats (timeit's convention: the others measure interference from other processes);
 ``scan_median_us`` is the median of those over the poses (the requirement: at most 40
 microseconds in M1), ``all_samples_median_us`` the median of every repeat, interference
-included. Two seconds of untimed scans come first (``--warmup``). Also times one physics
-step.
+included. Two seconds of untimed scans come first (``--warmup``). ``kernel_median_us`` is
+the scan alone, called ``number`` times in a compiled loop through the simulator's fused
+part (what a fused episode pays: no Python between scans). Also times one physics step.
 
 Prints one JSON object::
 
@@ -25,6 +26,24 @@ import timeit
 import numpy as np
 
 import arbiter_core as ac
+from arbiter_core import kernels
+
+
+def scan_many(W, plan, number, out):
+    """``number`` scans from the robot's pose (the fused world's, bound when compiled)."""
+    for _ in range(number):
+        world_scan(W, plan, 0.0, 0.0, 8.0, out)  # noqa: F821 - bound by kernels.compiled
+
+
+def kernel_us(sim, bearings: np.ndarray, number: int, repeat: int) -> float | None:
+    """The best per-scan time of ``number`` scans in one compiled loop; None without numba."""
+    if not kernels.numba_present():
+        return None
+    part = sim.fused_world()
+    plan, out = part.offers["scan_plan"](bearings), np.empty(len(bearings))
+    loop = kernels.compiled(scan_many, part.functions)
+    loop(part.state, plan, 1, out)
+    return min(timeit.repeat(lambda: loop(part.state, plan, number, out), number=1, repeat=repeat)) / number * 1e6
 
 
 def bench(world: str, poses: int, number: int, repeat: int, warmup: float = 2.0, seed: int = 0) -> dict:
@@ -36,7 +55,7 @@ def bench(world: str, poses: int, number: int, repeat: int, warmup: float = 2.0,
     deadline = time.perf_counter() + warmup                 # let the CPU settle first
     while time.perf_counter() < deadline:
         sim.range_scan(bearings, 8.0)
-    best, samples = [], []
+    best, samples, kernel = [], [], []
     while len(best) < poses:
         x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
         if w.blocked_by(x, y, sim.robot_radius) is not None:
@@ -46,11 +65,13 @@ def bench(world: str, poses: int, number: int, repeat: int, warmup: float = 2.0,
                  timeit.repeat(lambda: sim.range_scan(bearings, 8.0), number=number, repeat=repeat)]
         best.append(min(times))
         samples += times
+        kernel.append(kernel_us(sim, bearings, number, repeat))
     sim.reset()
     step = [t / 1000 * 1e6 for t in timeit.repeat(lambda: sim.step(0.3, 0.2), number=1000, repeat=repeat)]
     return {"world": world, "edges": len(sim._caster), "poses": poses,
             "scan_median_us": statistics.median(best), "scan_p90_us": float(np.percentile(best, 90)),
             "scan_min_us": min(best), "all_samples_median_us": statistics.median(samples),
+            "kernel_median_us": statistics.median(kernel) if None not in kernel else None,
             "step_us": min(step)}
 
 

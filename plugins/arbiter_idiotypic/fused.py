@@ -42,7 +42,8 @@ def arbiter_select(A, P, I, C, S1, dominant, presenting, last_tau, rng):
     alpha, beta, share, ok = network_step(P, I, C, dominant, others[:m], f[0], f[1], f[2], f[3], f[4], out)
     if not ok:
         return alpha, beta, OVERFLOW
-    C[:] = out[4]
+    for i in range(len(C)):
+        C[i] = out[4, i]
     memory[0] += share
     memory[1] += 1.0
     return alpha, beta, 0

@@ -126,7 +126,8 @@ def detect(R, W):
         order[n] = MARKER_SEEN
         n += 1
     prio = R[PRIO]
-    mask[:] = False
+    for j in range(len(mask)):
+        mask[j] = False
     dom = order[0]
     for q in range(n):
         mask[order[q]] = True

@@ -88,7 +88,10 @@ def laser_read(R, W, slot):
         block, kk = R[NOISE], R[NOISE_K]
         k = kk[0]
         if k >= block.shape[0]:
-            block[:, :] = R[LASER_RNG].normal(0.0, f[1], (block.shape[0], block.shape[1]))
+            fresh = R[LASER_RNG].normal(0.0, f[1], (block.shape[0], block.shape[1]))
+            for a in range(block.shape[0]):
+                for b in range(block.shape[1]):
+                    block[a, b] = fresh[a, b]
             k = 0
         kk[0] = k + 1
         noisy_ranges(r, block[k], f[0], f[4] != 0.0, r)

@@ -46,7 +46,8 @@ def arbiter_part(arbiter: Any, n_antibodies: int, n_antigens: int) -> FusedPart 
 @jitable
 def _ranked(S1, k, taken):
     """The antibody of rank k by S1 (descending, lowest index on ties: immune.ranked)."""
-    taken[:] = False
+    for i in range(len(taken)):
+        taken[i] = False
     best = 0
     for _ in range(k + 1):
         best = -1
@@ -88,8 +89,9 @@ def arbiter_select(A, P, I, C, S1, dominant, presenting, last_tau, rng):
         return alpha, alpha, 0
     N = len(S1)
     if mode == ROULETTE:                                   # Eq. 15 on P[:, d], alpha excluded
-        w = P[:, dominant].copy()
-        w[alpha] = 0.0
+        w = np.empty(N)
+        for i in range(N):
+            w[i] = P[i, dominant] if i != alpha else 0.0
         for i in range(1, N):
             w[i] += w[i - 1]
         total = w[N - 1]

@@ -103,7 +103,9 @@ def world_step(W, v, omega):
         for q in range(closing):
             i = W[CLOSING][q]
             W[ORDER][n] = i
-            W[CLOSED_LINES][n] = W[LINES][i]
+            for a in range(2):
+                for b in range(2):
+                    W[CLOSED_LINES][n, a, b] = W[LINES][i, a, b]
             n += 1
         counts[CROSSED] = n
     return collided
