@@ -20,6 +20,7 @@ from .interfaces import Arbiter, IterationOutcome, RobotSpec
 from .network import TABLE3_IDIOTOPE, ImmuneNetwork, Presentation, Selection, as_matrix
 from .protocols import DoorStates
 from .registry import Registry, check_params, get_registry
+from .trace import IterationRecord, TraceRecords
 
 
 @dataclass(frozen=True)
@@ -33,25 +34,6 @@ class EpisodeInfo:
     run_id: str | None = None
     antibodies: tuple[str, ...] = ()
     antigens: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True, slots=True)
-class IterationRecord:
-    """One iteration, as it happened."""
-
-    index: int
-    time: float                      # simulated time at the iteration's start (s)
-    pose: tuple[float, float, float]  # pose at the iteration's start
-    presenting: tuple[int, ...]
-    dominant: int
-    alpha: int
-    chosen: int
-    tau: float
-    collided: bool
-    stalled: bool                    # a stall antigen presented in this iteration
-    concentrations: tuple[float, ...] | None
-    S1: tuple[float, ...] | None = None  # Eq. 6 for every antibody, before this iteration's Eq. 14
-    doors_closed: tuple[bool, ...] | None = None  # at the iteration's start, where the world tells (DoorStates)
 
 
 @dataclass
@@ -295,15 +277,16 @@ class Episode:
                                     f"{int(out.counts[fused.CHOSEN])}, expected 0..{N - 1}")
         if out.status:
             raise RuntimeError(f"the fused episode loop stopped with status {out.status}")
-        base = self.iterations
         (self.iterations, self.mu, self.stalls, self.stall_iters, self.stall_diffs, self.collisions,
          was) = (int(c) for c in out.counts[:7])
         self._was_stalled = bool(was)
         self.usage = [int(u) for u in out.usage]
         self.network.last_tau = out.last_tau
         if out.rows:
-            self.trace.extend(fused_records(out, base, self.network.paratope.shape[1], self._keep_conc,
-                                            self._trace_doors))
+            block = {k: v[:out.rows] for k, v in out.trace.items()}
+            block["C"] = block["C"] if self._keep_conc else None
+            block["doors"] = block["doors"] if self._trace_doors else None
+            self.trace = TraceRecords(list(self.trace), block, self.network.paratope.shape[1])
 
     def result(self) -> EpisodeResult:
         """The result so far (call once done); notifies ``arbiter_episode_end`` the first time."""
@@ -324,22 +307,6 @@ class Episode:
 
     def _arbiter_statistics(self) -> dict[str, float | None]:
         return {} if self.arbiter is None else check_statistics(self.arbiter_name, self.arbiter.statistics())
-
-
-def fused_records(out: fused.FusedRun, base: int, L: int, concentrations: bool,
-                  doors: bool) -> list[IterationRecord]:
-    """The fused loop's trace rows as :class:`IterationRecord` objects (from index ``base``;
-    ``L`` antigens)."""
-    n = out.rows
-    f, i = out.trace["f"][:n].tolist(), out.trace["i"][:n].tolist()
-    C = out.trace["C"][:n].tolist() if concentrations else [None] * n
-    S1 = out.trace["S1"][:n].tolist()
-    closed = out.trace["doors"][:n].tolist() if doors else [None] * n
-    return [IterationRecord(base + q, fq[0], (fq[1], fq[2], fq[3]),
-                            tuple(j for j in range(L) if iq[0] >> j & 1), iq[1], iq[2], iq[3], fq[4],
-                            bool(iq[4]), bool(iq[5]), None if c is None else tuple(c), tuple(s),
-                            None if dq is None else tuple(dq))
-            for q, (fq, iq, c, s, dq) in enumerate(zip(f, i, C, S1, closed))]
 
 
 def _doors_closed(sim: Any) -> tuple[bool, ...] | None:

@@ -20,6 +20,7 @@ import numpy as np
 from arbiter_core.experiments.model import Experiment
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.experiments.provenance import differences
+from arbiter_core.trace import SCALARS, trace_columns
 
 #: Version of the output directory layout (experiment.json, runs.jsonl, traces/).
 FORMAT = 1
@@ -40,29 +41,19 @@ def compact_trace(res: Any, uses_concentrations: bool) -> dict[str, np.ndarray]:
     the initial paratope (from which Eq. 14 replays P over time), the closed doors at
     each iteration's start (``doors_closed``, iterations x doors, where the world tells
     them) and the end state (``end_time``, ``end_pose``, ``end_doors_closed``)."""
-    t = res.trace
-    n = len(t)
-    out = {
-        "time": np.fromiter((r.time for r in t), np.float32, n),
-        "x": np.fromiter((r.pose[0] for r in t), np.float32, n),
-        "y": np.fromiter((r.pose[1] for r in t), np.float32, n),
-        "theta": np.fromiter((r.pose[2] for r in t), np.float32, n),
-        "dominant": np.fromiter((r.dominant for r in t), np.int8, n),
-        "alpha": np.fromiter((r.alpha for r in t), np.int8, n),
-        "chosen": np.fromiter((r.chosen for r in t), np.int8, n),
-        "tau": np.fromiter((r.tau for r in t), np.float32, n),
-        "stalled": np.fromiter((r.stalled for r in t), bool, n),
-        "collided": np.fromiter((r.collided for r in t), bool, n),
-        "final_paratope": np.asarray(res.final_paratope, dtype=np.float32),
-    }
-    if uses_concentrations and n and t[0].concentrations is not None:
-        out["concentrations"] = np.array([r.concentrations for r in t], dtype=np.float32)
-    if n and t[0].S1 is not None:
-        out["S1"] = np.array([r.S1 for r in t], dtype=np.float32)
+    c = trace_columns(res.trace)
+    out = {k: c[k].astype(np.int8 if k in ("dominant", "alpha", "chosen") else
+                          bool if k in ("stalled", "collided") else np.float32) for k in SCALARS}
+    out["final_paratope"] = np.asarray(res.final_paratope, dtype=np.float32)
+    n = len(c["time"])
+    if uses_concentrations and n and c["concentrations"] is not None:
+        out["concentrations"] = c["concentrations"].astype(np.float32)
+    if n and c["S1"] is not None:
+        out["S1"] = c["S1"].astype(np.float32)
     if getattr(res, "initial_paratope", None) is not None:
         out["initial_paratope"] = np.asarray(res.initial_paratope, dtype=np.float64)
-    if n and t[0].doors_closed is not None:
-        out["doors_closed"] = np.array([r.doors_closed for r in t], dtype=bool).reshape(n, -1)
+    if n and c["doors_closed"] is not None:
+        out["doors_closed"] = c["doors_closed"].reshape(n, -1)
     if getattr(res, "final_pose", None) is not None:
         out["end_time"] = np.float32(res.T)
         out["end_pose"] = np.asarray(res.final_pose, dtype=np.float32)
