@@ -28,18 +28,27 @@ TWO_PI = 2.0 * math.pi
 EPS_BEAM_K = 1e-9
 
 
-# The edge sets the kernels take (:class:`arbiter_maze.raycast.EdgeSet`): a tuple
-# (px, py, nx, ny, ex, ey, vid, n_vertices, owner): end points (2 x E), free-side normals,
-# edge vectors, each end point's vertex and how many vertices, and each edge's door (empty for
-# walls: every edge counts). A door's edges count while the door is ``closed``.
+# The edge sets the kernels take (:class:`arbiter_maze.raycast.EdgeSet`): a tuple (F, I, nv):
+# F (8 x E) holds the end points' x (rows 0, 1) and y (2, 3), the free-side normal (4, 5) and the
+# edge vector (6, 7); I (3 x E) each end point's vertex (0, 1) and the edge's door (2; -1 for a
+# wall); nv the number of vertices. A door's edges count while the door is ``closed``.
 # The walls' index (:func:`arbiter_maze.raycast.edge_index`): (origin and 1 / cell, cells along
-# x and y, per cell the walls in order of their distance from it, those distances).
+# x and y, per cell the walls in order of their distance from it, per (cell, wall) rows 0-3 of
+# the distance, the farthest end, the bearing hull's start and width).
+
+
+@jitable
+def edge_arrays(edges):
+    """(px, py, nx, ny, ex, ey, vid, n_vertices, owner) of an edge set: views of its arrays."""
+    F, I, nv = edges
+    return F[0:2], F[2:4], F[4], F[5], F[6], F[7], I[0:2], nv, I[2]
 
 
 def _active(walls, doors, closed):
     """The walls and the closed doors' edges as one set of arrays (the oracles' view)."""
-    keep = closed[doors[8]] if len(doors[8]) else np.zeros(0, dtype=bool)
-    return tuple(np.concatenate([w, d[..., keep]], axis=-1) for w, d in zip(walls[:6], doors[:6]))
+    d = edge_arrays(doors)
+    keep = closed[d[8]] if len(d[8]) else np.zeros(0, dtype=bool)
+    return tuple(np.concatenate([w, v[..., keep]], axis=-1) for w, v in zip(edge_arrays(walls)[:6], d[:6]))
 
 
 # -- the uniform scan (a laser): per edge, the beams its bearing interval spans ------------------
@@ -121,7 +130,7 @@ def _bearing(px, py, vid, angles, ox, oy, c, d, end, e):
 def _scan_edge(edges, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out):
     """Edge e (line distance ``s`` from the origin) into ``out`` (2n slots): the beams its
     bearing interval spans (slots k and k + n are beam k), the nearer hit per slot."""
-    px, py, nx, ny, _, _, vid, _, _ = edges
+    px, py, nx, ny, _, _, vid, _, _ = edge_arrays(edges)
     n = len(out) // 2
     B0 = _bearing(px, py, vid, angles, ox, oy, c, d, 0, e)
     B1 = _bearing(px, py, vid, angles, ox, oy, c, d, 1, e)
@@ -138,8 +147,8 @@ def _scan_edge(edges, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off
 
 @jitable
 def _line_distance(edges, e, ox, oy):
-    px, py, nx, ny = edges[0], edges[1], edges[2], edges[3]
-    return -(nx[e] * (px[0, e] - ox)) - ny[e] * (py[0, e] - oy)
+    F = edges[0]
+    return -(F[4, e] * (F[0, e] - ox)) - F[5, e] * (F[2, e] - oy)
 
 
 @jitable
@@ -200,9 +209,10 @@ def scan_walls(walls, index, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m
     the farthest beam, or against the beams its cell's bearing hull reaches) is passed over
     without its bearings (the atan2s that cost most): the same minimum as every edge in order,
     so the same bits."""
-    gf, gi, order, bound, reach, start, width = index
-    E = len(walls[2])
-    angles = np.full(walls[7], np.nan)
+    gf, gi, order, IF = index
+    bound, reach, start, width = IF[0], IF[1], IF[2], IF[3]
+    E = walls[0].shape[1]
+    angles = np.full(walls[2], np.nan)
     i = math.floor((ox - gf[0]) * gf[2])
     j = math.floor((oy - gf[1]) * gf[2])
     indexed = order.shape[1] == E and 0 <= i < gi[0] and 0 <= j < gi[1]
@@ -227,9 +237,9 @@ def scan_walls(walls, index, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m
 @jitable
 def scan_doors(doors, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out):
     """The closed doors' edges into ``out``, in order."""
-    angles = np.full(doors[7], np.nan)
-    owner = doors[8]
-    for e in range(len(doors[2])):
+    angles = np.full(doors[2], np.nan)
+    owner = doors[1][2]
+    for e in range(doors[0].shape[1]):
         if not closed[owner[e]]:
             continue
         s = _line_distance(doors, e, ox, oy)
@@ -293,9 +303,9 @@ def cast_numpy(walls, doors, closed, ox, oy, ux, uy, R):
 
 @jitable
 def _cast_edges(edges, closed, ox, oy, ux, uy, R, best):
-    px, py, nx, ny, ex, ey, _, _, owner = edges
+    px, py, nx, ny, ex, ey, _, _, owner = edge_arrays(edges)
     for e in range(len(nx)):
-        if len(owner) and not closed[owner[e]]:
+        if owner[e] >= 0 and not closed[owner[e]]:
             continue
         s = -(nx[e] * (px[0, e] - ox)) - ny[e] * (py[0, e] - oy)
         if s > S_MIN and s <= R:
@@ -326,11 +336,11 @@ def cast_from_numpy(walls, doors, closed, ox, oy, ux, uy, R):
 @jitable
 def nearest_from(edges, closed, ox, oy, ux, uy, best):
     """The edge loop of :func:`cast_from` into ``best`` (per ray, the nearest hit so far)."""
-    px, py, _, _, ex, ey, _, _, owner = edges
+    px, py, _, _, ex, ey, _, _, owner = edge_arrays(edges)
     for r in range(len(ux)):
         b = best[r]
         for e in range(len(ex)):
-            if len(owner) and not closed[owner[e]]:
+            if owner[e] >= 0 and not closed[owner[e]]:
                 continue
             b = _nearest(px[0, e] - ox[r], py[0, e] - oy[r], ex[e], ey[e], ux[r], uy[r], b, True)
         best[r] = b
@@ -363,9 +373,9 @@ def clear_numpy(walls, doors, closed, ox, oy, dx, dy):
 @jitable
 def clear_edges(edges, closed, ox, oy, dx, dy):
     """The edge loop of :func:`clear`."""
-    px, py, _, _, ex, ey, _, _, owner = edges
+    px, py, _, _, ex, ey, _, _, owner = edge_arrays(edges)
     for e in range(len(ex)):
-        if len(owner) and not closed[owner[e]]:
+        if owner[e] >= 0 and not closed[owner[e]]:
             continue
         zx0, zy0 = px[0, e] - ox, py[0, e] - oy
         zx1, zy1 = px[1, e] - ox, py[1, e] - oy

@@ -75,9 +75,9 @@ def _make_plan(b: np.ndarray):
 
 class EdgeSet:
     """One-sided edges (``E x 2 x 2``, solid on the left of a->b; zero-length ones dropped) as
-    the arrays the kernels take (:attr:`arrays`): end points, free-side normals, edge vectors,
-    each end point's vertex (equal bits, equal vertex: the scan's atan2 once per vertex) and,
-    for doors' edges, each edge's door (``owner``; empty: every edge counts)."""
+    the arrays the kernels take (:attr:`arrays`, see :mod:`arbiter_maze.kernels`): end points,
+    free-side normals, edge vectors, each end point's vertex (equal bits, equal vertex: the
+    scan's atan2 once per vertex) and, for doors' edges, each edge's door (``owner``; walls -1)."""
 
     def __init__(self, edges: np.ndarray, owner: np.ndarray | None = None):
         edges = np.asarray(edges, dtype=float).reshape(-1, 2, 2)
@@ -92,9 +92,11 @@ class EdgeSet:
         bits = np.ascontiguousarray(np.stack([px, py], axis=-1)).view(np.int64).reshape(-1, 2)
         _, vid = np.unique(bits, axis=0, return_inverse=True)
         vid = np.ascontiguousarray(vid.reshape(2, -1), dtype=np.int64)
-        owner = np.zeros(0, dtype=np.int64) if owner is None else np.asarray(owner, dtype=np.int64)[keep]
-        self.arrays = (px, py, np.ascontiguousarray(nx), np.ascontiguousarray(ny), px[1] - px[0], py[1] - py[0],
-                       vid, int(vid.max()) + 1 if vid.size else 0, np.ascontiguousarray(owner))
+        owner = np.full(len(edges), -1, dtype=np.int64) if owner is None else np.asarray(owner, dtype=np.int64)[keep]
+        E = len(edges)
+        F = np.concatenate([px, py, [nx, ny], [px[1] - px[0], py[1] - py[0]]]).reshape(8, E)
+        I = np.concatenate([vid, owner[None, :]]).reshape(3, E)
+        self.arrays = (np.ascontiguousarray(F), np.ascontiguousarray(I), int(vid.max()) + 1 if vid.size else 0)
 
     def __len__(self) -> int:
         return len(self.edges)
@@ -113,7 +115,7 @@ def edge_index(walls: EdgeSet, cell: float = INDEX_CELL) -> tuple:
     for any origin in the cell), how far the wall's ends can be from such an origin, and the
     hull of the wall's bearings from anywhere in the cell (its start and width, rad; NaN where
     the cell is too near the wall for one). Empty for no walls, or too many to index."""
-    empty = (np.zeros(3), np.zeros(2, dtype=np.int64), np.zeros((1, 0), dtype=np.int64)) + (np.zeros((1, 0)),) * 4
+    empty = (np.zeros(3), np.zeros(2, dtype=np.int64), np.zeros((1, 0), dtype=np.int64), np.zeros((4, 1, 0)))
     E = len(walls)
     pts = walls.edges.reshape(-1, 2)
     if not E:
@@ -137,9 +139,8 @@ def edge_index(walls: EdgeSet, cell: float = INDEX_CELL) -> tuple:
                                    np.hypot(*np.moveaxis(centres[:, None, :] - b[None, :, :], -1, 0)))
     start, width = _hulls(lo, ni, nj, a, b, cell, bound)
     order = np.argsort(near, axis=1, kind="stable").astype(np.int64)
-    pick = lambda v: np.ascontiguousarray(np.take_along_axis(v, order, axis=1))
-    return (np.array([lo[0], lo[1], 1.0 / cell]), np.array([ni, nj], dtype=np.int64), order,
-            pick(bound), pick(reach), pick(start), pick(width))
+    rows = np.ascontiguousarray(np.stack([np.take_along_axis(v, order, axis=1) for v in (bound, reach, start, width)]))
+    return np.array([lo[0], lo[1], 1.0 / cell]), np.array([ni, nj], dtype=np.int64), order, rows
 
 
 def _hulls(lo: np.ndarray, ni: int, nj: int, a: np.ndarray, b: np.ndarray, cell: float,
