@@ -147,6 +147,40 @@ def _count(counts, usage, stalled, chosen, alpha, collided):
     counts[COLLISIONS] += collided
 
 
+class Heaps:
+    """A part's arrays packed into one float64, one int64 and one bool array.
+
+    numba flattens every argument, so a state tuple of many arrays makes each function that
+    takes it compile several times slower than one of a few arrays. A part therefore keeps
+    its scalars at fixed places at the start of the float and int heaps and its arrays after
+    them; :meth:`put` copies an array in, records its offset at a fixed place of the int
+    heap's header (``slot``), and :meth:`build` returns the heaps and a view of each array in
+    them (the compiled functions rebuild the same views from the offsets)."""
+
+    def __init__(self, n_floats: int, n_ints: int):
+        self.used = {np.float64: n_floats, np.int64: n_ints, np.bool_: 0}
+        self.arrays: list[tuple[int | None, Any, int, np.ndarray]] = []
+
+    def put(self, slot: int | None, array: Any, dtype: Any) -> int:
+        """Place ``array`` (as ``dtype``) in its heap; its offset goes to int slot ``slot``."""
+        a = np.ascontiguousarray(array, dtype=dtype)
+        offset = self.used[dtype]
+        self.used[dtype] += a.size
+        self.arrays.append((slot, dtype, offset, a))
+        return offset
+
+    def build(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray]]:
+        heaps = {t: np.zeros(n, dtype=t) for t, n in self.used.items()}
+        views = []
+        for slot, t, offset, a in self.arrays:
+            view = heaps[t][offset:offset + a.size].reshape(a.shape)
+            view[...] = a
+            if slot is not None:
+                heaps[np.int64][slot] = offset
+            views.append(view)
+        return heaps[np.float64], heaps[np.int64], heaps[np.bool_], views
+
+
 @dataclass
 class FusedRun:
     """What the loop left: its status, the counters, and the trace rows (``rows`` of them)."""

@@ -154,22 +154,25 @@ def test_the_fused_switch_is_read_from_the_environment(monkeypatch):
     assert kernels.fused_requested() is True
 
 
-@pytest.mark.parametrize("where, index, shift", [
-    ("robot", ("detector", 0), 0.05), ("robot", ("detector", 1), 0.05), ("robot", ("detector", 2), 0.02),
-    ("robot", ("detector", 3), 0.3), ("robot", ("rule_opts", 3, 3), -0.3), ("arbiter", ("f", 1), 0.05),
+@pytest.mark.parametrize("where, threshold, shift", [
+    ("robot", "object distance", 0.05), ("robot", "Z_av threshold", 0.05), ("robot", "stall distance", 0.02),
+    ("robot", "blocked distance", 0.3), ("robot", "open space's forward distance", -0.3), ("arbiter", "k1", 0.05),
 ])
-def test_the_comparison_fails_when_a_single_threshold_differs(where, index, shift):
-    """A fused part with one threshold moved (object distance, Z_av threshold, stall distance,
-    blocked distance, the open-space forward distance, k1) gives another episode: the test
-    above would catch a part that differs from its component by one threshold."""
-    from arbiter_pioneer.fused import DET_F, RULE_OPTS
-    slots = {"detector": DET_F, "rule_opts": RULE_OPTS, "f": 0}
+def test_the_comparison_fails_when_a_single_threshold_differs(where, threshold, shift):
+    """A fused part with one threshold moved gives another episode: the test above would catch
+    a part that differs from its component by one threshold."""
+    from arbiter_pioneer import fused_sensing as L
     with kernels.running("numba", fused=True):
         ep = Episode("M1", "idiotypic", P1, 4, time_limit=600.0, robot="pioneer3dx")
         parts = fused.parts(ep)
-        state = (parts[1] if where == "robot" else parts[2]).state
-        values = state[slots[index[0]]]
-        values[index[1:]] += shift
+        R, A = parts[1].state, parts[2].state
+        if threshold == "k1":
+            A[0][1] += shift
+        elif threshold == "open space's forward distance":
+            L.fview(R, L.RULE_OPTS, 40).reshape(8, 5)[3, 3] += shift
+        else:
+            R[0][{"object distance": L.OBJECT_D, "Z_av threshold": L.ZAV_T, "stall distance": L.STALL_D,
+                  "blocked distance": L.BLOCKED_D}[threshold]] += shift
         ep._absorb(fused.run(ep, parts))
         while not ep.sim.done:
             ep.step()

@@ -31,6 +31,20 @@ def parts(arbiter="idiotypic", seed=1, **options):
     return ep, found
 
 
+def pose(W):
+    f = W[0]
+    return (f[maze_fused.X], f[maze_fused.Y], f[maze_fused.TH])
+
+
+def set_pose(W, p):
+    W[0][[maze_fused.X, maze_fused.Y, maze_fused.TH]] = p
+
+
+def doors_closed(W):
+    i = W[1]
+    return tuple(W[2][i[maze_fused.CLOSED]:i[maze_fused.CLOSED] + i[maze_fused.K]].tolist())
+
+
 def call(fn, world):
     """``fn`` compiled with the world part's functions bound (as the fused loop links it)."""
     return kernels.compiled(fn, world.functions)
@@ -50,8 +64,8 @@ def test_the_world_part_steps_and_senses_as_the_simulator(commands, noise):
     out, raw, rows = np.empty(laser.geometry.n), np.empty(len(sonar._all_bearings)), np.empty((5, 5))
     for v, w in commands:
         assert step(W, v, w) == sim.step(v, w)
-        assert tuple(W[maze_fused.POSE]) == sim.pose and W[maze_fused.ODO][0] == sim.odometer
-        assert tuple(W[maze_fused.CLOSED]) == sim.doors_closed
+        assert pose(W) == sim.pose and W[0][maze_fused.ODO] == sim.odometer
+        assert doors_closed(W) == sim.doors_closed
         scan(W, plan, 0.15, 0.0, 8.0, out)
         assert np.array_equal(out, sim.range_scan(laser.geometry.bearings, 8.0, offset=(0.15, 0.0)))
         cast_from(W, sonar._all_bearings, sonar._all_origins, 5.0, raw)
@@ -105,17 +119,20 @@ def test_the_robot_part_reads_detects_commands_and_scores_as_the_components(
     detect, command = call(pioneer_fused.detect, world), call(pioneer_fused.robot_command, world)
     score = call(pioneer_fused.robot_score, world)
     laser = ep.sensors["laser"]
-    assert R[sensing.NOISE] is laser._noise                # one noise block for both reads
+    n = laser.geometry.n
+    ranges, metrics = sensing.fview(R, sensing.RANGES, 3 * n).reshape(3, n), sensing.metrics(R)
+    noise = sensing.fview(R, sensing.NOISE, 128 * n).reshape(128, n)
 
     def both_read(pose, slot):
         """The Python readings at ``pose`` and the fused reads into ``slot``, from the same noise row."""
         readings = place(ep, pose)
         if readings is None:
             return None
-        laser._k = R[sensing.NOISE_K][0] = 0
+        laser._k = 0
+        noise[...] = laser._noise
+        R[1][sensing.NOISE_K] = 0
         readings["laser"] = laser.read(ep.sim)
-        R[sensing.NOISE_K][0] = 0
-        W[maze_fused.POSE][:] = ep.sim.pose
+        set_pose(W, ep.sim.pose)
         for read in reads:
             read(R, W, slot)
         return readings
@@ -124,25 +141,26 @@ def test_the_robot_part_reads_detects_commands_and_scores_as_the_components(
     if before is None:
         return
     scan = before["laser"]
-    assert R[sensing.RANGES][0].tolist() == scan.ranges.tolist()
-    assert tuple(R[sensing.METRICS][0]) == (scan.z_min, scan.z_av, scan.z_min_index, scan.z_max_bearing,
-                                            scan.z_min_bearing)
+    assert ranges[0].tolist() == scan.ranges.tolist()
+    assert tuple(metrics[0, :5]) == (scan.z_min, scan.z_av, scan.z_min_index, scan.z_max_bearing,
+                                     scan.z_min_bearing)
     blobs = before["camera"].blobs
-    assert R[sensing.N_BLOBS][0] == len(blobs)
-    assert [tuple(r) for r in R[sensing.BLOBS][0][:len(blobs)].tolist()] == [
+    assert R[1][sensing.N_BLOBS] == len(blobs)
+    assert [tuple(r) for r in sensing.blobs(R)[0][:len(blobs)].tolist()] == [
         (b.marker, b.bearing, b.area, b.distance) for b in blobs]
     previous = before["odometry"].total - moved
-    ep.detector._prev = R[pioneer_fused.DET_F][pioneer_fused.PREV] = previous
+    ep.detector._prev = R[0][sensing.PREV] = previous
     pres = ep.detector.detect(before)
     detect(R, W)
-    assert set(np.flatnonzero(R[pioneer_fused.PRESENTING]).tolist()) == pres.presenting
-    assert R[pioneer_fused.DOMINANT][0] == pres.dominant
+    presenting = sensing.bview(R, sensing.PRESENTING, 8)
+    assert set(np.flatnonzero(presenting).tolist()) == pres.presenting
+    assert R[1][sensing.DOMINANT] == pres.dominant
     assert command(R, W, chosen, 0) == ep.antibodies[chosen].command(before)
     after = both_read(second, 1)
     if after is None:
         return
     after["odometry"] = Odometry(before["odometry"].total + travelled)
-    R[sensing.TOTALS][1] = after["odometry"].total
+    metrics[1, sensing.TOTAL] = after["odometry"].total
     outcome = ac.IterationOutcome(chosen, collided, doors, travelled, 0.5)
     assert score(R, chosen, collided, doors, travelled, 0.5, pres.dominant) == \
         ep.reinforcer.score(before, after, pres, outcome)

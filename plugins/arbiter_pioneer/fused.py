@@ -2,34 +2,30 @@
 Table 2's antibodies and the RL scores, as one robot part.
 
 :func:`arbiter_pioneer.fused_build.robot_part` packs the components' parameters and the
-episode's current readings into a state tuple ``R`` and binds the robot functions below. Each
-does what its component does, in the same order of operations.
+episode's current readings into the state ``R`` (:mod:`.fused_sensing` names its layout) and
+binds the robot functions below. Each does what its component does, in the same order of
+operations.
 """
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
 from arbiter_core.kernels import jitable
 
 from .antibodies import TrackBlobs, WanderMax, WanderMin
-from .fused_sensing import (AREA, BEARING, BLOBS, FRESH, IMIN, MARKER, METRICS, N_BLOBS, SECTORS, SLOTS,
-                            TOTALS, ZAV, ZMAX_BEARING, ZMIN, ZMIN_BEARING, camera_read, laser_read,
-                            odometry_read, sonar_eav)
+from .fused_sensing import (AB_F, AFTER, AREA, BEARING, BEFORE, BLOCKED_D, DOMINANT, FACTOR, FAILS, FAILURE,
+                            FIRST_STALLED, FRESH, GROUP, HAS_CAMERA, HAS_SONAR, IMIN, KIND, LAST_MOVED, MARKER, N_AB,
+                            N, N_AG, N_BLOBS, OBJECT_D, PREV, PRESENTING, PRIO, RULE, RULE_OPTS, REVERSE, SECTORS,
+                            STALL_D, SUCCESS, TOTAL, ZAV, ZAV_T, ZMAX_BEARING, ZMIN, ZMIN_BEARING, blobs, bview,
+                            camera_read, fview, iview, laser_read, metrics, odometry_read, sonar_eav)
 from .rules import OPTIONS
 
-# The robot's own slots of R, after the sensors' (fused_sensing).
-DET_F, GROUP, PRIO, DET_FLAGS, PRESENTING, DOMINANT = range(20, 26)
-KIND, AB_F, RF_F, RULE, RULE_OPTS, REVERSE = range(26, 32)
-# DET_F: object distance, Z_av threshold, stall distance, blocked distance, first iteration
-# stalled (0/1), the previous odometer total, the last distance moved (NaN: none).
-OBJECT_D, ZAV_T, STALL_D, BLOCKED_D, FIRST_STALLED, PREV, LAST_MOVED = range(7)
 STALLED, BLOCKED_BEHIND, MARKER_SEEN, OPEN, CLOSE, OBJECT_CENTRE = 5, 6, 7, 3, 4, 1
-# Antibody kinds and AB_F columns (v, omega; or v, gain, max turn).
+# Antibody kinds; AB_F's columns are (v, omega) for a fixed antibody, (v, gain, max turn) else.
 FIXED, WANDER_MAX, WANDER_MIN, TRACK_BLOBS = range(4)
 KINDS = {WanderMax: WANDER_MAX, WanderMin: WANDER_MIN, TrackBlobs: TRACK_BLOBS}
-# RF_F: success, failure, collision factor, collision fails (0/1).
-SUCCESS, FAILURE, FACTOR, FAILS = range(4)
 #: The rules reproduced here, by name (rules.RULES); any other keeps the episode on the plugin path.
 RULE_IDS = {name: k for k, name in enumerate((
     "grew", "grew_not_reversing", "grew_by_margin", "cleared", "grew_reverse_centre_only", "distance",
@@ -41,10 +37,10 @@ MIN_GROWTH, MARGIN, OBJECT_DISTANCE, FORWARD_DISTANCE, STALL_DISTANCE = (OPTIONS
 
 @jitable
 def robot_presentation(R, presenting):
-    mask = R[PRESENTING]
+    mask = bview(R, PRESENTING, R[1][N_AG])
     for j in range(len(mask)):
         presenting[j] = mask[j]
-    return R[DOMINANT][0]
+    return R[1][DOMINANT]
 
 
 @jitable
@@ -58,30 +54,33 @@ def _turn(error, gain, max_turn):
 def robot_command(R, W, chosen, k):
     """(v, omega) of antibody ``chosen`` at physics step ``k`` of the iteration: from the
     readings before it at k = 0, from a fresh reading of what it needs after that."""
-    kind, f = R[KIND][chosen], R[AB_F][chosen]
+    i = R[1]
+    kind = iview(R, KIND, i[N_AB])[chosen]
+    f = fview(R, AB_F, 3 * i[N_AB]).reshape(i[N_AB], 3)[chosen]
     if kind == FIXED:
         return f[0], f[1]
-    slot = R[SLOTS][0]
+    slot = i[BEFORE]
     if k > 0:
         slot = FRESH
         if kind == TRACK_BLOBS:
             camera_read(R, W, FRESH)
         else:
             laser_read(R, W, FRESH)
+    m = metrics(R)[slot]
     if kind == WANDER_MAX:
-        return f[0], _turn(R[METRICS][slot, ZMAX_BEARING], f[1], f[2])
+        return f[0], _turn(m[ZMAX_BEARING], f[1], f[2])
     if kind == WANDER_MIN:
-        b = R[METRICS][slot, ZMIN_BEARING]
+        b = m[ZMIN_BEARING]
         return f[0], _turn(b - math.pi if b >= 0 else b + math.pi, f[1], f[2])
-    if R[N_BLOBS][slot] == 0:
+    if i[N_BLOBS + slot] == 0:
         return f[0], 0.0
-    return f[0], _turn(R[BLOBS][slot, 0, BEARING], f[1], f[2])
+    return f[0], _turn(blobs(R)[slot, 0, BEARING], f[1], f[2])
 
 
 @jitable
 def robot_sense(R, W):
     """The readings after an iteration: laser, camera, odometry (the sonar is cast when E_av is needed)."""
-    after = R[SLOTS][1]
+    after = R[1][AFTER]
     laser_read(R, W, after)
     camera_read(R, W, after)
     odometry_read(R, W, after)
@@ -90,8 +89,8 @@ def robot_sense(R, W):
 @jitable
 def robot_advance(R, W, done):
     """The readings after become the readings before; unless ``done``, their antigens (:func:`detect`)."""
-    slots = R[SLOTS]
-    slots[0], slots[1] = slots[1], slots[0]
+    i = R[1]
+    i[BEFORE], i[AFTER] = i[AFTER], i[BEFORE]
     if not done:
         detect(R, W)
 
@@ -99,16 +98,17 @@ def robot_advance(R, W, done):
 @jitable
 def detect(R, W):
     """:meth:`PioneerDetector.detect` on the readings before."""
-    slot, f, mask = R[SLOTS][0], R[DET_F], R[PRESENTING]
-    m = R[METRICS][slot]
+    f, i = R[0], R[1]
+    slot = i[BEFORE]
+    m = metrics(R)[slot]
     order = np.empty(5, dtype=np.int64)
     n = 0
     if m[ZMIN] < f[OBJECT_D]:
-        order[n] = R[GROUP][R[SECTORS][int(m[IMIN])]]
+        order[n] = iview(R, GROUP, 7)[iview(R, SECTORS, i[N])[int(m[IMIN])]]
         n += 1
     order[n] = OPEN if m[ZAV] >= f[ZAV_T] else CLOSE
     n += 1
-    total, prev = R[TOTALS][slot], f[PREV]
+    total, prev = m[TOTAL], f[PREV]
     f[PREV] = total
     if prev != prev:
         f[LAST_MOVED] = np.nan
@@ -119,13 +119,13 @@ def detect(R, W):
     if stalled:
         order[n] = STALLED
         n += 1
-        if R[DET_FLAGS][0] and sonar_eav(R, W) < f[BLOCKED_D]:
+        if i[HAS_SONAR] and sonar_eav(R, W) < f[BLOCKED_D]:
             order[n] = BLOCKED_BEHIND
             n += 1
-    if R[DET_FLAGS][1] and R[N_BLOBS][slot] > 0:
+    if i[HAS_CAMERA] and i[N_BLOBS + slot] > 0:
         order[n] = MARKER_SEEN
         n += 1
-    prio = R[PRIO]
+    prio, mask = iview(R, PRIO, i[N_AG]), bview(R, PRESENTING, i[N_AG])
     for j in range(len(mask)):
         mask[j] = False
     dom = order[0]
@@ -133,13 +133,13 @@ def detect(R, W):
         mask[order[q]] = True
         if prio[order[q]] > prio[dom]:
             dom = order[q]
-    R[DOMINANT][0] = dom
+    i[DOMINANT] = dom
 
 
 @jitable
 def robot_score(R, chosen, collided, doors, distance, elapsed, d):
     """:meth:`PioneerReinforcer.score`: tau by the rule of the dominant antigen ``d``."""
-    f = R[RF_F]
+    f = R[0]
     if collided and f[FAILS] != 0.0:
         return f[FAILURE] * f[FACTOR]
     if succeeded(R, chosen, doors, d):
@@ -150,11 +150,12 @@ def robot_score(R, chosen, collided, doors, distance, elapsed, d):
 @jitable
 def succeeded(R, chosen, doors, d):
     """Whether the iteration succeeded by the rule of antigen ``d`` (:data:`rules.RULES`)."""
-    rule, o = R[RULE][d], R[RULE_OPTS][d]
-    before, after = R[SLOTS][0], R[SLOTS][1]
-    zb, za = R[METRICS][before], R[METRICS][after]
-    reversing = R[REVERSE][chosen]
-    travelled = R[TOTALS][after] - R[TOTALS][before]
+    i = R[1]
+    rule = iview(R, RULE, i[N_AG])[d]
+    o = fview(R, RULE_OPTS, 5 * i[N_AG]).reshape(i[N_AG], 5)[d]
+    zb, za = metrics(R)[i[BEFORE]], metrics(R)[i[AFTER]]
+    reversing = bview(R, REVERSE, i[N_AB])[chosen]
+    travelled = za[TOTAL] - zb[TOTAL]
     grew = za[ZMIN] > zb[ZMIN] + o[MIN_GROWTH]
     forward = not reversing and travelled >= o[FORWARD_DISTANCE]
     if rule == 0:
@@ -188,11 +189,12 @@ def _marker(R, doors, min_growth, approach):
     turned toward the centre (with ``approach``: grown and not turned away)."""
     if doors > 0:
         return True
-    before, after = R[SLOTS][0], R[SLOTS][1]
-    if R[N_BLOBS][before] == 0:
+    i = R[1]
+    before, after = i[BEFORE], i[AFTER]
+    if i[N_BLOBS + before] == 0:
         return False
-    was, now = R[BLOBS][before, 0], R[BLOBS][after]
-    for q in range(R[N_BLOBS][after]):
+    was, now = blobs(R)[before, 0], blobs(R)[after]
+    for q in range(i[N_BLOBS + after]):
         if now[q, MARKER] == was[MARKER]:
             grew = now[q, AREA] > was[AREA] + min_growth
             if approach:

@@ -10,14 +10,13 @@ from typing import Any
 
 import numpy as np
 
-from arbiter_core.fused import FusedPart
+from arbiter_core.fused import FusedPart, Heaps
 
+from . import fused_sensing as L
 from .antibodies import ANTIBODIES, FixedAntibody
 from .camera import BlobCamera, BlobView
 from .detector import PioneerDetector
 from .fused import FIXED, FUNCTIONS, KINDS, RULE_IDS
-from .fused import DET_F
-from .fused_sensing import BLOBS, METRICS, N_BLOBS, NOISE, NOISE_K, RANGES, TOTALS
 from .laser import LaserScan, LaserSensor
 from .odometry import Odometry, OdometrySensor
 from .reinforcer import PioneerReinforcer
@@ -39,17 +38,17 @@ def robot_part(world: FusedPart, sensors: Mapping[str, Any], detector: Any, anti
     rules = [RULE_IDS.get(rule.name) for rule, _ in reinforcer.rules]
     if plan is None or camera.round_pixels or None in rules or not _readable(readings):
         return None
-    state = (_slots(), *_laser(laser, plan), *_sonar(sonar), *_camera(camera, world.offers["n_markers"]),
-             np.zeros(3), *_detector(detector, presentation), *_antibodies(antibodies),
-             *_reinforcer(reinforcer, rules, len(antibodies)))
-    _load(state, readings)
+    f, i, b, views = _pack(laser, sonar, camera, detector, antibodies, reinforcer, rules,
+                           max(1, world.offers["n_markers"]))
+    _load(f, i, b, views, readings, presentation)
+    state = (f, i, b, laser._rng, plan)
 
     def finish() -> None:
         if laser.noise > 0:
-            laser._noise, laser._k = state[NOISE], int(state[NOISE_K][0])
-        f = state[DET_F]
-        detector._prev = float(f[5])
-        detector.last_moved = None if np.isnan(f[6]) else float(f[6])
+            laser._noise[...] = views["noise"]
+            laser._k = int(i[L.NOISE_K])
+        detector._prev = float(f[L.PREV])
+        detector.last_moved = None if np.isnan(f[L.LAST_MOVED]) else float(f[L.LAST_MOVED])
         for s in (laser, sonar, camera):
             s._memo.clear()
 
@@ -77,71 +76,73 @@ def _readable(readings: Mapping[str, Any]) -> bool:
             and isinstance(readings.get("odometry"), Odometry))
 
 
-def _slots() -> np.ndarray:
-    return np.array([0, 1], dtype=np.int64)
-
-
-def _laser(laser: LaserSensor, plan: tuple) -> tuple:
+def _pack(laser: LaserSensor, sonar: SonarSensor, camera: BlobCamera, detector: PioneerDetector,
+          antibodies: Sequence[Any], reinforcer: PioneerReinforcer, rules: list[int], K: int) -> tuple:
+    """The heaps of the robot state: scalars at their places, arrays behind them."""
     g = laser.geometry
-    n = g.n
-    block = laser._noise if laser._noise is not None else np.zeros((laser.NOISE_BLOCK, n))
-    k = laser._k if laser._noise is not None else laser.NOISE_BLOCK
-    f = np.array([g.max_range, laser.noise, laser.offset[0], laser.offset[1], float(laser.noise_on_max)])
-    return (f, plan, np.ascontiguousarray(g.bearings), np.ascontiguousarray(g.sectors, dtype=np.int64),
-            np.ascontiguousarray(g.ahead_first, dtype=np.int64), laser._rng, block, np.array([k], dtype=np.int64),
-            np.zeros((3, n)), np.zeros((3, 5)))
+    n, N, Lg = g.n, len(antibodies), len(detector.priorities)
+    h = Heaps(L.N_FLOATS, L.N_INTS)
+    views = {}
+    for key, slot, array, dtype in (
+            ("bearings", L.BEARINGS, g.bearings, np.float64), ("ranges", L.RANGES, np.zeros((3, n)), np.float64),
+            ("metrics", L.METRICS, np.zeros((3, 6)), np.float64),
+            ("noise", L.NOISE, laser._noise if laser._noise is not None else np.zeros((laser.NOISE_BLOCK, n)),
+             np.float64),
+            ("sonar", L.SONAR, np.concatenate([sonar._all_bearings, np.ravel(sonar._all_origins)]), np.float64),
+            ("blobs", L.BLOBS, np.zeros((3, K, 4)), np.float64), ("sightings", L.SIGHTINGS, np.zeros((K, 5)), np.float64),
+            ("ab_f", L.AB_F, _antibody_table(antibodies), np.float64),
+            ("rule_opts", L.RULE_OPTS, _rule_options(reinforcer, Lg), np.float64),
+            ("sectors", L.SECTORS, g.sectors, np.int64), ("ahead", L.AHEAD, g.ahead_first, np.int64),
+            ("group", L.GROUP, [-1] + list(detector._group[1:]), np.int64),
+            ("prio", L.PRIO, detector.priorities, np.int64),
+            ("kind", L.KIND, [FIXED if isinstance(a, FixedAntibody) else KINDS[type(a)] for a in antibodies],
+             np.int64),
+            ("rule", L.RULE, rules, np.int64), ("presenting", L.PRESENTING, np.zeros(Lg), np.bool_),
+            ("reverse", L.REVERSE, [q in reinforcer.reverse_antibodies for q in range(N)], np.bool_)):
+        h.put(slot, array, dtype)
+        views[key] = len(views)
+    f, i, b, made = h.build()
+    views = {k: made[q] for k, q in views.items()}
+    f[:L.N_FLOATS] = (g.max_range, laser.noise, laser.offset[0], laser.offset[1], float(laser.noise_on_max),
+                      camera._hfov, camera.max_range, camera.offset[0], camera.offset[1], camera._half, camera._px_h,
+                      camera._px_v, camera._vfov, sonar.min_range, sonar.max_range,
+                      detector.object_distance, detector.zav_threshold, detector.stall_distance,
+                      detector.blocked_distance, float(detector.first_iteration_stalled),
+                      np.nan if detector._prev is None else detector._prev,
+                      np.nan if detector.last_moved is None else detector.last_moved,
+                      reinforcer.success, reinforcer.failure, reinforcer.collision_factor,
+                      float(reinforcer.collision_fails))
+    i[:L.N_BLOBS] = (0, 1, laser._k if laser._noise is not None else laser.NOISE_BLOCK, sonar.rays,
+                     len(sonar._all_bearings), detector.sonar is not None, detector.camera is not None, 0, n, K, N, Lg,
+                     laser.NOISE_BLOCK)
+    return f, i, b, views
 
 
-def _sonar(sonar: SonarSensor) -> tuple:
-    return (np.array([sonar.min_range, sonar.max_range]), np.ascontiguousarray(sonar._all_bearings),
-            np.ascontiguousarray(sonar._all_origins), int(sonar.rays))
+def _antibody_table(antibodies: Sequence[Any]) -> np.ndarray:
+    """Per antibody (v, omega, 0) for a fixed one, (v, gain, max turn) for a reactive one."""
+    return np.array([(a._cmd[0], a._cmd[1], 0.0) if isinstance(a, FixedAntibody) else (a.v, a.gain, a.max_turn)
+                     for a in antibodies])
 
 
-def _camera(camera: BlobCamera, n_markers: int) -> tuple:
-    f = np.array([camera._hfov, camera.max_range, camera.offset[0], camera.offset[1], camera._half,
-                  camera._px_h, camera._px_v, camera._vfov])
-    return f, np.zeros((3, max(1, n_markers), 4)), np.zeros(3, dtype=np.int64), np.zeros((max(1, n_markers), 5))
-
-
-def _detector(detector: PioneerDetector, presentation: Any) -> tuple:
-    prev = np.nan if detector._prev is None else detector._prev
-    moved = np.nan if detector.last_moved is None else detector.last_moved
-    f = np.array([detector.object_distance, detector.zav_threshold, detector.stall_distance,
-                  detector.blocked_distance, float(detector.first_iteration_stalled), prev, moved])
-    group = np.array([-1] + list(detector._group[1:]), dtype=np.int64)
-    mask = np.zeros(len(detector.priorities), dtype=np.bool_)
-    mask[sorted(presentation.presenting)] = True
-    flags = np.array([detector.sonar is not None, detector.camera is not None], dtype=np.int64)
-    return (f, group, np.array(detector.priorities, dtype=np.int64), flags, mask,
-            np.array([presentation.dominant], dtype=np.int64))
-
-
-def _antibodies(antibodies: Sequence[Any]) -> tuple:
-    kind = np.array([FIXED if isinstance(a, FixedAntibody) else KINDS[type(a)] for a in antibodies], dtype=np.int64)
-    f = np.zeros((len(antibodies), 3))
-    for i, a in enumerate(antibodies):
-        f[i] = (a._cmd[0], a._cmd[1], 0.0) if isinstance(a, FixedAntibody) else (a.v, a.gain, a.max_turn)
-    return kind, f
-
-
-def _reinforcer(reinforcer: PioneerReinforcer, rules: list[int], N: int) -> tuple:
-    f = np.array([reinforcer.success, reinforcer.failure, reinforcer.collision_factor,
-                  float(reinforcer.collision_fails)])
-    opts = np.zeros((len(rules), len(OPTIONS)))
+def _rule_options(reinforcer: PioneerReinforcer, n_antigens: int) -> np.ndarray:
+    """Per antigen its rule's options, in OPTIONS' order (0 for options the rule has not)."""
+    opts = np.zeros((n_antigens, len(OPTIONS)))
     for j, (_, given) in enumerate(reinforcer.rules):
         for name, value in given.items():
             opts[j, OPTIONS.index(name)] = value
-    reverse = np.array([i in reinforcer.reverse_antibodies for i in range(N)], dtype=np.bool_)
-    return f, np.array(rules, dtype=np.int64), opts, reverse
+    return opts
 
 
-def _load(state: tuple, readings: Mapping[str, Any]) -> None:
-    """The episode's current readings into slot 0 (before), as the Python readings hold them."""
+def _load(f: np.ndarray, i: np.ndarray, b: np.ndarray, views: Mapping[str, np.ndarray],
+          readings: Mapping[str, Any], presentation: Any) -> None:
+    """The episode's current readings into slot 0 (before) as the Python readings hold them, and
+    its presentation."""
     scan, view = readings["laser"], readings["camera"]
-    state[RANGES][0] = scan.ranges
-    state[METRICS][0] = (scan.z_min, scan.z_av, scan.z_min_index, scan.z_max_bearing, scan.z_min_bearing)
-    blobs = state[BLOBS][0]
-    for q, b in enumerate(view.blobs):
-        blobs[q] = (b.marker, b.bearing, b.area, b.distance)
-    state[N_BLOBS][0] = len(view.blobs)
-    state[TOTALS][0] = readings["odometry"].total
+    views["ranges"][0] = scan.ranges
+    views["metrics"][0] = (scan.z_min, scan.z_av, scan.z_min_index, scan.z_max_bearing, scan.z_min_bearing,
+                           readings["odometry"].total)
+    for q, blob in enumerate(view.blobs):
+        views["blobs"][0, q] = (blob.marker, blob.bearing, blob.area, blob.distance)
+    i[L.N_BLOBS] = len(view.blobs)
+    views["presenting"][sorted(presentation.presenting)] = True
+    i[L.DOMINANT] = presentation.dominant

@@ -1,11 +1,15 @@
 """The Pioneer's sensors in a compiled episode (:mod:`arbiter_core.fused`): laser, sonar ring, camera, odometry.
 
-Each read does what the sensor's :meth:`read` and its reading's metrics do, in the same
-order of operations, into preallocated slots of the robot's state (:mod:`.fused`): slot
-``BEFORE`` and ``AFTER`` hold the readings before and after an iteration (their roles swap
-each iteration), ``FRESH`` the readings an antibody takes during one. The world is asked
-through the world part's functions (``world_scan``, ``world_cast_from``, ``world_markers``,
-``world_odometer``), bound when the loop is compiled.
+The robot's state is ``R`` = (float heap, int heap, bool heap, the sensors' generator, the
+world's scan plan for the laser) (:class:`arbiter_core.fused.Heaps`); the constants below
+name the heaps' scalars and the header slots that hold each array's offset, and the views
+below rebuild the arrays. Reading slot ``before`` and ``after`` (``R``'s int heap says which
+of 0 and 1 is which; they swap each iteration) hold the readings before and after an
+iteration, slot :data:`FRESH` those an antibody takes during one.
+
+Each read does what the sensor's :meth:`read` and its reading's metrics do, in the same order
+of operations. The world is asked through the world part's functions (``world_scan``,
+``world_cast_from``, ``world_markers``, ``world_odometer``), bound when the loop is compiled.
 """
 from __future__ import annotations
 
@@ -15,17 +19,55 @@ from arbiter_core.kernels import jitable
 
 from .kernels import noisy_ranges
 
-# The slots of the robot state tuple R that the sensors use.
-SLOTS, LASER_F, LASER_PLAN, BEARINGS, SECTORS, AHEAD, LASER_RNG, NOISE, NOISE_K, RANGES, METRICS = range(11)
-SONAR_F, SONAR_BEARINGS, SONAR_OFFSETS, SONAR_RAYS, CAMERA_F, BLOBS, N_BLOBS, SIGHTINGS, TOTALS = range(11, 20)
-# LASER_F: max range, noise sigma, offset x, offset y, noise on max (0/1).
-# METRICS (per slot): Z_min, Z_av, index of Z_min, bearing of Z_max, bearing of Z_min.
-ZMIN, ZAV, IMIN, ZMAX_BEARING, ZMIN_BEARING = range(5)
-# CAMERA_F: horizontal fov (rad), max range, offset x, offset y, half fov, px per rad across, px per rad up, vfov.
-HFOV, CAM_RANGE, CAM_X, CAM_Y, HALF, PX_H, PX_V, VFOV = range(8)
-# The reading slots (SLOTS holds which of 0, 1 is before and which after); BLOB columns.
-FRESH = 2
+# The float heap's scalars: laser, camera, sonar, detector, reinforcer.
+L_RANGE, L_SIGMA, L_OFFX, L_OFFY, L_ON_MAX = range(5)
+HFOV, CAM_RANGE, CAM_X, CAM_Y, HALF, PX_H, PX_V, VFOV = range(5, 13)
+S_MIN, S_MAX = range(13, 15)
+OBJECT_D, ZAV_T, STALL_D, BLOCKED_D, FIRST_STALLED, PREV, LAST_MOVED = range(15, 22)
+SUCCESS, FAILURE, FACTOR, FAILS = range(22, 26)
+N_FLOATS = 26
+# The int heap's scalars, then the offset slots of the arrays (float arrays first).
+BEFORE, AFTER, NOISE_K, RAYS, N_RAYS, HAS_SONAR, HAS_CAMERA, DOMINANT, N, K, N_AB, N_AG, BLOCK = range(13)
+N_BLOBS = 13                                      # three slots: the blob counts of reading slots 0, 1, 2
+BEARINGS, RANGES, METRICS, NOISE, SONAR, BLOBS, SIGHTINGS, AB_F, RULE_OPTS = range(16, 25)
+SECTORS, AHEAD, GROUP, PRIO, KIND, RULE, PRESENTING, REVERSE = range(25, 33)
+N_INTS = 33
+# METRICS columns (per reading slot); BLOBS columns; the fresh reading's slot.
+ZMIN, ZAV, IMIN, ZMAX_BEARING, ZMIN_BEARING, TOTAL = range(6)
 MARKER, BEARING, AREA, DISTANCE = range(4)
+FRESH = 2
+
+
+@jitable
+def fview(R, slot, size):
+    """Float array ``slot``, flat (``size`` elements)."""
+    o = R[1][slot]
+    return R[0][o:o + size]
+
+
+@jitable
+def iview(R, slot, size):
+    o = R[1][slot]
+    return R[1][o:o + size]
+
+
+@jitable
+def bview(R, slot, size):
+    o = R[1][slot]
+    return R[2][o:o + size]
+
+
+@jitable
+def metrics(R):
+    """The metrics of the three reading slots (3 x 6)."""
+    return fview(R, METRICS, 18).reshape(3, 6)
+
+
+@jitable
+def blobs(R):
+    """The blobs of the three reading slots (3 x K x 4), largest first."""
+    K_ = R[1][K]
+    return fview(R, BLOBS, 12 * K_).reshape(3, K_, 4)
 
 
 @jitable
@@ -82,19 +124,21 @@ def _block(a, lo, n):
 def laser_read(R, W, slot):
     """:meth:`LaserSensor.read` into ``slot``: the scan, its noise (blocks of rows drawn from
     the sensors' generator as the sensor draws them), then the metrics :class:`LaserScan` keeps."""
-    f, r = R[LASER_F], R[RANGES][slot]
-    world_scan(W, R[LASER_PLAN], f[2], f[3], f[0], r)
-    if f[1] > 0.0:
-        block, kk = R[NOISE], R[NOISE_K]
-        k = kk[0]
-        if k >= block.shape[0]:
-            fresh = R[LASER_RNG].normal(0.0, f[1], (block.shape[0], block.shape[1]))
-            for a in range(block.shape[0]):
-                for b in range(block.shape[1]):
+    f, i = R[0], R[1]
+    n = i[N]
+    r = fview(R, RANGES, 3 * n).reshape(3, n)[slot]
+    world_scan(W, R[4], f[L_OFFX], f[L_OFFY], f[L_RANGE], r)
+    if f[L_SIGMA] > 0.0:
+        block = fview(R, NOISE, i[BLOCK] * n).reshape(i[BLOCK], n)
+        k = i[NOISE_K]
+        if k >= i[BLOCK]:
+            fresh = R[3].normal(0.0, f[L_SIGMA], (i[BLOCK], n))
+            for a in range(i[BLOCK]):
+                for b in range(n):
                     block[a, b] = fresh[a, b]
             k = 0
-        kk[0] = k + 1
-        noisy_ranges(r, block[k], f[0], f[4] != 0.0, r)
+        i[NOISE_K] = k + 1
+        noisy_ranges(r, block[k], f[L_RANGE], f[L_ON_MAX] != 0.0, r)
     laser_metrics(R, slot)
 
 
@@ -102,16 +146,18 @@ def laser_read(R, W, slot):
 def laser_metrics(R, slot):
     """Z_min (the first minimum), Z_av (numpy's sum over n), the bearings of Z_min and of
     Z_max (the first maximum nearest straight ahead) of the ranges in ``slot``."""
-    r, m, b, ahead = R[RANGES][slot], R[METRICS][slot], R[BEARINGS], R[AHEAD]
+    n = R[1][N]
+    r, m = fview(R, RANGES, 3 * n).reshape(3, n)[slot], metrics(R)[slot]
+    b, ahead = fview(R, BEARINGS, n), iview(R, AHEAD, n)
     imin = 0
-    for i in range(1, len(r)):
-        if r[i] < r[imin]:
-            imin = i
+    for q in range(1, n):
+        if r[q] < r[imin]:
+            imin = q
     imax = ahead[0]
-    for q in range(1, len(ahead)):
+    for q in range(1, n):
         if r[ahead[q]] > r[imax]:
             imax = ahead[q]
-    m[ZMIN], m[ZAV], m[IMIN] = r[imin], numpy_sum(r) / len(r), imin
+    m[ZMIN], m[ZAV], m[IMIN] = r[imin], numpy_sum(r) / n, imin
     m[ZMAX_BEARING], m[ZMIN_BEARING] = b[imax], b[imin]
 
 
@@ -119,17 +165,19 @@ def laser_metrics(R, slot):
 def sonar_eav(R, W):
     """E_av of the rear ring now (:class:`SonarScan`): each transducer's nearest return over
     its rays, clipped to [min range, max range], averaged as numpy sums."""
-    f, bearings, rays = R[SONAR_F], R[SONAR_BEARINGS], R[SONAR_RAYS]
-    raw = np.empty(len(bearings))
-    world_cast_from(W, bearings, R[SONAR_OFFSETS], f[1], raw)
-    n = len(bearings) // rays
+    f, i = R[0], R[1]
+    rays, n_rays = i[RAYS], i[N_RAYS]
+    ring = fview(R, SONAR, 3 * n_rays)                     # the rays' bearings, then their origins
+    raw = np.empty(n_rays)
+    world_cast_from(W, ring[:n_rays], ring[n_rays:].reshape(n_rays, 2), f[S_MAX], raw)
+    n = n_rays // rays
     out = np.empty(n)
     for t in range(n):
         low = raw[t * rays]
         for q in range(1, rays):
             low = raw[t * rays + q] if raw[t * rays + q] < low else low
-        low = f[0] if low < f[0] else low
-        out[t] = f[1] if low > f[1] else low
+        low = f[S_MIN] if low < f[S_MIN] else low
+        out[t] = f[S_MAX] if low > f[S_MAX] else low
     return numpy_sum(out) / n
 
 
@@ -149,7 +197,8 @@ def _min(a, b):
 def camera_read(R, W, slot):
     """:meth:`BlobCamera.read` into ``slot``: the world's visible markers as blobs (marker,
     bearing, pixel area, distance), largest first (a stable sort, as the camera's)."""
-    f, rows, blobs = R[CAMERA_F], R[SIGHTINGS], R[BLOBS][slot]
+    f, K_ = R[0], R[1][K]
+    rows, out = fview(R, SIGHTINGS, 5 * K_).reshape(K_, 5), blobs(R)[slot]
     n = world_markers(W, f[HFOV], f[CAM_RANGE], f[CAM_X], f[CAM_Y], rows)
     for q in range(n):
         bearing, width, height = rows[q, 1], rows[q, 3], rows[q, 4]
@@ -157,13 +206,14 @@ def camera_read(R, W, slot):
         hi = _min(bearing + width / 2, f[HALF])
         area = _max(0.0, hi - lo) * f[PX_H] * (_min(height, f[VFOV]) * f[PX_V])
         k = q
-        while k > 0 and blobs[k - 1, AREA] < area:
-            blobs[k] = blobs[k - 1]
+        while k > 0 and out[k - 1, AREA] < area:
+            for c in range(4):
+                out[k, c] = out[k - 1, c]
             k -= 1
-        blobs[k, MARKER], blobs[k, BEARING], blobs[k, AREA], blobs[k, DISTANCE] = rows[q, 0], bearing, area, rows[q, 2]
-    R[N_BLOBS][slot] = n
+        out[k, MARKER], out[k, BEARING], out[k, AREA], out[k, DISTANCE] = rows[q, 0], bearing, area, rows[q, 2]
+    R[1][N_BLOBS + slot] = n
 
 
 @jitable
 def odometry_read(R, W, slot):
-    R[TOTALS][slot] = world_odometer(W)
+    metrics(R)[slot, TOTAL] = world_odometer(W)
