@@ -17,6 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import experiment_fakes as fakes
+from arbiter_core.experiments.execution import ExecutorSettings
 from arbiter_core.cli import app as cli
 from arbiter_core.experiments.addressing import apply_overrides, parse_override, parse_path, set_value
 from arbiter_core.experiments import ConfigError, load_experiment
@@ -24,7 +25,7 @@ from arbiter_core.errors import ArbiterInputError
 from arbiter_core.experiments import derive_seed, plan, run_experiment, run_id
 from arbiter_core.views.report import build_report
 from arbiter_core.experiments.output import RUNS_FILE, prepare_output, read_runs
-from arbiter_core.experiments.sweep import CSV_COLUMNS, Axis, Sweep, cell_id, cells_of
+from arbiter_core.experiments.sweep import CSV_COLUMNS, Axis, Sweep, cell_id, cells_of, csv_columns
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = ROOT / "examples" / "sweep-small.yaml"
@@ -177,26 +178,26 @@ def test_run_ids_and_seeds_carry_the_cell_and_a_plain_file_keeps_its_own(tmp_pat
     tasks, _ = plan(plain, [])
     t = tasks[0]
     seed = derive_seed(7, "s1", "fake-line", "I_D", "D1", 0)   # the formula of docs/experiments.md
-    assert (t["seed"], t["run_id"]) == (seed, run_id("s1", "fake-line", "I_D", "D1", 0, seed))
-    assert all("cell" not in t for t in tasks)
+    assert (t.seed, t.run_id) == (seed, run_id("s1", "fake-line", "I_D", "D1", 0, seed))
+    assert all(t.cell is None for t in tasks)
     sw = load_experiment(write(tmp_path, SWEEP))
     stasks, complete = plan(sw, [])
     assert not complete  # stage s2 chooses per cell, after that cell's s1
     assert len(stasks) == 4 * (12 + 4)  # s1, and the I_D runs of s2 (its best system waits)
-    assert len({t["run_id"] for t in stasks}) == 64
-    first = next(t for t in stasks if t["cell"] == {"b": 80, "len": 2} and t["run_id"].endswith("/D1/0/" + str(t["seed"])))
+    assert len({t.run_id for t in stasks}) == 64
+    first = next(t for t in stasks if t.cell == {"b": 80, "len": 2} and t.run_id.endswith("/D1/0/" + str(t.seed)))
     cell_seed = derive_seed(7, {"b": 80, "len": 2}, "s1", "fake-line", "I_D", "D1", 0)
-    assert first["seed"] == cell_seed != seed
-    assert first["run_id"] == f"b=80,len=2/s1/fake-line/I_D/D1/0/{cell_seed}"
-    assert len({t["seed"] for t in stasks}) == 64  # every cell's runs have their own seeds
+    assert first.seed == cell_seed != seed
+    assert first.run_id == f"b=80,len=2/s1/fake-line/I_D/D1/0/{cell_seed}"
+    assert len({t.seed for t in stasks}) == 64  # every cell's runs have their own seeds
 
 
 def test_paper_yaml_plans_todays_run_ids():
     exp = load_experiment(ROOT / "examples" / "paper.yaml")
     tasks, _ = plan(exp, [])
     for t in tasks:
-        s = derive_seed(2010, t["stage"], t["world"], t["system"], t["paratope"], t["replicate"])
-        assert t["run_id"] == f"{t['stage']}/{t['world']}/{t['system']}/{t['paratope']}/{t['replicate']}/{s}"
+        s = derive_seed(2010, t.stage, t.world, t.system, t.paratope, t.replicate)
+        assert t.run_id == f"{t.stage}/{t.world}/{t.system}/{t.paratope}/{t.replicate}/{s}"
 
 
 def _line_of(text: str, start: str) -> int:
@@ -325,7 +326,9 @@ def test_sweep_csv_matches_a_hand_computation(tmp_path):
     (out / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in recs))
     summary = build_report(out, plots=False)
     rows = list(csv.reader(io.StringIO((out / "sweep.csv").read_text())))
-    assert rows[0] == ["p", *CSV_COLUMNS]
+    columns = csv_columns(["idiotypic_difference_pct", "idiotypic_difference_stall_pct", "idiotypic_difference_free_pct",
+                           "concentration_memory_pct"])   # the idiotypic arbiter's declared figures after mu
+    assert rows[0] == ["p", *columns]
     got = [dict(zip(rows[0], r)) for r in rows[1:]]
     assert [(r["p"], r["system"]) for r in got] == [("0.1", "I_D"), ("0.1", "FR"), ("0.9", "I_D"), ("0.9", "FR")]
     # F = (T + phi sigma) / 2 with the cell's own phi (12.5, then 50)
@@ -340,7 +343,7 @@ def test_sweep_csv_matches_a_hand_computation(tmp_path):
     ]
     for row, exp in zip(got, expect):
         assert row["stage"] == "s1" and row["world"] == "fake-line"
-        for col in CSV_COLUMNS[3:]:
+        for col in columns[3:]:
             if col in exp:
                 assert float(row[col]) == pytest.approx(exp[col]), col
             else:
@@ -350,8 +353,9 @@ def test_sweep_csv_matches_a_hand_computation(tmp_path):
     assert "[sweep.csv](sweep.csv)" in report and "`systems.FR.params.p` in 0.1, 0.9" in report
     table = report[report.index("| p | Stage"):].splitlines()
     assert table[:3] == [
-        "| p | Stage | World | System | n | Completed (%) | T | σ | F | μ (%) | Idiotypic diff. (%) | in stalls (%) "
-        "| free (%) | Conc. memory (%) | stall / free | stall / free per run | Lock-ins |",
+        "| p | Stage | World | System | n | Completed (%) | T | σ | F | μ (%) | Idiotypic diff. (%) "
+        "| Idiotypic diff. in stalls (%) | Idiotypic diff. free (%) | Conc. memory (%) | stall / free "
+        "| stall / free per run | Lock-ins |",
         "|---|---|---|---|" + "---:|" * 13,
         "| 0.1 | s1 | fake-line | I_D | 2 | 100 | 15.0 | 2.00 | 20.0 | 30.0 | 30.0 | 50.0 | 20.0 | 2.0 "
         "| n/a | n/a | n/a |"]
@@ -362,7 +366,7 @@ def test_sweep_csv_matches_a_hand_computation(tmp_path):
 def test_a_sweep_runs_every_cell_and_chooses_best_per_cell(tmp_path):
     sw = load_experiment(write(tmp_path, SWEEP), overrides=["stages.0.runs={D1: 2}", "stages.1.runs={D1: 1}"])
     out = tmp_path / "out"
-    summary = run_experiment(sw, out, workers=1, progress=False, log=lambda m: None, report=build_report)
+    summary = run_experiment(sw, out, executor=ExecutorSettings(workers=1), progress=False, log=lambda m: None, report=build_report)
     recs = read_runs(out / RUNS_FILE)
     assert len(recs) == sw.total_runs == 4 * (6 + 2) == summary["n_runs"]
     for cell in sw.cells:
@@ -385,7 +389,7 @@ def test_sweep_plots_lines_for_one_axis_and_heatmaps_for_two(tmp_path):
     one_axis = "sweep={b: {path: systems.I_D.params.b, values: [10, 40, 80]}}"
     for overrides in (reduce, [*reduce, one_axis]):
         out = tmp_path / str(len(overrides))
-        run_experiment(load_experiment(write(tmp_path, SWEEP), overrides=overrides), out, workers=1,
+        run_experiment(load_experiment(write(tmp_path, SWEEP), overrides=overrides), out, executor=ExecutorSettings(workers=1),
                        progress=False, log=lambda m: None)
         meta, recs = load_output(out)
         axes = meta["config"]["sweep"]
@@ -462,7 +466,8 @@ def test_sweep_bands_use_the_files_confidence_and_bootstrap_and_a_seed_per_row(t
                         lambda *a, **kw: drawn.append((kw, real(*a, **kw))) or drawn[-1][1])
     build_report(out)
     (kw, figures), = drawn
-    assert kw == {"confidence": 0.8, "n_boot": 300, "plot_axes": None, "labels": {}}
+    assert {k: v for k, v in kw.items() if k != "labels"} == {"confidence": 0.8, "n_boot": 300, "plot_axes": None}
+    assert kw["labels"]["concentration_memory_pct"] == "Conc. memory (%)"   # as the idiotypic arbiter declares it
     assert figures["plots/sweep_T.png"].texts[-1].get_text().endswith("mean per cell, 80 % band")
 
 
@@ -484,6 +489,7 @@ def test_cli_runs_the_small_sweep_reduced_and_reports_it(tmp_path, capsys):
     code, text, err = run_cli(capsys, "run", str(SMALL), "--out", str(out), "--workers", "1", *REDUCE)
     assert code == 0, err
     assert "Sweep of 4 cells" in text and "| b | k1 |" in text
+    assert "_ci" not in text and "[" not in text.split("| b | k1 |", 1)[1]   # no interval column as a raw list
     rows = list(csv.DictReader(io.StringIO((out / "sweep.csv").read_text())))
     assert [(r["b"], r["k1"]) for r in rows] == [("10", "0.575"), ("10", "0.65"), ("80", "0.575"), ("80", "0.65")]
     assert all(r["system"] == "I_D" and r["n"] == "1" and r["world"] == "M1" for r in rows)
@@ -492,7 +498,7 @@ def test_cli_runs_the_small_sweep_reduced_and_reports_it(tmp_path, capsys):
     assert sorted(cell_id(r["cell"]) for r in recs) == ["b=10,k1=0.575", "b=10,k1=0.65", "b=80,k1=0.575",
                                                         "b=80,k1=0.65"]
     plots = {p.name for p in (out / "plots").glob("sweep_*.png")}
-    applies = {c for c in CSV_COLUMNS[4:] if any(r[c] != "" for r in rows)}  # a plot per metric that applies
+    applies = {c for c in list(rows[0])[list(rows[0]).index("n") + 1:] if any(r[c] != "" for r in rows)}  # a plot per metric that applies
     assert plots == {f"sweep_{c}.png" for c in applies} and {"F", "T", "completed_pct"} <= applies
     report = (out / "report.md").read_text()
     assert "a sweep of 4 cells" in report and "(plots/sweep_F.png)" in report

@@ -29,7 +29,8 @@ from typing import Any, NoReturn
 from arbiter_core.experiments.addressing import parse_path, set_value
 from arbiter_core.experiments.config import experiment_from_data
 from arbiter_core.experiments.model import Experiment
-from arbiter_core.experiments.report_keys import SWEEP_METRICS
+from arbiter_core.experiments.report_keys import BASE_METRICS, FIGURE_SUFFIX, LATER_METRICS, SWEEP_METRICS, target_metrics
+from arbiter_core.figures import figures_json
 from arbiter_core.experiments.schema import ConfigError, Source, culprit, kind_of, mapping_field, name_field, strip_where
 from arbiter_core.errors import ArbiterInputError, did_you_mean
 
@@ -38,8 +39,14 @@ AXIS_KEYS = ("path", "values")
 #: (the sweep itself, names, how runs are executed and reported, the robot whose
 #: antibodies and antigens every cell's records and plots share).
 FIXED_KEYS = ("sweep", "name", "description", "executor", "report", "plugins", "robot")
-#: The columns of sweep.csv after the axes (an axis may not take one of these names).
-CSV_COLUMNS = ("stage", "world", "system", "n", *SWEEP_METRICS)
+def csv_columns(figures: tuple[str, ...] | list[str] = ()) -> tuple[str, ...]:
+    """The columns of sweep.csv after the axes, with the declared figures' columns ``figures``
+    (``<name>_pct``) after mu."""
+    return ("stage", "world", "system", "n", *BASE_METRICS, *figures, *LATER_METRICS)
+
+
+#: The columns of every sweep.csv after the axes (an axis may not take one of these names).
+CSV_COLUMNS = csv_columns()
 
 
 @dataclass(frozen=True)
@@ -111,8 +118,23 @@ class Sweep:
         return out
 
     @property
+    def figures(self) -> dict[str, tuple[Any, ...]]:
+        """Per system label, the figures its arbiter declares (in the first cell that has it)."""
+        out: dict[str, tuple[Any, ...]] = {}
+        for c in self.cells:
+            for label, figures in c.figures.items():
+                out.setdefault(label, figures)
+        return out
+
+    @property
     def total_runs(self) -> int:
         return sum(c.total_runs for c in self.cells)
+
+    @property
+    def max_iterations(self) -> int | None:
+        """The most iterations the planned runs of every cell can take (None when unknown)."""
+        each = [c.max_iterations for c in self.cells]
+        return None if any(n is None for n in each) else sum(each)
 
     @property
     def fingerprint(self) -> str:
@@ -130,6 +152,7 @@ class Sweep:
                 "sweep": [{"name": a.name, "path": a.path, "values": list(a.values)} for a in self.axes],
                 "cells": [{"id": cell_id(c.cell), "cell": c.cell,
                            "uses_concentrations": dict(c.uses_concentrations),
+                           "figures": figures_json(c.figures),
                            "config": {k: v for k, v in c.config.items() if k not in shared}}
                           for c in self.cells]}
 
@@ -217,7 +240,24 @@ def sweep_from_data(data: dict[str, Any], src: Source, **kwargs: Any) -> Sweep:
             raise ConfigError(f"{src.where(('sweep',))}sweep: cell {cell_id(cell)}: {message}") from None
         exp.cell = cell
         sweep.cells.append(exp)
+    if kwargs.get("check", True):
+        check_figure_columns(src, sweep)
     return sweep
+
+
+def check_figure_columns(src: Source, sweep: Sweep) -> None:
+    """The columns of the figures the sweep's arbiters declare (``<name>_pct``): every
+    ``report.targets`` metric must be a sweep metric or one of them, and no axis may take one's name."""
+    columns = {f"{f.name}{FIGURE_SUFFIX}" for c in sweep.cells for fs in c.figures.values() for f in fs}
+    known = [*SWEEP_METRICS, *sorted(columns)]
+    for path, metric in target_metrics(sweep.base.report.get("targets") or {}):
+        if metric not in known:
+            src.fail(path, f"unknown metric {metric!r}{did_you_mean(str(metric), known)} "
+                     f"expected one of: {', '.join(known)}", key=True)
+    for axis in sweep.axes:
+        if axis.name in columns:
+            src.fail(("sweep", axis.name), f"axis name {axis.name!r} is a column of sweep.csv; choose another name",
+                     key=True)
 
 
 def fail_axis(src: Source, axis: Axis, value: Any, message: str) -> NoReturn:
