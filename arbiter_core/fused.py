@@ -181,6 +181,28 @@ class Heaps:
         return heaps[np.float64], heaps[np.int64], heaps[np.bool_], views
 
 
+@kernels.jitable
+def fview(S, slot, size):
+    """Float array ``slot`` of a part's state ``S`` (float heap, int heap, bool heap, ...), flat:
+    ``size`` elements from the offset that int slot ``slot`` holds (:class:`Heaps`)."""
+    o = S[1][slot]
+    return S[0][o:o + size]
+
+
+@kernels.jitable
+def iview(S, slot, size):
+    """Int array ``slot`` of ``S``, flat (as :func:`fview`)."""
+    o = S[1][slot]
+    return S[1][o:o + size]
+
+
+@kernels.jitable
+def bview(S, slot, size):
+    """Bool array ``slot`` of ``S``, flat (as :func:`fview`)."""
+    o = S[1][slot]
+    return S[2][o:o + size]
+
+
 @dataclass
 class FusedRun:
     """What the loop left: its status, the counters, and the trace rows (``rows`` of them)."""

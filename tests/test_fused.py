@@ -169,7 +169,7 @@ def test_the_comparison_fails_when_a_single_threshold_differs(where, threshold, 
         if threshold == "k1":
             A[0][1] += shift
         elif threshold == "open space's forward distance":
-            L.fview(R, L.RULE_OPTS, 40).reshape(8, 5)[3, 3] += shift
+            fused.fview(R, L.RULE_OPTS, 40).reshape(8, 5)[3, 3] += shift
         else:
             R[0][{"object distance": L.OBJECT_D, "Z_av threshold": L.ZAV_T, "stall distance": L.STALL_D,
                   "blocked distance": L.BLOCKED_D}[threshold]] += shift

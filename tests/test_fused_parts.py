@@ -120,8 +120,8 @@ def test_the_robot_part_reads_detects_commands_and_scores_as_the_components(
     score = call(pioneer_fused.robot_score, world)
     laser = ep.sensors["laser"]
     n = laser.geometry.n
-    ranges, metrics = sensing.fview(R, sensing.RANGES, 3 * n).reshape(3, n), sensing.metrics(R)
-    noise = sensing.fview(R, sensing.NOISE, 128 * n).reshape(128, n)
+    ranges, metrics = fused.fview(R, sensing.RANGES, 3 * n).reshape(3, n), sensing.metrics(R)
+    noise = fused.fview(R, sensing.NOISE, 128 * n).reshape(128, n)
 
     def both_read(pose, slot):
         """The Python readings at ``pose`` and the fused reads into ``slot``, from the same noise row."""

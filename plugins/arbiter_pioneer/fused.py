@@ -12,14 +12,16 @@ import math
 
 import numpy as np
 
+from arbiter_core.fused import bview, fview, iview
 from arbiter_core.kernels import jitable
 
 from .antibodies import TrackBlobs, WanderMax, WanderMin
 from .fused_sensing import (AB_F, AFTER, AREA, BEARING, BEFORE, BLOCKED_D, DOMINANT, FACTOR, FAILS, FAILURE,
-                            FIRST_STALLED, FRESH, GROUP, HAS_CAMERA, HAS_SONAR, IMIN, KIND, LAST_MOVED, MARKER, N_AB,
-                            N, N_AG, N_BLOBS, OBJECT_D, PREV, PRESENTING, PRIO, RULE, RULE_OPTS, REVERSE, SECTORS,
-                            STALL_D, SUCCESS, TOTAL, ZAV, ZAV_T, ZMAX_BEARING, ZMIN, ZMIN_BEARING, blobs, bview,
-                            camera_read, fview, iview, laser_read, metrics, odometry_read, sonar_eav)
+                            FIRST_STALLED, FRESH, GROUP, HAS_CAMERA, HAS_SONAR, IMIN, KIND, LAST_MOVED,
+                            MARKER, N_AB, N, N_AG, N_BLOBS, OBJECT_D, PREV, PRESENTING, PRIO, RULE,
+                            RULE_OPTS, REVERSE, SECTORS, STALL_D, SUCCESS, TOTAL, ZAV, ZAV_T, ZMAX_BEARING,
+                            ZMIN, ZMIN_BEARING, blobs, camera_read, laser_read, metrics, odometry_read,
+                            sonar_eav)
 from .rules import OPTIONS
 
 STALLED, BLOCKED_BEHIND, MARKER_SEEN, OPEN, CLOSE, OBJECT_CENTRE = 5, 6, 7, 3, 4, 1

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from arbiter_core.fused import fview, iview
 from arbiter_core.kernels import jitable
 
 from .kernels import noisy_ranges
@@ -36,25 +37,6 @@ N_INTS = 33
 ZMIN, ZAV, IMIN, ZMAX_BEARING, ZMIN_BEARING, TOTAL = range(6)
 MARKER, BEARING, AREA, DISTANCE = range(4)
 FRESH = 2
-
-
-@jitable
-def fview(R, slot, size):
-    """Float array ``slot``, flat (``size`` elements)."""
-    o = R[1][slot]
-    return R[0][o:o + size]
-
-
-@jitable
-def iview(R, slot, size):
-    o = R[1][slot]
-    return R[1][o:o + size]
-
-
-@jitable
-def bview(R, slot, size):
-    o = R[1][slot]
-    return R[2][o:o + size]
 
 
 @jitable

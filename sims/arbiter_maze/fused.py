@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from arbiter_core.fused import FusedPart, Heaps
+from arbiter_core.fused import FusedPart, Heaps, bview, fview, iview
 from arbiter_core.geometry import hypot, wrap
 from arbiter_core.kernels import jitable
 
@@ -120,44 +120,25 @@ def scan_plan(bearings: np.ndarray) -> tuple | None:
 
 
 @jitable
-def _view(W, slot, size):
-    """Array ``slot`` of the float heap, flat (``size`` elements)."""
-    o = W[1][slot]
-    return W[0][o:o + size]
-
-
-@jitable
-def _iview(W, slot, size):
-    o = W[1][slot]
-    return W[1][o:o + size]
-
-
-@jitable
-def _bview(W, slot, size):
-    o = W[1][slot]
-    return W[2][o:o + size]
-
-
-@jitable
 def _walls(W):
     i = W[1]
     E = i[WALLS_E]
-    return _view(W, WALLS_F, 8 * E).reshape(8, E), _iview(W, WALLS_I, 3 * E).reshape(3, E), i[WALLS_NV]
+    return fview(W, WALLS_F, 8 * E).reshape(8, E), iview(W, WALLS_I, 3 * E).reshape(3, E), i[WALLS_NV]
 
 
 @jitable
 def _door_edges(W):
     i = W[1]
     E = i[DOORS_E]
-    return _view(W, DOORS_F, 8 * E).reshape(8, E), _iview(W, DOORS_I, 3 * E).reshape(3, E), i[DOORS_NV]
+    return fview(W, DOORS_F, 8 * E).reshape(8, E), iview(W, DOORS_I, 3 * E).reshape(3, E), i[DOORS_NV]
 
 
 @jitable
 def _index(W):
     i = W[1]
     C, cols = i[INDEX_CELLS], i[INDEX_COLS]
-    return (_view(W, INDEX_F, 3), _iview(W, INDEX_I, 2), _iview(W, INDEX_ORDER, C * cols).reshape(C, cols),
-            _view(W, INDEX_ROWS, 4 * C * cols).reshape(4, C, cols))
+    return (fview(W, INDEX_F, 3), iview(W, INDEX_I, 2), iview(W, INDEX_ORDER, C * cols).reshape(C, cols),
+            fview(W, INDEX_ROWS, 4 * C * cols).reshape(4, C, cols))
 
 
 @jitable
@@ -169,14 +150,14 @@ def world_step(W, v, omega):
         v *= 1.0 + f[NOISE] * z[0]
         omega *= 1.0 + f[NOISE] * z[1]
     K_, n = i[K], i[CROSSED]
-    closed_lines = _view(W, CLOSED_LINES, 4 * K_).reshape(K_, 2, 2)
-    lines = _view(W, LINES, 4 * K_).reshape(K_, 2, 2)
-    closing, order = _iview(W, CLOSING, K_), _iview(W, ORDER, K_)
+    closed_lines = fview(W, CLOSED_LINES, 4 * K_).reshape(K_, 2, 2)
+    lines = fview(W, LINES, 4 * K_).reshape(K_, 2, 2)
+    closing, order = iview(W, CLOSING, K_), iview(W, ORDER, K_)
     grid = (f[GRID_INV], i[GRID_I0], i[GRID_J0], i[GRID_NI], i[GRID_NJ])
     collided, x, y, th, dist, count = advance(
-        f[X], f[Y], f[TH], v, omega, f[DT], f[RADIUS], grid, _iview(W, STARTS, i[N_STARTS]),
-        _view(W, ENTRIES, 5 * i[N_ENTRIES]).reshape(i[N_ENTRIES], 5), closed_lines[:n], lines,
-        _bview(W, CLOSED, K_), _bview(W, TRANSIT, K_), closing)
+        f[X], f[Y], f[TH], v, omega, f[DT], f[RADIUS], grid, iview(W, STARTS, i[N_STARTS]),
+        fview(W, ENTRIES, 5 * i[N_ENTRIES]).reshape(i[N_ENTRIES], 5), closed_lines[:n], lines,
+        bview(W, CLOSED, K_), bview(W, TRANSIT, K_), closing)
     i[STEPS] += 1
     i[COLLIDED] = collided
     if not collided:
@@ -222,7 +203,7 @@ def world_doors_crossed(W):
 
 @jitable
 def world_doors_closed(W, out):
-    closed = _bview(W, CLOSED, W[1][K])
+    closed = bview(W, CLOSED, W[1][K])
     for q in range(len(closed)):
         out[q] = closed[q]
 
@@ -250,7 +231,7 @@ def world_scan(W, plan, offx, offy, R, out):
     buf = np.full(2 * n, R)
     cull = W[1][CULL] != 0
     scan_walls(_walls(W), _index(W), ox, oy, c, d, ch, sh, pf[0], pf[1], pf[2], m[0], m[1], R, cull, buf)
-    scan_doors(_door_edges(W), _bview(W, CLOSED, W[1][K]), ox, oy, c, d, ch, sh, pf[0], pf[1], pf[2], m[0], m[1],
+    scan_doors(_door_edges(W), bview(W, CLOSED, W[1][K]), ox, oy, c, d, ch, sh, pf[0], pf[1], pf[2], m[0], m[1],
                R, cull, buf)
     for k in range(n):
         r = buf[k] if buf[k] < buf[k + n] else buf[k + n]
@@ -271,7 +252,7 @@ def world_cast_from(W, bearings, offsets, R, out):
         a = bearings[r] + th
         ux[r], uy[r] = math.cos(a), math.sin(a)
     best = np.full(n, np.inf)
-    closed = _bview(W, CLOSED, W[1][K])
+    closed = bview(W, CLOSED, W[1][K])
     nearest_from(_walls(W), closed, ox, oy, ux, uy, best)
     nearest_from(_door_edges(W), closed, ox, oy, ux, uy, best)
     for r in range(n):
@@ -284,8 +265,8 @@ def world_markers(W, fov, max_range, offx, offy, rows):
     width, angular height), nearest first; how many."""
     i = W[1]
     K_, M_ = i[K], i[M]
-    markers, counts = _view(W, MARKERS_F, K_ * (3 + 2 * M_)).reshape(K_, 3 + 2 * M_), _iview(W, MARKERS_N, K_)
-    closed, th = _bview(W, CLOSED, K_), W[0][TH]
+    markers, counts = fview(W, MARKERS_F, K_ * (3 + 2 * M_)).reshape(K_, 3 + 2 * M_), iview(W, MARKERS_N, K_)
+    closed, th = bview(W, CLOSED, K_), W[0][TH]
     walls, doors = _walls(W), _door_edges(W)
     ox, oy = _origin(W, offx, offy)
     half = 0.5 * fov
