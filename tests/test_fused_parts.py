@@ -152,7 +152,7 @@ def test_the_robot_part_reads_detects_commands_and_scores_as_the_components(
     ep.detector._prev = R[0][sensing.PREV] = previous
     pres = ep.detector.detect(before)
     detect(R, W)
-    presenting = sensing.bview(R, sensing.PRESENTING, 8)
+    presenting = fused.bview(R, sensing.PRESENTING, 8)
     assert set(np.flatnonzero(presenting).tolist()) == pres.presenting
     assert R[1][sensing.DOMINANT] == pres.dominant
     assert command(R, W, chosen, 0) == ep.antibodies[chosen].command(before)
