@@ -11,14 +11,15 @@ from typing import Any
 
 import numpy as np
 
-from . import kernels
+from . import fused, kernels
 from .errors import ArbiterInputError
-from .immune import matching, reinforce
+from .immune import OVERFLOW_MESSAGE, matching, reinforce
 from .interfaces import Arbiter, IterationOutcome, RobotSpec
 from .network import ImmuneNetwork, Presentation, Selection, as_matrix
 from .protocols import SENSING_PROTOCOLS, DoorStates, offered, unserved
-from .records import EpisodeInfo, EpisodeResult, IterationRecord
+from .records import EpisodeInfo, EpisodeResult
 from .registry import Registry, get_registry
+from .trace import IterationRecord, TraceRecords
 from .validation import check_integer, check_number, is_finite_number
 
 
@@ -114,6 +115,17 @@ class Episode:
         """True once the world is completed or out of time."""
         return self.sim.done
 
+    @property
+    def observed(self) -> bool:
+        """Whether an observer hook watches every iteration (``arbiter_iteration``)."""
+        return bool(self._observe)
+
+    def counters(self) -> tuple[int, ...]:
+        """(iterations, mu, stalls, stall iterations, stall differences, collisions, stalled in
+        the last iteration), as :meth:`step` keeps them."""
+        return (self.iterations, self.mu, self.stalls, self.stall_iters, self.stall_diffs, self.collisions,
+                int(self._was_stalled))
+
     def step(self, chosen: int | None = None) -> IterationRecord:
         """Run one iteration and return its record (kept in the trace if ``record_trace``)."""
         sim, readings, presentation = self.sim, self.readings, self.presentation
@@ -179,10 +191,36 @@ class Episode:
         return record
 
     def run(self) -> EpisodeResult:
-        """Step until the episode is done and return its result."""
+        """Step until the episode is done and return its result: in one compiled loop where
+        every component offers a fused part (:mod:`arbiter_core.fused`), else by :meth:`step`;
+        both give the same result."""
+        found = None if self.sim.done else fused.parts(self)
+        if found is not None:
+            self._absorb(fused.run(self, found))
         while not self.sim.done:
             self.step()
         return self.result()
+
+    def _absorb(self, out: fused.FusedRun) -> None:
+        """The counters and trace the fused loop left, as :meth:`step` would have kept them."""
+        if out.status == fused.OVERFLOW:
+            raise ArbiterInputError(OVERFLOW_MESSAGE)
+        if out.status == fused.OUT_OF_RANGE:
+            N = len(self.antibodies)
+            raise ArbiterInputError(f"arbiter {self.arbiter_name!r} chose antibody "
+                                    f"{int(out.counts[fused.CHOSEN])}, expected 0..{N - 1}")
+        if out.status:
+            raise RuntimeError(f"the fused episode loop stopped with status {out.status}")
+        (self.iterations, self.mu, self.stalls, self.stall_iters, self.stall_diffs, self.collisions,
+         was) = (int(c) for c in out.counts[:7])
+        self._was_stalled = bool(was)
+        self.usage = [int(u) for u in out.usage]
+        self.network.last_tau = out.last_tau
+        if out.rows:
+            block = {k: v[:out.rows] for k, v in out.trace.items()}
+            block["C"] = block["C"] if self._keep_conc else None
+            block["doors"] = block["doors"] if self._trace_doors else None
+            self.trace = TraceRecords(list(self.trace), block, self.network.paratope.shape[1])
 
     def result(self) -> EpisodeResult:
         """The result so far (call once done); notifies ``arbiter_episode_end`` the first time."""

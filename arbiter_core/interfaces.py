@@ -235,6 +235,8 @@ class RobotSpec:
     (a camera it may lack, say) to the antigens that then never present; an episode's
     ``absent`` sensors must be among them, and the robot's detector, antibodies and
     reinforcer must work with those readings missing.
+    ``fused`` optionally builds the robot's part of a compiled
+    episode (:mod:`arbiter_core.fused`); without one the robot runs on the plugin path.
     """
 
     name: str
@@ -246,3 +248,4 @@ class RobotSpec:
     delta: float = 0.5
     description: str = ""
     optional: Mapping[str, tuple[str, ...]] = field(default_factory=dict, hash=False)
+    fused: Any = None

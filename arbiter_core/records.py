@@ -1,4 +1,5 @@
-"""What an episode tells: who runs it, each iteration as it happened, and its result.
+"""What an episode tells: who runs it, each iteration as it happened (:class:`IterationRecord`,
+kept in :mod:`arbiter_core.trace`), and its result.
 
 These are the values the observer hooks receive (:mod:`arbiter_core.hookspecs`) and what
 an experiment writes for each run; :mod:`arbiter_core.episode` makes them.
@@ -8,6 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .trace import IterationRecord
+
+__all__ = ["EpisodeInfo", "EpisodeResult", "IterationRecord"]
 
 
 @dataclass(frozen=True)
@@ -21,25 +26,6 @@ class EpisodeInfo:
     run_id: str | None = None
     antibodies: tuple[str, ...] = ()
     antigens: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True, slots=True)
-class IterationRecord:
-    """One iteration, as it happened."""
-
-    index: int
-    time: float                      # simulated time at the iteration's start (s)
-    pose: tuple[float, float, float]  # pose at the iteration's start
-    presenting: tuple[int, ...]
-    dominant: int
-    alpha: int
-    chosen: int
-    tau: float
-    collided: bool
-    stalled: bool                    # a stall antigen presented in this iteration
-    concentrations: tuple[float, ...] | None
-    S1: tuple[float, ...] | None = None  # Eq. 6 for every antibody, before this iteration's Eq. 14
-    doors_closed: tuple[bool, ...] | None = None  # at the iteration's start, where the world tells (DoorStates)
 
 
 @dataclass
