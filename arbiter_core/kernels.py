@@ -149,7 +149,7 @@ def _fingerprint(source: Callable, bindings: Mapping[str, Any], out: Any, seen: 
         if fn is not None:
             out.update(f"{name}->".encode())
             _fingerprint(fn, bindings, out, seen)
-        elif isinstance(value, (bool, int, float, str, tuple)):
+        elif isinstance(value, (int, float, str, tuple)):     # a constant the source reads (bools are ints)
             out.update(f"{name}={value!r}".encode())
 
 
