@@ -32,6 +32,9 @@ PRESENTING_WEIGHT = 0.25
 #: 1 - P[i, p] (Eq. 8 as printed), ``paratope`` with P[i, p] (the idiotope matched to the
 #: paratope directly). Their codes (the index here) are what the kernel takes.
 STIMULATIONS = ("complement", "paratope")
+#: The error of a step whose concentrations became NaN or inf.
+OVERFLOW_MESSAGE = ("idiotypic step: concentrations became NaN or inf; expected finite paratope, "
+                    "idiotope and concentrations (and b small enough not to overflow)")
 
 
 def antigen_array(paratope: np.ndarray, presentation: Presentation) -> np.ndarray:
@@ -166,9 +169,7 @@ def _step(network: ImmuneNetwork, S1: np.ndarray, alpha: int, b: float, k1: floa
                                     float(k2), float(h), float(N if total is None else total),
                                     stimulation_code(stimulation), out)
     if not ok:
-        raise ArbiterInputError(
-            "idiotypic step: concentrations became NaN or inf; expected finite paratope, "
-            "idiotope and concentrations (and b small enough not to overflow)")
+        raise ArbiterInputError(OVERFLOW_MESSAGE)
     return out, beta, memory
 
 
@@ -233,7 +234,8 @@ def network_step(P, I, C, S1, alpha, b, k1, k2, h, total, stimulation, out):
         grown = C_next[0] if i == 0 else grown + C_next[i]
     if not (grown > 0 and grown != np.inf):
         if grown == 0:
-            C_next[:] = total / N
+            for i in range(N):
+                C_next[i] = total / N
             return _first_max(C_next), 0.0, True
         return 0, 0.0, False
     keep = 1.0 - hk2

@@ -1,6 +1,8 @@
 """The idiotypic arbiter: alpha by Eq. 6, then the network step of Eqs. 7-13 picks beta."""
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from arbiter_core import Arbiter, ArbiterInputError, ImmuneNetwork, Selection
@@ -95,6 +97,14 @@ class IdiotypicArbiter(Arbiter):
         network_terms(np.asarray(paratope, float), np.asarray(idiotope, float), np.asarray(concentrations, float),
                       np.asarray(S1, float), int(alpha), self.k1, stimulation_code(self.stimulation), out)
         return {"S2": out[0], "S3": out[1], "Sg": out[2]}
+
+    def fused(self, network: ImmuneNetwork) -> Any:
+        """This arbiter's part of a compiled episode (:mod:`arbiter_core.fused`); None for a
+        subclass, whose selection the compiled part may not share."""
+        if type(self) is not IdiotypicArbiter:
+            return None
+        from .fused import arbiter_part
+        return arbiter_part(self, *network.paratope.shape)
 
     def statistics(self) -> dict[str, float | None]:
         """``concentration_memory``: the mean carried share of this episode's steps (None before any)."""

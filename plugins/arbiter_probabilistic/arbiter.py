@@ -285,6 +285,14 @@ class ProbabilisticArbiter(Arbiter):
         """The case the next :meth:`choose` would use (does not change any state)."""
         return self._current(network, presentation.dominant)[3]["condition"]
 
+    def fused(self, network: ImmuneNetwork) -> Any:
+        """This arbiter's part of a compiled episode (:mod:`arbiter_core.fused`); None for a
+        subclass other than the registered presets, whose selection may differ."""
+        if type(self) not in ARBITERS:
+            return None
+        from .fused import arbiter_part
+        return arbiter_part(self, *network.paratope.shape)
+
     # -- the hot path -----------------------------------------------------------
     def choose(self, network: ImmuneNetwork, match: Match,
                rng: np.random.Generator | None = None) -> Selection:

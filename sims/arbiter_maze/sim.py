@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -31,7 +32,7 @@ from arbiter_core.simstate import SimulationState, check_command
 from arbiter_core.validation import check_number
 
 from . import kernels
-from .geometry import SegmentGrid, end_caps, two_sided
+from .geometry import SegmentGrid, end_caps
 from .raycast import RayCaster
 from .world import MazeWorld
 
@@ -47,7 +48,7 @@ class _StaticGeometry:
         n_walls = len(world.walls)
         caps = end_caps(world.walls, edges[2 * n_walls:])
         self.edges = np.concatenate([edges, caps])
-        self.caster = RayCaster(self.edges)
+        self.caster = RayCaster(self.edges, np.array([d.line for d in world.doors], dtype=float).reshape(-1, 2, 2))
         # the grid needs each wall once: solid_edges lists the walls both ways first
         self.grid = SegmentGrid(edges[len(world.walls):], reach=radius)
         self.packed = self.grid.packed()
@@ -100,6 +101,14 @@ class MazeSim(SimulationState):
     def world_map(self) -> WorldMap:
         return self.world.world_map(self.robot_radius)
 
+    def fused_world(self) -> Any:
+        """This simulator as the world of a compiled episode (:mod:`arbiter_core.fused`); None
+        for a subclass, whose behaviour the compiled part may not share."""
+        if type(self) is not MazeSim:
+            return None
+        from .fused import world_part
+        return world_part(self)
+
     def _overlaps(self, x: float, y: float) -> bool:
         grid, starts, entries = self._static.packed
         return bool(kernels.overlaps(x, y, self.robot_radius, grid, starts, entries, self._closed_lines))
@@ -123,10 +132,8 @@ class MazeSim(SimulationState):
         self._walls_changed()
 
     def _walls_changed(self) -> None:
-        """The closed doors' lines as walls, for motion and for scans."""
+        """The closed doors' lines as walls, for motion (scans read :attr:`doors` directly)."""
         self._closed_lines = self.doors.closed_lines()
-        self._caster = (RayCaster(np.concatenate([self._static.edges, two_sided(self._closed_lines)]))
-                        if len(self._closed_lines) else self._static.caster)
 
     # -- motion -----------------------------------------------------------------------
     def step(self, v: float, omega: float) -> bool:
@@ -168,12 +175,12 @@ class MazeSim(SimulationState):
         bearing (a ring of sonar transducers in one call)."""
         if isinstance(offset, tuple) and len(offset) == 2:
             ox, oy = self._origin(offset)
-            return self._caster.scan(ox, oy, self._th, bearings, max_range)
+            return self._caster.scan(ox, oy, self._th, bearings, max_range, self.doors.closed)
         b = np.asarray(bearings, dtype=float)
         off = np.asarray(offset, dtype=float)
         if off.shape == (2,):
             ox, oy = self._origin((float(off[0]), float(off[1])))
-            return self._caster.scan(ox, oy, self._th, b, max_range)
+            return self._caster.scan(ox, oy, self._th, b, max_range, self.doors.closed)
         if off.shape != (b.size, 2):
             raise ArbiterInputError(f"range_scan: offset: expected (x, y) or one (x, y) per bearing "
                                     f"({b.size} x 2), got shape {off.shape}")
@@ -181,7 +188,7 @@ class MazeSim(SimulationState):
         origins = np.empty(len(off), dtype=complex)             # real arithmetic (see raycast)
         origins.real = self._x + (c * off[:, 0] - s * off[:, 1])
         origins.imag = self._y + (s * off[:, 0] + c * off[:, 1])
-        return self._caster.cast_from(origins, b.ravel() + self._th, max_range).reshape(b.shape)
+        return self._caster.cast_from(origins, b.ravel() + self._th, max_range, self.doors.closed).reshape(b.shape)
 
     def range_rays(self, origins: np.ndarray, bearings: np.ndarray, max_range: float) -> np.ndarray:
         """:class:`~arbiter_core.protocols.SonarRays`: one ray per robot-frame origin and bearing."""
@@ -206,7 +213,7 @@ class MazeSim(SimulationState):
             bearing = wrap(centre - self._th)
             if abs(bearing) > half:
                 continue
-            if not self._caster.clear(ox, oy, cx, cy):
+            if not self._caster.clear(ox, oy, cx, cy, closed):
                 continue
             rel = [wrap(math.atan2(py - oy, px - ox) - centre) for px, py in self._marker_pts[i]]
             width = max(rel) - min(rel)
