@@ -89,8 +89,8 @@ class Mine(ac.Arbiter):
 
     name = "mine"
 
-    def select(self, network, presentation, rng=None):
-        return ac.Selection(3, 3)
+    def choose(self, network, match, rng=None):
+        return ac.Selection(match.alpha, 3)
 
 
 def test_anything_not_built_in_stays_on_the_plugin_path():
@@ -116,6 +116,20 @@ def test_anything_not_built_in_stays_on_the_plugin_path():
         ep = Episode("M1", "idiotypic", P1, 1, time_limit=5.0, robot="pioneer3dx")
         ep.arbiter.reading = "new option"            # an option the compiled step does not know
         assert fused.parts(ep) is None
+
+
+@pytest.mark.parametrize("robot, absent", [("turtlebot3", ()), ("pioneer3dx", ("camera",)), ("pioneer3dx", ("sonar",))])
+def test_a_robot_without_a_fused_part_or_with_a_sensor_absent_runs_as_on_the_plugin_path(robot, absent):
+    """A robot that offers no fused part, or the Pioneer run without one of its optional
+    sensors, keeps the plugin path: the same episode with the fused path on and off."""
+    kw = dict(robot=robot, absent=absent, time_limit=120.0)
+    with kernels.running("numba", fused=True):
+        ep = Episode("M1", "idiotypic", P1, 6, **kw)
+        assert fused.parts(ep) is None
+        res = ep.run()
+    with kernels.running("numba", fused=False):
+        ref = Episode("M1", "idiotypic", P1, 6, **kw).run()
+    assert_same(ref, res)
 
 
 def test_a_third_party_arbiter_runs_as_before():
