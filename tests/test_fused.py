@@ -39,6 +39,7 @@ def assert_same(a, b):
 
 CASES = [
     ("M1", "idiotypic", {}, P1, {}),
+    ("M2", "idiotypic", {"stimulation": "paratope"}, P1, {}),      # Eq. 8 read with P itself
     ("M1", "R8", {}, P2, {}),
     ("M1", "R2", {}, P1, {}),
     ("M1", "R6", {}, P2, {}),
