@@ -46,7 +46,7 @@ def _read_mcap_file(path: Path, wanted: Collection[str] | None) -> Bag:
     typesys = require("rosbags.typesys")
     try:
         with open(path, "rb") as fh:
-            reader = reader_mod.make_reader(fh)
+            reader = reader_mod.make_reader(fh, validate_crcs=True)
             summary = reader.get_summary()
             schemas = summary.schemas if summary else {}
             topics = {c.topic: schemas[c.schema_id].name if c.schema_id in schemas else ""
@@ -119,6 +119,17 @@ def read_bag(path: str | os.PathLike, topics: Collection[str] | None = None) -> 
     return _read_mcap_file(p, topics)
 
 
+def check_output(path: str | os.PathLike) -> Path:
+    """``path`` as an MCAP file to write, refused in one line if it cannot be one: a
+    directory, or a file in a directory that does not exist."""
+    p = Path(path)
+    if p.is_dir():
+        raise ArbiterInputError(f"{p}: is a directory; expected the path of the .mcap file to write")
+    if not p.parent.is_dir():
+        raise ArbiterInputError(f"{p}: the output's directory does not exist")
+    return p
+
+
 class McapOut:
     """An MCAP file of ROS 2 messages, written to ``path`` atomically on a clean exit::
 
@@ -136,8 +147,7 @@ class McapOut:
         writer_mod = require("mcap_ros2.writer")
         typesys = require("rosbags.typesys")
         self._store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
-        if not self.path.parent.is_dir():
-            raise ArbiterInputError(f"{self.path}: the output's directory does not exist")
+        check_output(self.path)
         self._fh = open(self._tmp, "wb")
         self._writer = writer_mod.Writer(self._fh)
         return self

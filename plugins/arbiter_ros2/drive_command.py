@@ -3,6 +3,7 @@ ROS 2 bag every 0.5 s of bag time (docs/ros2.md)."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import warnings
 from typing import Any
@@ -12,6 +13,7 @@ import yaml
 from arbiter_core.errors import ArbiterInputError, one_line
 from arbiter_core.registry import get_registry
 
+from .bags import check_output
 from .decisions import drive_bag, write_decisions
 from .frames import BASE_FRAME
 from .inputs import MAX_GAP, parse_topics
@@ -26,8 +28,21 @@ def laser_pose(text: str) -> tuple[float, float, float]:
     try:
         x, y, yaw = (float(v) for v in text.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y,YAW_DEG (m, m, degrees), got {text!r}") from None
+        x = y = yaw = float("nan")
+    if not all(math.isfinite(v) for v in (x, y, yaw)):
+        raise argparse.ArgumentTypeError(f"expected X,Y,YAW_DEG (finite m, m, degrees), got {text!r}")
     return x, y, yaw
+
+
+def seconds(text: str) -> float:
+    """A finite number of bag seconds (an argparse type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}")
+    return value
 
 
 def positive(text: str) -> float:
@@ -56,9 +71,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="map the inputs to your topics, e.g. scan=/front_laser odom=/wheel_odom; ROLE=none "
                              "drives without an optional sensor (markers=none sonar=none); sonar=/prefix or "
                              "sonar0=/a ... (default: /scan, /odom, /markers, /sonar/N as the robot has them)")
-    parser.add_argument("--start", type=float, default=None, help="bag seconds from the first input message to "
+    parser.add_argument("--start", type=seconds, default=None, help="bag seconds from the first input message to "
                         "start at (default: when every input has a message)")
-    parser.add_argument("--end", type=float, default=None, help="bag seconds from the first input message to end "
+    parser.add_argument("--end", type=seconds, default=None, help="bag seconds from the first input message to end "
                         "at (default: the last message every input has)")
     parser.add_argument("--max-gap", type=positive, default=MAX_GAP, metavar="SECONDS",
                         help=f"the longest gap in the scan, odometry or sonar bridged with its last message "
@@ -104,17 +119,18 @@ def make_arbiter(name: str, text: str | None) -> Any:
 
 def run(args: argparse.Namespace, host: Any) -> int:
     """Run the episode loop on a world made of the bag's messages and write its decisions
-    (extra ``ros2``); bad input is one line, with nothing written."""
+    (extra ``ros2``); bad input is one line, with nothing written (the output is checked
+    before the drive, the notes follow the written file)."""
+    out = check_output(args.out or "decisions.mcap")
     drive = drive_bag(args.bag, arbiter=make_arbiter(args.arbiter, args.params),
                       paratope=host.paratope(args.paratope), seed=args.seed, robot=args.robot,
                       topics=parse_topics(args.topics), start=args.start, end=args.end,
                       resample=not args.no_resample, max_gap=args.max_gap, skip_gaps=args.skip_gaps,
                       noise=args.noise, laser_pose=args.laser_pose, laser_frame=args.laser_frame,
                       base_frame=args.base_frame, warn=lambda msg: warnings.warn(msg, stacklevel=2))
+    counts = write_decisions(drive, out)
     for note in drive.notes:
         print(f"arbiter drive: note: {note}", file=sys.stderr)
-    out = args.out or "decisions.mcap"
-    counts = write_decisions(drive, out)
     windows = f" in {len(drive.windows)} windows" if len(drive.windows) > 1 else ""
     print(f"wrote {out}: {len(drive.records)} iterations ({drive.seconds:g} s of bag time{windows}), "
           f"{counts.get('/cmd_vel', 0)} Twist on /cmd_vel, {counts.get('/arbiter/state', 0)} states on /arbiter/state")

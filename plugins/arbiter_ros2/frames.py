@@ -120,6 +120,10 @@ class FrameTree:
     def require(self, frame: str, base: str, what: str) -> Mount:
         """:meth:`mount`, or one line naming the frame, the frames known and the overrides."""
         m = self.mount(frame, base)
+        if m is not None and not all(math.isfinite(v) for v in (m.x, m.y, *m.rotation[0], *m.rotation[1])):
+            raise ArbiterInputError(f"{what}: the transform of frame {frame!r} to {base!r} in /tf_static or /tf is "
+                                    f"not finite (x, y = {m.x}, {m.y} m); give --laser-pose X,Y,YAW_DEG (its pose "
+                                    f"in {base})")
         if m is None:
             known = ", ".join(self.frames) or "none (the bag has no /tf_static or /tf)"
             raise ArbiterInputError(f"{what}: frame {frame!r} has no transform to {base!r} in /tf_static or /tf "

@@ -153,10 +153,15 @@ def odom_pose(msg: Any) -> tuple[float, float, float]:
     return float(p.position.x), float(p.position.y), th
 
 
-def odometry_series(msgs: list) -> Series:
+def odometry_series(msgs: list, where: str = "") -> Series:
+    """(x, y, theta, path length so far) per Odometry message; a pose that is not finite is
+    one line naming its topic and time (prefixed by ``where``)."""
     out, length, last = [], 0.0, None
     for bm in msgs:
         x, y, th = odom_pose(bm.msg)
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
+            raise ArbiterInputError(f"{where}{bm.topic} at t={bm.t_ns / 1e9:.3f} s: the pose (x, y, yaw) = "
+                                    f"({x}, {y}, {th}) is not finite")
         if last is not None:
             length += math.hypot(x - last[0], y - last[1])
         last = (x, y)

@@ -106,7 +106,7 @@ def load_inputs(bag: Bag, robot: RobotInputs, topics: Mapping[str, str | None], 
     scan_msgs = topic_messages(bag, "scan", scan_topic, ROLES["scan"][1], "scan")
     mount = laser_mount(bag, scan_msgs, tree, laser_pose=laser_pose, laser_frame=laser_frame, base_frame=base_frame)
     scan = scan_series(bag, scan_topic, robot, mount, resample, notes)
-    odom = odometry_series(topic_messages(bag, "odom", odom_topic, ROLES["odom"][1], "odom"))
+    odom = odometry_series(topic_messages(bag, "odom", odom_topic, ROLES["odom"][1], "odom"), f"{bag.path}: ")
     required = {scan_topic: scan, odom_topic: odom}
     markers = sonar = None
     if robot.camera is not None and robot.camera[0] not in absent:

@@ -31,8 +31,9 @@ def span_of(t0: int, start: float | None, end: float | None, first: int, last: i
         which = f"--start {start:g} s" if lo < first - TIME_TOLERANCE_NS else f"--end {end:g} s"
         if not skip:
             raise ArbiterInputError(f"{path}: {which} is outside the bag {where}; --skip-gaps drives what is inside")
-        warn(f"{which} is outside the bag {where}; driving what is inside")
         lo, hi = max(lo, first), min(hi, last)
+        if hi > lo:
+            warn(f"{which} is outside the bag {where}; driving what is inside")
     if hi <= lo:
         raise ArbiterInputError(f"{path}: the bag window is empty (start {(lo - t0) / 1e9:.3f} s, "
                                 f"end {(hi - t0) / 1e9:.3f} s)")
@@ -53,12 +54,19 @@ def drive_windows(path: Path, required: Mapping[str, Series], t0: int, start: fl
                                 f"{(a - t0) / 1e9:.3f} s to {(b - t0) / 1e9:.3f} s of the bag), longer than "
                                 f"--max-gap {max_gap:g} s; --skip-gaps leaves such windows out")
     windows, at = [], lo
-    for a, b, topic in holes:
-        warn(f"{topic} has no message from {(a - t0) / 1e9:.3f} s to {(b - t0) / 1e9:.3f} s of the bag: "
-             "that window is left out")
+    for a, b, _ in holes:
         if a > at:
             windows.append((at, min(a, hi)))
         at = max(at, b)
     if at < hi:
         windows.append((at, hi))
-    return [w for w in windows if w[1] > w[0]]
+    windows = [w for w in windows if w[1] > w[0]]
+    if not windows:
+        a, b, topic = holes[0]
+        raise ArbiterInputError(f"{path}: no window of the bag is left to drive: every one has a gap longer than "
+                                f"--max-gap {max_gap:g} s ({topic} has none from {(a - t0) / 1e9:.3f} s to "
+                                f"{(b - t0) / 1e9:.3f} s)")
+    for a, b, topic in holes:
+        warn(f"{topic} has no message from {(a - t0) / 1e9:.3f} s to {(b - t0) / 1e9:.3f} s of the bag: "
+             "that window is left out")
+    return windows
