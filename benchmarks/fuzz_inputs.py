@@ -1,7 +1,7 @@
 """The input fuzzer's long mode: tests/test_fuzz_inputs.py with ``--fuzz N`` (default 12,000 inputs).
 
 Mutated experiment YAML (validated; a reduced copy run), ``--set`` strings, YAML and Stage
-worlds, paratope and idiotope CSVs, each through the ``arbiter`` CLI (in-process, one in 200
+worlds, paratope and idiotope CSVs, ROS 2 bags driven by ``arbiter drive``, each through the ``arbiter`` CLI (in-process, one in 200
 also as a subprocess). Prints one JSON object: inputs tried per family, outcomes (exit codes),
 tracebacks, half-written outputs, inputs that broke the contract (exit 0, or exit 2 with one
 line on stderr) with their reproducers, the wall time and the machine's load. The test process

@@ -1,8 +1,9 @@
 """A fuzzer over every input the command line takes (engine: tests/fuzzing.py).
 
 Mutations of every shipped example YAML (validated, and a reduced copy run), of ``--set``
-strings, of world files (YAML and Stage), of paratope and idiotope CSVs; each input through
-``arbiter`` in-process, a sample also as a subprocess. Every outcome must be exit 0, or exit 2
+strings, of world files (YAML and Stage), of paratope and idiotope CSVs, and of ROS 2 bags
+driven by ``arbiter drive`` (tests/fuzz_bags.py); each input through ``arbiter`` in-process, a
+sample also as a subprocess. Every outcome must be exit 0, or exit 2
 with exactly one line on stderr; no traceback; nothing half-written where the command writes,
 and nothing at all in the working directory. Hypothesis drives it with a fixed seed and a
 bounded budget here; ``pytest tests/test_fuzz_inputs.py --fuzz[=N]`` runs N inputs (default
@@ -27,6 +28,7 @@ from hypothesis import strategies as st
 
 import arbiter_core as ac
 from arbiter_core.experiments import load_experiment
+import fuzz_bags
 from fuzzing import (ODD_VALUES, Outcome, Tally, call, dump, finite, leftovers, memory_cap, mutate_data, mutate_text,
                      paths, save_report, subprocess_call, typo, write_input)
 
@@ -35,7 +37,7 @@ STAGE = ROOT.parent / "shared" / "stage"
 EXAMPLES = sorted(ROOT.glob("examples/*.yaml")) + sorted(ROOT.glob("examples/*/*.yaml"))
 WORLDS = sorted((ROOT / "sims" / "arbiter_maze" / "worlds").glob("*.yaml")) + [ROOT / "tests" / "fixtures" / "worlds" / "one_door.yaml"]
 #: Inputs per family in the suite (about 40 s here), and their shares of a --fuzz run.
-BUDGET = {"example-yaml": 220, "run": 14, "set": 150, "world": 50, "stage-world": 30, "csv": 110}
+BUDGET = {"example-yaml": 220, "run": 14, "set": 150, "world": 50, "stage-world": 30, "csv": 110, "bag": 60}
 LONG_DEFAULT = 12_000
 #: One input in this many also runs as a subprocess (the first of each family always does).
 SUBPROCESS_EVERY = {"suite": 10 ** 9, "long": 200}
@@ -83,7 +85,7 @@ class Family:
         return outcome
 
     def same_as_subprocess(self, outcome: Outcome, writes: Path | None) -> str | None:
-        if writes is not None and writes.exists():
+        if writes is not None and writes.exists() and (writes.is_file() or any(writes.iterdir())):
             return None                                   # it has written: a rerun would answer otherwise
         self.tally.subprocess_checked += 1
         other = subprocess_call(outcome.argv, self.cwd)
@@ -162,7 +164,7 @@ def affordable(cfg: Path) -> str | None:
         return f"plan of {exp.total_runs} runs"
     if any(t is not None and not (finite(t) and t <= 30) for t in limits):
         return "time limit over 30 s"
-    if base.executor.get("kind") not in (None, "local"):
+    if base.executor.kind not in (None, "local"):
         return "not the local executor"
     return None
 
@@ -296,7 +298,10 @@ def fuzz_world(fam: Family, rng: random.Random) -> None:
     name = rng.choice(sorted(WORLD_TEXT))
     text, done = WORLD_TEXT[name], []
     for _ in range(rng.randint(1, 2)):
-        data = yaml.safe_load(text) if rng.random() < 0.8 else None
+        try:
+            data = yaml.safe_load(text) if rng.random() < 0.8 else None
+        except yaml.YAMLError:                        # an earlier round made it unreadable
+            data = None
         if isinstance(data, dict) and rng.random() < 0.5:
             data, what = move_geometry(data, rng)
             text = dump(data)
@@ -405,11 +410,24 @@ def fuzz_csv(fam: Family, rng: random.Random) -> None:
               {csv_file.name: text})
 
 
+# -- ROS 2 bags (engine: tests/fuzz_bags.py) ----------------------------------------------------
+
+#: The seed recordings, made once per process.
+BAG_LOGS: dict[str, dict] = {}
+
+
+def fuzz_bag(fam: Family, rng: random.Random) -> None:
+    if not BAG_LOGS:
+        BAG_LOGS["logs"] = fuzz_bags.seed_logs()
+    fam.n += 1
+    fuzz_bags.drive_case(BAG_LOGS["logs"], fam.scratch / f"bag{fam.n}", rng, fam)
+
+
 # -- the driver ---------------------------------------------------------------------------------
 
 FAMILIES: dict[str, Callable[[Family, random.Random], None]] = {
     "example-yaml": fuzz_example_yaml, "run": fuzz_run, "set": fuzz_set, "world": fuzz_world,
-    "stage-world": fuzz_stage_world, "csv": fuzz_csv}
+    "stage-world": fuzz_stage_world, "csv": fuzz_csv, "bag": fuzz_bag}
 
 
 @pytest.fixture(scope="module")
@@ -433,6 +451,9 @@ def budget(config: pytest.Config, family: str) -> tuple[int, str]:
 def test_every_input_gets_exit_0_or_one_line_exit_2(family, tally, tmp_path_factory, request):
     if family == "stage-world" and not STAGE.is_dir():
         pytest.skip(f"no Stage worlds at {STAGE} (the shared folder is absent)")
+    if family == "bag":
+        pytest.importorskip("rosbags")
+        pytest.importorskip("mcap_ros2")
     n, mode = budget(request.config, family)
     fam = Family(family, tmp_path_factory.mktemp(f"fuzz-{family}"), tally, mode)
     run_one = FAMILIES[family]
