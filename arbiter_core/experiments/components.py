@@ -10,7 +10,9 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from arbiter_core.network import default_idiotope
+import numpy as np
+
+from arbiter_core.network import ImmuneNetwork, default_idiotope
 from arbiter_core.registry import Registry, get_registry
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.experiments.model import Experiment, StageSpec
@@ -104,8 +106,10 @@ def check_components(exp: Experiment, src: Source | None = None,
         path_ = ("systems", label, "arbiter")
         if s.arbiter not in registry.names("arbiter"):
             fail_unknown(src, path_, "arbiter", s.arbiter, registry.names("arbiter"), registry.failure_note())
-        attempt(("systems", label, "params") if s.params else path_,
-                lambda s=s: registry.create("arbiter", s.arbiter, **s.params))
+        where = ("systems", label, "params") if s.params else path_
+        arbiter = attempt(where, lambda s=s: registry.create("arbiter", s.arbiter, **s.params))
+        attempt(where, lambda a=arbiter: a.reset(ImmuneNetwork(np.full((N, L), 0.5), exp.idiotope),
+                                                 np.random.default_rng(0)))   # checks made on the network
         cls = registry.get("arbiter", s.arbiter)
         exp.uses_concentrations[label] = bool(getattr(cls, "uses_concentrations", False))
         exp.figures[label] = tuple(getattr(cls, "figures", ()) or ())

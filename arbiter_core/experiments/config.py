@@ -39,7 +39,7 @@ from arbiter_core.experiments.model import METRICS, BestOf, Experiment, StageSpe
 from arbiter_core.experiments.paratopes import (BUILTIN_PARATOPES, expand_glob, generated_set, is_glob,
                                                 load_builtin_paratope, matrix_hash, natural_key, read_matrix)
 from arbiter_core.experiments.report_keys import report_section
-from arbiter_core.experiments.schema import (Path_, Source, fail_unknown, integer_field, mapping_field,
+from arbiter_core.experiments.schema import (INSIDE_ITSELF, Path_, Source, fail_unknown, integer_field, mapping_field,
                                              name_field, number_field, params_field, string_field)
 from arbiter_core.validation import is_number, kind_of
 from arbiter_core.errors import ArbiterInputError, did_you_mean
@@ -47,6 +47,10 @@ from arbiter_core.errors import ArbiterInputError, did_you_mean
 TOP_KEYS = ("name", "description", "seed", "robot", "time_limit", "delta", "p_max", "plugins",
             "components", "paratopes", "idiotope", "systems", "reference", "stages", "executor", "report",
             "sweep")
+#: The longest time limit (s) of a run: 10^9 s of simulated time, 30 years (at the closed-loop
+#: benchmark's 380 µs per 0.5 s iteration, 24 years of CPU for one run); beyond it the estimate
+#: of a plan's iterations and time is not a number.
+MAX_TIME_LIMIT = 1e9
 STAGE_KEYS = ("name", "world", "systems", "runs", "time_limit", "world_options")
 SYSTEM_KEYS = ("arbiter", "params", "description")
 BEST_KEYS = ("best", "in", "by")
@@ -72,6 +76,40 @@ class ParatopeSets:
     raw: dict[str, Any] = field(default_factory=dict)
 
 
+def unordered_keys(mapping: Mapping[Any, Any]) -> tuple[Any, Any] | None:
+    """Two keys of ``mapping`` that cannot be ordered (a number and a name), or None."""
+    keys = list(mapping)
+    for i, a in enumerate(keys):
+        for b in keys[i + 1:]:
+            try:
+                a < b  # noqa: B015 - only whether they compare
+            except TypeError:
+                return a, b
+    return None
+
+
+def check_tree(src: Source, data: Any, path: Path_ = (), inside: frozenset = frozenset(),
+               done: set | None = None) -> None:
+    """Every mapping's keys of one kind, all numbers or all names (keys that cannot be ordered
+    mean a key misspelt or misread), and no value inside itself (a YAML alias in its own
+    anchor, ``&a [*a]``): one line naming where. Each value shared through aliases is walked once."""
+    done = set() if done is None else done
+    if not isinstance(data, (dict, list)) or id(data) in done:
+        return
+    if id(data) in inside:
+        src.fail(path, INSIDE_ITSELF)
+    if isinstance(data, dict):
+        try:
+            sorted(data)
+        except TypeError:
+            a, b = unordered_keys(data) or (None, None)
+            src.fail(path, f"keys of different kinds, {kind_of(a)} {a!r} and {kind_of(b)} {b!r}: expected keys of "
+                           "one kind (all numbers or all names)")
+    for k, v in (data.items() if isinstance(data, dict) else enumerate(data)):
+        check_tree(src, v, (*path, k), inside | {id(data)}, done)
+    done.add(id(data))
+
+
 def experiment_from_data(data: Any, src: Source, *, base_dir: Path | None = None,
                          default_name: str = "experiment", registry: Registry | None = None,
                          check: bool = True, path: Path | None = None) -> Experiment:
@@ -85,6 +123,7 @@ def experiment_from_data(data: Any, src: Source, *, base_dir: Path | None = None
     if data is None:
         src.fail((), "empty configuration; expected a mapping with at least 'systems' and 'stages'")
     base_dir = base_dir or Path.cwd()
+    check_tree(src, data)
     top = mapping_field(src, data, (), TOP_KEYS, required=("systems", "stages"))
     settings = scalar_settings(src, top, default_name)
     paratopes = paratope_section(src, top.get("paratopes"), base_dir, settings["p_max"])
@@ -117,7 +156,7 @@ def scalar_settings(src: Source, top: Mapping[str, Any], default_name: str) -> d
     robot = string_field(src, top["robot"], ("robot",))
     time_limit = delta = None
     if top.get("time_limit") is not None:
-        time_limit = number_field(src, top["time_limit"], ("time_limit",), positive=True)
+        time_limit = number_field(src, top["time_limit"], ("time_limit",), positive=True, maximum=MAX_TIME_LIMIT)
     if top.get("delta") is not None:
         delta = number_field(src, top["delta"], ("delta",), positive=True)
     p_max = p_max_field(src, top.get("p_max", 1.0), ("p_max",))
@@ -240,7 +279,7 @@ def stage_of(src: Source, item: Any, i: int, time_limit: float | None, paratope_
     world = string_field(src, stage["world"], where + ("world",))
     limit = time_limit
     if stage.get("time_limit") is not None:
-        limit = number_field(src, stage["time_limit"], where + ("time_limit",), positive=True)
+        limit = number_field(src, stage["time_limit"], where + ("time_limit",), positive=True, maximum=MAX_TIME_LIMIT)
     world_options = params_field(src, stage.get("world_options"), where + ("world_options",))
     runs = stage["runs"]
     if not isinstance(runs, dict) or not runs:

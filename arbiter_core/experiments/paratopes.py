@@ -56,6 +56,9 @@ def expand_glob(pattern: str, names: Iterable[str]) -> list[str]:
 
 BUILTIN_PARATOPES = ("D1", "D2", "D3")
 GENERATED_KEYS = ("count", "low", "high", "seed")
+#: The most members a generated set may have: each is a paratope of the plan, listed by name
+#: (as many runs as the default --max-runs at one run each).
+MAX_GENERATED = 100_000
 
 
 def builtin_paratope_path(name: str) -> Path:
@@ -119,6 +122,8 @@ def generated_set(src: Source, key: Any, value: dict, p_max: float) -> dict[str,
                     path_ + ("random",), GENERATED_KEYS, required=("count", "seed"))
     rpath = path_ + ("random",)
     count = integer_field(src, spec["count"], rpath + ("count",), minimum=1)
+    if count > MAX_GENERATED:
+        src.fail(rpath + ("count",), f"expected at most {MAX_GENERATED:,} members of a generated set, got {count:,}")
     seed = integer_field(src, spec["seed"], rpath + ("seed",), minimum=0)
     low = number_field(src, spec.get("low", PAPER_LOW), rpath + ("low",), minimum=0.0)
     high = number_field(src, spec.get("high", PAPER_HIGH), rpath + ("high",), minimum=low)

@@ -86,6 +86,10 @@ def is_empty(node: yaml.Node) -> bool:
     return isinstance(node, yaml.ScalarNode) and node.tag == "tag:yaml.org,2002:null" and node.value == ""
 
 
+#: The refusal of a YAML value that contains itself.
+INSIDE_ITSELF = "a value inside itself (a YAML alias within its own anchor, such as &a [*a]): expected one that ends"
+
+
 def parse_yaml(text: str, filename: str = "<config>") -> tuple[Any, Source]:
     """Parse YAML, recording each node's position; a syntax error or a duplicate key
     is a :class:`ConfigError` with file:line:column. Numbers in exponent form without
@@ -104,8 +108,11 @@ def parse_yaml(text: str, filename: str = "<config>") -> tuple[Any, Source]:
         return None, src
     constructor = yaml.SafeLoader("")
 
-    def build(n: yaml.Node, path: Path_) -> Any:
+    def build(n: yaml.Node, path: Path_, inside: frozenset = frozenset()) -> Any:
         src.marks[path] = (n.start_mark.line, n.start_mark.column)
+        if id(n) in inside:
+            src.fail(path, INSIDE_ITSELF)
+        inside = inside | {id(n)}
         if isinstance(n, yaml.MappingNode):
             out: dict[Any, Any] = {}
             constructor.flatten_mapping(n)
@@ -122,10 +129,10 @@ def parse_yaml(text: str, filename: str = "<config>") -> tuple[Any, Source]:
                     name, _, value = key.partition(":")
                     src.hints[path + (key,)] = (f"YAML reads {key!r} as one key with no value; put a space after "
                                                 f"the colon: {{{name}: {value}}}")
-                out[key] = build(vnode, path + (key,))
+                out[key] = build(vnode, path + (key,), inside)
             return out
         if isinstance(n, yaml.SequenceNode):
-            return [build(v, path + (i,)) for i, v in enumerate(n.value)]
+            return [build(v, path + (i,), inside) for i, v in enumerate(n.value)]
         return constructor.construct_object(n, deep=True)
 
     try:
