@@ -263,11 +263,13 @@ class Tally:
 
     def as_json(self) -> dict[str, Any]:
         kinds = Counter(f["problem"].split(":")[0] for f in self.failures)
+        by_family = Counter(f"{f['family']}: {f['problem'].split(':')[0]}" for f in self.failures)
         return {"inputs_tried": sum(self.inputs.values()), "inputs": dict(self.inputs),
                 "outcomes": dict(sorted(self.outcomes.items())), "subprocess_checked": self.subprocess_checked,
                 "skipped": dict(self.skipped), "tracebacks": kinds.get("traceback", 0),
                 "half_written": sum(1 for f in self.failures if f["problem"].startswith("half-written")),
-                "contract_broken": len(self.failures), "problems": dict(kinds)}
+                "contract_broken": len(self.failures), "problems": dict(kinds),
+                "problems_by_family": dict(sorted(by_family.items()))}
 
 
 def finite(x: float) -> bool:
@@ -276,5 +278,5 @@ def finite(x: float) -> bool:
 
 def save_report(tally: Tally, path: str | os.PathLike) -> None:
     """The tallies as JSON (and the first failures' reproducers) for the benchmark."""
-    report = {**tally.as_json(), "failures": tally.failures[:50]}
+    report = {**tally.as_json(), "failures": tally.failures[:500]}
     Path(path).write_text(json.dumps(report, indent=1, default=str) + "\n", encoding="utf-8")
