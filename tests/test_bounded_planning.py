@@ -108,3 +108,29 @@ def test_a_task_and_its_record_are_frozen_and_cross_a_pickle():
     assert again.record == result.record and again.record.as_json()["run_id"] == task.run_id
     with pytest.raises(dataclasses.FrozenInstanceError):
         result.record.T = 0.0
+
+
+def peak_memory_of_validate(cfg, cwd) -> int:
+    """The peak resident memory (bytes) of a fresh ``arbiter validate CFG``."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import resource, sys\nfrom arbiter_core.cli import main\ncode = main(['validate', sys.argv[1]])\n"
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\nsys.exit(code)\n")
+    tests = str(Path(__file__).resolve().parent)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [tests, os.environ.get("PYTHONPATH")]))}
+    proc = subprocess.run([sys.executable, "-c", code, str(cfg)], capture_output=True, text=True, timeout=300,
+                          cwd=cwd, env=env)
+    assert proc.returncode == 0, proc.stderr
+    return int(proc.stdout.strip().splitlines()[-1]) * 1024          # ru_maxrss is in KiB on Linux
+
+
+def test_validate_of_a_hundred_million_runs_takes_the_memory_of_twenty(tmp_path):
+    huge, small = tmp_path / "huge.yaml", tmp_path / "small.yaml"
+    huge.write_text(HUGE, encoding="utf-8")
+    small.write_text(fakes.CONFIG, encoding="utf-8")
+    big, little = peak_memory_of_validate(huge, tmp_path), peak_memory_of_validate(small, tmp_path)
+    assert big < 200 * 2 ** 20
+    assert big - little < 16 * 2 ** 20

@@ -181,3 +181,17 @@ def test_compare_gives_a_sweep_s_intervals_as_its_report(tmp_path):
         for metric in ("T", "stalls"):
             got = _interval_of(result, (f"p={row['p']}", row["stage"], row["system"]), metric, result["labels"][0])
             assert got == pytest.approx(row[f"{metric}_ci"], rel=1e-12)
+
+
+def test_an_undefined_test_stays_undefined_through_holm_and_no_phi_is_compared(dirs):
+    """What replaced the retired simulator script: a test that cannot be made is None, never a
+    (Holm) p of 1, and F, whose phi is each directory's own, is not compared."""
+    from arbiter_core.results.comparison import mann_whitney, welch_two_sided
+    assert welch_two_sided([300.0], [280.0, 310.0]) is None               # one run on a side
+    assert welch_two_sided([300.0, 300.0], [300.0, 300.0]) is None        # neither varies, equal means
+    assert welch_two_sided([300.0, 300.0], [280.0, 280.0]) == 0.0
+    assert mann_whitney([], [280.0]) is None
+    assert holm([None, 0.01, 0.04]) == [None, 0.02, 0.04]
+    _, a, b, _ = dirs
+    result = compare([a, b])
+    assert {r["metric"] for r in result["rows"]} == {"T", "stalls"}
