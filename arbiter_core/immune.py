@@ -28,6 +28,9 @@ from .validation import check_index, check_number
 DOMINANT_WEIGHT = 2.0
 #: G's value for every other presenting antigen (Eq. 3).
 PRESENTING_WEIGHT = 0.25
+#: The error of a step whose concentrations became NaN or inf.
+OVERFLOW_MESSAGE = ("idiotypic step: concentrations became NaN or inf; expected finite paratope, "
+                    "idiotope and concentrations (and b small enough not to overflow)")
 
 
 def antigen_array(paratope: np.ndarray, presentation: Presentation) -> np.ndarray:
@@ -153,9 +156,7 @@ def _step(network: ImmuneNetwork, S1: np.ndarray, alpha: int, b: float, k1: floa
     beta, memory, ok = network_step(P, network.idiotope, network.concentrations, S1, alpha, float(b), float(k1),
                                     float(k2), float(h), float(N if total is None else total), out)
     if not ok:
-        raise ArbiterInputError(
-            "idiotypic step: concentrations became NaN or inf; expected finite paratope, "
-            "idiotope and concentrations (and b small enough not to overflow)")
+        raise ArbiterInputError(OVERFLOW_MESSAGE)
     return out, beta, memory
 
 
@@ -209,7 +210,8 @@ def network_step(P, I, C, S1, alpha, b, k1, k2, h, total, out):
         grown = C_next[0] if i == 0 else grown + C_next[i]
     if not (grown > 0 and grown != np.inf):
         if grown == 0:
-            C_next[:] = total / N
+            for i in range(N):
+                C_next[i] = total / N
             return _first_max(C_next), 0.0, True
         return 0, 0.0, False
     keep = 1.0 - hk2

@@ -300,7 +300,7 @@ def fuzz_world(fam: Family, rng: random.Random) -> None:
     for _ in range(rng.randint(1, 2)):
         try:
             data = yaml.safe_load(text) if rng.random() < 0.8 else None
-        except yaml.YAMLError:                        # an earlier round made it unreadable
+        except yaml.YAMLError:          # an earlier round made it unreadable: mutate the text
             data = None
         if isinstance(data, dict) and rng.random() < 0.5:
             data, what = move_geometry(data, rng)
