@@ -111,20 +111,22 @@ def test_a_task_and_its_record_are_frozen_and_cross_a_pickle():
 
 
 def peak_memory_of_validate(cfg, cwd) -> int:
-    """The peak resident memory (bytes) of a fresh ``arbiter validate CFG``."""
+    """The peak resident memory (bytes) of a fresh ``arbiter validate CFG``: its VmHWM (that of
+    its own address space; ru_maxrss would count the forking parent's)."""
     import os
     import subprocess
     import sys
     from pathlib import Path
 
-    code = ("import resource, sys\nfrom arbiter_core.cli import main\ncode = main(['validate', sys.argv[1]])\n"
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\nsys.exit(code)\n")
+    code = ("import sys\nfrom arbiter_core.cli import main\ncode = main(['validate', sys.argv[1]])\n"
+            "print(next(ln.split()[1] for ln in open('/proc/self/status') if ln.startswith('VmHWM:')))\n"
+            "sys.exit(code)\n")
     tests = str(Path(__file__).resolve().parent)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [tests, os.environ.get("PYTHONPATH")]))}
     proc = subprocess.run([sys.executable, "-c", code, str(cfg)], capture_output=True, text=True, timeout=300,
                           cwd=cwd, env=env)
     assert proc.returncode == 0, proc.stderr
-    return int(proc.stdout.strip().splitlines()[-1]) * 1024          # ru_maxrss is in KiB on Linux
+    return int(proc.stdout.strip().splitlines()[-1]) * 1024          # in kB
 
 
 def test_validate_of_a_hundred_million_runs_takes_the_memory_of_twenty(tmp_path):
