@@ -46,7 +46,7 @@ from arbiter_core.errors import ArbiterInputError, did_you_mean
 
 TOP_KEYS = ("name", "description", "seed", "robot", "time_limit", "delta", "p_max", "plugins",
             "components", "paratopes", "idiotope", "systems", "reference", "stages", "executor", "report",
-            "sweep")
+            "sweep", "replications")
 #: The longest time limit (s) of a run: 10^9 s of simulated time, 30 years (at the closed-loop
 #: benchmark's 380 µs per 0.5 s iteration, 24 years of CPU for one run); beyond it the estimate
 #: of a plan's iterations and time is not a number.
