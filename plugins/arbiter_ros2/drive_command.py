@@ -61,10 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the decisions' MCAP file (default: decisions.mcap)")
     parser.add_argument("--robot", required=True, help="the registered robot whose sensor models read the bag "
                         "(required; 'arbiter plugins' lists the robots)")
-    parser.add_argument("--arbiter", default="idiotypic", help="a registered arbiter (default idiotypic)")
-    parser.add_argument("--params", default=None, help="the arbiter's parameters as a YAML/JSON mapping, "
-                                                       "e.g. '{b: 80, k1: 0.65, k2: 0.05}' (default: its own)")
-    parser.add_argument("--paratope", default="D1", help="initial paratope: D1, D2, D3 or a CSV file (default D1)")
+    add_arbiter_arguments(parser)
     parser.add_argument("--seed", type=int, default=0, help="seed of the arbiter's draws (and of the sensors' "
                         "noise with --noise) (default 0)")
     parser.add_argument("--topics", nargs="+", default=None, metavar="ROLE=TOPIC",
@@ -104,6 +101,15 @@ def arbiter_params(text: str | None) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise ArbiterInputError(f"--params: expected a mapping such as '{{b: 80}}', got {text!r}")
     return value
+
+
+def add_arbiter_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--arbiter``, ``--params`` and ``--paratope``: what :func:`make_arbiter` and the host's
+    ``paratope`` read, for every command that runs an arbiter on ROS 2 data."""
+    parser.add_argument("--arbiter", default="idiotypic", help="a registered arbiter (default idiotypic)")
+    parser.add_argument("--params", default=None, help="the arbiter's parameters as a YAML/JSON mapping, "
+                                                       "e.g. '{b: 80, k1: 0.65, k2: 0.05}' (default: its own)")
+    parser.add_argument("--paratope", default="D1", help="initial paratope: D1, D2, D3 or a CSV file (default D1)")
 
 
 def make_arbiter(name: str, text: str | None) -> Any:

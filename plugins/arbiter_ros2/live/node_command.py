@@ -11,7 +11,7 @@ from arbiter_core.errors import ArbiterInputError
 from arbiter_core.registry import get_registry
 
 from ..drive import parse_topics
-from ..drive_command import make_arbiter
+from ..drive_command import add_arbiter_arguments, make_arbiter
 from . import require_cyclonedds
 
 NAME = "node"
@@ -22,10 +22,7 @@ HELP = ("run an arbiter as a ROS 2 node: the robot's topics in, /cmd_vel and /ar
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", required=True, help="the registered robot whose sensor models, detector, "
                         "antibodies and reinforcer run (required; 'arbiter plugins' lists them)")
-    parser.add_argument("--arbiter", default="idiotypic", help="a registered arbiter (default idiotypic)")
-    parser.add_argument("--params", default=None, help="the arbiter's parameters as a YAML/JSON mapping, "
-                                                       "e.g. '{b: 80, k1: 0.65, k2: 0.05}' (default: its own)")
-    parser.add_argument("--paratope", default="D1", help="initial paratope: D1, D2, D3 or a CSV file (default D1)")
+    add_arbiter_arguments(parser)
     parser.add_argument("--seed", type=int, default=0, help="seed of the arbiter's draws (default 0)")
     parser.add_argument("--topics", default=None, help="map the inputs to your topics: scan=/x,odom=/y,"
                         "markers=/z,sonar=/prefix (or sonar0=/a, ...) (default: /scan, /odom, /markers, /sonar/N)")
