@@ -368,6 +368,7 @@ def run_episode(world: Any, arbiter: str | Arbiter, paratope: Any, seed: int, *,
     arbiter's draws.
     """
     kernels.check()
+    kernels.settle()
     return Episode(world, arbiter, paratope, seed, robot=robot, idiotope=idiotope, arbiter_params=arbiter_params,
                    time_limit=time_limit, delta=delta, world_options=world_options, components=components,
                    p_max=p_max, record_trace=record_trace, run_id=run_id, registry=registry,

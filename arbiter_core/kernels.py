@@ -23,6 +23,13 @@ numpy path runs and :data:`KERNELS` says so. numba is imported, and a twin compi
 from numba's on-disk cache, on its first call. The cache is ``$NUMBA_CACHE_DIR`` when the
 user set it, else ``$XDG_CACHE_HOME/arbiter/numba`` (``~/.cache/arbiter/numba``): never the
 source tree or a results directory.
+
+The first compile of the fused loops takes tens of seconds. ``ARBITER_COMPILE`` chooses who
+pays it: ``background`` (the default) lets :func:`settle`, at the start of each episode,
+run the numpy oracles (the same bits) while one background process (:mod:`arbiter_core.warmup`,
+one per cache directory, under a lock there) compiles the fused loops into the cache, and
+take the fused path from the first episode after it finished; ``foreground`` compiles in the
+process that first needs a kernel, as numba does.
 """
 from __future__ import annotations
 
@@ -39,6 +46,8 @@ from .errors import ArbiterInputError
 
 #: The values ``ARBITER_KERNELS`` accepts.
 CHOICES = ("numba", "numpy")
+#: The values ``ARBITER_COMPILE`` accepts.
+COMPILE_CHOICES = ("background", "foreground")
 
 
 def cache_dir() -> Path:
@@ -79,8 +88,18 @@ def fused_requested() -> bool:
     return value == "1"
 
 
+def compile_requested() -> str:
+    """Who compiles the fused loops the first time (``ARBITER_COMPILE``): ``background``
+    (the default) or ``foreground``."""
+    value = os.environ.get("ARBITER_COMPILE", "").strip().lower() or "background"
+    if value not in COMPILE_CHOICES:
+        raise ArbiterInputError(f"ARBITER_COMPILE: expected one of {', '.join(COMPILE_CHOICES)}, got {value!r}")
+    return value
+
+
 try:
     _REQUESTED, _FUSED, _BAD = requested(), fused_requested(), None
+    compile_requested()
 except ArbiterInputError as exc:
     _REQUESTED, _FUSED, _BAD = "numpy", False, str(exc)
 #: The kernels in use in this process: "numba" or "numpy".
@@ -98,6 +117,9 @@ _DISPATCHERS: dict[tuple, Any] = {}
 _KERNELS: "weakref.WeakSet[Kernel]" = weakref.WeakSet()
 #: What :func:`running` forces, innermost last: (kernels, fused); empty for the process's own.
 _FORCED: list[tuple[str, bool]] = []
+#: What :func:`settle` found: whether the oracles stand in while the fused loops compile
+#: elsewhere, whether that is settled for good, and whether this process started the warm-up.
+_TIER = {"oracles": False, "settled": False, "spawned": False}
 
 
 def jitable(fn: Callable) -> Callable:
@@ -212,7 +234,7 @@ class Kernel:
     def __call__(self, *args: Any) -> Any:
         run = self._run
         if run is None:
-            twin = _FORCED[-1][0] == "numba" if _FORCED else COMPILED     # the switch, read here only
+            twin = _FORCED[-1][0] == "numba" if _FORCED else COMPILED and not _TIER["oracles"]  # the switch
             run = self._run = self.twin if twin else self.oracle
         return run(*args)
 
@@ -249,7 +271,33 @@ def fused_path() -> bool:
     """Whether episodes take the fused path here and now (:data:`FUSED`, or what :func:`running` forces)."""
     if _FORCED:
         return _FORCED[-1][0] == "numba" and _FORCED[-1][1] and numba_present()
-    return FUSED
+    return FUSED and not _TIER["oracles"]
+
+
+def oracles_standing_in() -> bool:
+    """Whether this process runs the numpy oracles because the fused loops are still being
+    compiled in the background (:func:`settle`)."""
+    return not _FORCED and _TIER["oracles"]
+
+
+def settle() -> None:
+    """Called at the start of an episode (:func:`~arbiter_core.run_episode`): on the fused
+    path with ``ARBITER_COMPILE=background``, run the numpy oracles while numba's cache lacks
+    the fused loops (:func:`firstrun.state`), starting the background warm-up if no process
+    runs it, and the fused path once it has finished (or failed: then this process compiles,
+    and shows the error, itself). Nothing while :func:`running` forces a path."""
+    if _FORCED or not FUSED or _TIER["settled"]:
+        return
+    from . import firstrun
+    state = "ready" if compile_requested() == "foreground" else firstrun.state(cache_dir())
+    oracles = state in ("cold", "warming")
+    if state == "cold" and not _TIER["spawned"]:
+        _TIER["spawned"] = True
+        firstrun.start(cache_dir())
+    _TIER["settled"] = not oracles
+    if oracles != _TIER["oracles"]:
+        _TIER["oracles"] = oracles
+        _forget()
 
 
 def _forget() -> None:

@@ -10,7 +10,12 @@ reported too (its own or that of the largest worker it waited for). Figures:
 * ``paper``: ``arbiter run examples/paper.yaml`` on ``--workers`` processes, warm (numba's
   cache filled by an untimed run first), wall seconds;
 * ``first``: one 30 s I_D episode in a fresh process with an empty numba cache (compile
-  included), and again with the cache it left, per path;
+  included), and again with the cache it left, per path. On the fused path the first run
+  is the default (``ARBITER_COMPILE=background``: the numpy oracles run while a background
+  warm-up compiles), then how long the warm-up took to end, then the run on the cache it left;
+  ``foreground`` is the fused path compiling in the process itself, as before the warm-up;
+* ``paper-first``: ``arbiter run examples/paper.yaml`` on ``--workers`` processes and an
+  empty numba cache (fused path, background warm-up), and when the warm-up ended;
 * ``scan``: one 181-beam 8 m scan in M1 (scan_bench.py): through the simulator's
   ``range_scan`` (what the plugin path pays) and the kernel alone (what the fused loop pays);
 * ``replications``: ``examples/paper-replications.yaml`` on ``--workers`` processes (fused
@@ -21,7 +26,7 @@ reported too (its own or that of the largest worker it waited for). Figures:
 Prints one JSON line per figure, after a header with the date and the load. Take the CPU
 lock for a sitting and quote the load (``uptime``) before and after::
 
-    python benchmarks/kernels_speed.py [--figures loop,paper,first,scan,replications,peer]
+    python benchmarks/kernels_speed.py [--figures loop,paper,first,paper-first,scan,replications,peer]
                                        [--workers 2] [--quick]
 """
 from __future__ import annotations
@@ -56,9 +61,22 @@ ac.run_episode("M1", "idiotypic", load_builtin_paratope("D1"), 1, robot="pioneer
 wall = time.perf_counter() - t
 ks = kernels.compiled_kernels()
 print(json.dumps({"wall_s": wall, "compiled_here": sum(sum(k.stats.cache_misses.values()) for k in ks),
-                  "loaded": sum(sum(k.stats.cache_hits.values()) for k in ks)}))
+                  "loaded": sum(sum(k.stats.cache_hits.values()) for k in ks), "fused": kernels.fused_path(),
+                  "oracles_standing_in": kernels.oracles_standing_in()}))
 """
 CLI = [sys.executable, "-c", "import sys; from arbiter_core.cli import main; sys.exit(main())"]
+
+
+def wait_warm(cache: str, since: float, timeout: float = 900.0) -> float:
+    """Wait for the background warm-up of ``cache`` to end; seconds from ``since`` until it did."""
+    from arbiter_core import firstrun
+    while firstrun.state(Path(cache)) in ("cold", "warming"):
+        if time.perf_counter() - since > timeout:
+            raise SystemExit(f"the warm-up of {cache} did not end within {timeout:g} s")
+        time.sleep(0.2)
+    if firstrun.state(Path(cache)) == "failed":
+        raise SystemExit(f"the warm-up of {cache} failed: see {Path(cache) / firstrun.LOG}")
+    return time.perf_counter() - since
 
 
 def child(cmd: list[str], path: str, env: dict | None = None) -> tuple[str, float, float]:
@@ -106,11 +124,14 @@ def loop_figure(quick: bool) -> list[dict]:
 def paper_figure(workers: int, quick: bool) -> dict:
     values, rss = {}, {}
     extra = ["--set", "time_limit=100"] if quick else []
+    from arbiter_core import kernels
     for path in PATHS:
         with tempfile.TemporaryDirectory() as tmp:
             cmd = [*CLI, "run", str(ROOT / "examples" / "paper.yaml"), "--workers", str(workers), "--no-report",
                    *extra]
             child([*cmd, "--out", str(Path(tmp) / "warm")], path)            # fills numba's cache
+            if path == "fused":
+                wait_warm(str(kernels.cache_dir()), time.perf_counter())
             _, values[path], rss[path] = child([*cmd, "--out", str(Path(tmp) / "out")], path)
     return row(f"arbiter run examples/paper.yaml, {workers} workers, warm", "wall s", values,
                None if quick else TARGETS["paper"], "lower", peak_rss_mib=rss,
@@ -118,18 +139,36 @@ def paper_figure(workers: int, quick: bool) -> dict:
 
 
 def first_figure() -> dict:
-    cold, warm, detail = {}, {}, {}
-    for path in PATHS:
+    cold, warm, detail, rss, warm_up = {}, {}, {}, {}, None
+    for path in ("fused", "foreground", "plugin", "numpy"):
         with tempfile.TemporaryDirectory() as cache:
-            env = {"NUMBA_CACHE_DIR": cache}
-            a = last_json(child([sys.executable, "-c", PROBE], path, env)[0])
-            b = last_json(child([sys.executable, "-c", PROBE], path, env)[0])
+            env = {"NUMBA_CACHE_DIR": cache, "ARBITER_COMPILE": "foreground" if path == "foreground" else "background"}
+            run_on = "fused" if path == "foreground" else path
+            start = time.perf_counter()
+            out, _, rss[path] = child([sys.executable, "-c", PROBE], run_on, env)
+            a = last_json(out)
+            if path == "fused":
+                warm_up = wait_warm(cache, start)
+            b = last_json(child([sys.executable, "-c", PROBE], run_on, env)[0])
         cold[path], warm[path] = a["wall_s"], b["wall_s"]
         detail[path] = {"compiled_first": a["compiled_here"], "compiled_second": b["compiled_here"],
-                        "loaded_second": b["loaded"]}
+                        "loaded_second": b["loaded"], "first_fused": a["fused"], "second_fused": b["fused"]}
     return row("first run (an empty numba cache, compile included)", "s for a fresh process running one 30 s "
                "I_D episode", cold, TARGETS["first"], "lower", warm_cache={k: round(v, 3) for k, v in warm.items()},
-               kernels=detail)
+               background_warm_up_s=round(warm_up, 1), kernels=detail, peak_rss_mib=rss)
+
+
+def paper_first_figure(workers: int) -> dict:
+    """The protocol on an empty cache: the command's wall time, and when its warm-up ended."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = str(Path(tmp) / "cache")
+        start = time.perf_counter()
+        _, wall, rss = child([*CLI, "run", str(ROOT / "examples" / "paper.yaml"), "--workers", str(workers),
+                              "--no-report", "--out", str(Path(tmp) / "out")], "fused",
+                             {"NUMBA_CACHE_DIR": cache, "ARBITER_COMPILE": "background"})
+        warm_up = wait_warm(cache, start)
+    return row(f"arbiter run examples/paper.yaml, {workers} workers, empty numba cache", "wall s",
+               {"fused": wall}, None, "lower", warm_up_ended_s=round(warm_up, 1), peak_rss_mib={"fused": rss})
 
 
 def scan_figure() -> dict:
@@ -172,7 +211,7 @@ def peer_figure() -> dict | None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--figures", default="first,loop,scan,paper,replications,peer")
+    ap.add_argument("--figures", default="first,paper-first,loop,scan,paper,replications,peer")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="short episodes (not the table's figures)")
     args = ap.parse_args(argv)
@@ -186,6 +225,8 @@ def main(argv: list[str] | None = None) -> int:
             rows = [paper_figure(args.workers, args.quick)]
         elif name == "first":
             rows = [first_figure()]
+        elif name == "paper-first":
+            rows = [paper_first_figure(args.workers)]
         elif name == "scan":
             rows = [scan_figure()]
         elif name == "replications":

@@ -3,7 +3,14 @@
 instead of being skipped by the registry and hiding behind skipped tests."""
 from __future__ import annotations
 
+import os
+
 import pytest
+
+# The suite compiles where a kernel is first needed (as CI's cold cache did before the
+# background warm-up existed): no test process starts a warm-up behind the tests' backs.
+# tests/test_fused_firstrun.py tests the warm-up itself.
+os.environ["ARBITER_COMPILE"] = "foreground"
 
 #: Every component the project's own plugins register, by kind.
 BUILT_IN = {
