@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+import shutil
 import textwrap
 import warnings
 from pathlib import Path
@@ -290,3 +291,28 @@ def test_a_world_out_of_scale_is_refused_before_anything_is_allocated(tmp_path, 
     assert cli.main(["render", str(tmp_path / "far.yaml"), "-o", str(tmp_path / "far.png")]) == 2
     one_line(capsys.readouterr().err, "render", "walls[1]")
     assert not (tmp_path / "far.png").exists()
+
+
+@pytest.mark.skipif(not STAGE_WORLDS, reason=f"no Stage worlds at {STAGE} (the shared folder is absent)")
+def test_a_refused_stage_world_with_notes_gets_one_line_and_an_accepted_one_keeps_its_notes(tmp_path, capsys):
+    """simple.world has two robots (a note); with the first one's start moved into the cave's
+    walls, validate, run and render refuse it in the one line of the refusal, without the note."""
+    folder = tmp_path / "stage"
+    shutil.copytree(STAGE, folder)
+    lines = (STAGE / "simple.world").read_text(encoding="utf-8").splitlines(keepends=True)
+    assert lines[45].strip() == "pose [ -6.946 -6.947 0 45.000 ]"
+    (folder / "bad.world").write_text("".join(lines[:45] + ["  pose [ 0 0 0 45 ]\n"] + lines[46:]), encoding="utf-8")
+    cfg = tmp_path / "e.yaml"
+    cfg.write_text(EXPERIMENT.format(robot="pioneer3dx", world=folder / "bad.world").replace("plugins: [bigrobot]\n", ""))
+    assert cli.main(["validate", str(cfg)]) == 2
+    one_line(capsys.readouterr().err, "validate", "bad.world:42: start: the robot (radius 0.25 m) at (0, 0) overlaps")
+    out = tmp_path / "out"
+    assert cli.main(["run", str(cfg), "--out", str(out)]) == 2
+    one_line(capsys.readouterr().err, "run", "bad.world:42: start:")
+    assert not out.exists()
+    image = tmp_path / "bad.png"
+    assert cli.main(["render", str(folder / "bad.world"), "-o", str(image)]) == 2
+    one_line(capsys.readouterr().err, "render", "bad.world:42: start:")
+    assert not image.exists()
+    assert cli.main(["render", str(folder / "simple.world"), "-o", str(image)]) == 0
+    assert capsys.readouterr().err == "arbiter: warning: simple.world: 2 robots; the first one is simulated, the others are ignored\n"

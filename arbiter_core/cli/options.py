@@ -1,9 +1,12 @@
 """What the commands share: the parser class, number arguments checked by the one
-validator, and the options several commands take (``--set``, ``-o/--out``, ``--no-plots``)."""
+validator, the options several commands take (``--set``, ``-o/--out``, ``--no-plots``), and
+:func:`notes_unless_refused` around what a command checks before it acts."""
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+import contextlib
+import warnings
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from arbiter_core.errors import ArbiterInputError
@@ -58,3 +61,14 @@ def add_out(parser: argparse.ArgumentParser, what: str, default_text: str) -> No
 def add_no_plots(parser: argparse.ArgumentParser) -> None:
     """``--no-plots``: write tables and text only."""
     parser.add_argument("--no-plots", action="store_true", help="write no plots (tables and text only)")
+
+
+@contextlib.contextmanager
+def notes_unless_refused() -> Iterator[None]:
+    """Hold the warnings raised inside (e.g. a Stage import's note on extra robots) and show
+    them once the block has finished: when it raises (a refusal), they are dropped, so that
+    the refusal is the one line on stderr."""
+    with warnings.catch_warnings(record=True) as held:
+        yield
+    for w in held:
+        warnings.showwarning(w.message, w.category, w.filename, w.lineno)

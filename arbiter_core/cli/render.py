@@ -6,7 +6,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from arbiter_core.cli.options import add_out, positive_int
+from arbiter_core.cli.options import add_out, notes_unless_refused, positive_int
 from arbiter_core.errors import ArbiterInputError
 from arbiter_core.registry import get_registry
 from arbiter_core.views.plotting import render_world, safe_name
@@ -56,10 +56,8 @@ def write_image(wm, out: Path, dpi: int) -> None:
             os.unlink(tmp)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Open the world through the registry for the robot's radius, check that the robot can do
-    its task there (the start free, every door reachable in order), and draw its map; print the
-    file written."""
+def checked_world(args: argparse.Namespace):
+    """The world's map, opened for the robot's radius and checked (unless ``--no-check``)."""
     registry = get_registry()
     if args.robot is None:
         wm = registry.open_world(args.world).world_map()
@@ -72,6 +70,15 @@ def run(args: argparse.Namespace) -> int:
             check_world(wm, radius, where=f"{args.world}: {whom}: ")
         except ArbiterInputError as exc:
             raise ArbiterInputError(f"{exc} (--no-check draws it anyway)") from None
+    return wm
+
+
+def run(args: argparse.Namespace) -> int:
+    """Open the world through the registry for the robot's radius, check that the robot can do
+    its task there (the start free, every door reachable in order), and draw its map; print the
+    file written."""
+    with notes_unless_refused():
+        wm = checked_world(args)
     if args.out:
         out = Path(args.out)
     else:

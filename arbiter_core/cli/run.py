@@ -5,8 +5,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from arbiter_core.cli.options import (add_no_plots, add_out, add_set, non_negative_int, positive_int,
-                                      positive_seconds, seconds)
+from arbiter_core.cli.options import (add_no_plots, add_out, add_set, non_negative_int, notes_unless_refused,
+                                      positive_int, positive_seconds, seconds)
 from arbiter_core.experiments.experiment import MAX_RUNS, run_experiment
 from arbiter_core.experiments.loading import load_experiment
 from arbiter_core.results.completeness import partial_lines
@@ -45,7 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run every planned run not yet in the output directory, build the report, print Tables 5 and 6."""
-    exp = load_experiment(args.config, overrides=args.overrides or ())
+    with notes_unless_refused():
+        exp = load_experiment(args.config, overrides=args.overrides or ())
     out = Path(args.out) if args.out else Path("results") / Path(args.config).stem
 
     def report(out_dir: Any, **kwargs: Any) -> dict[str, Any]:

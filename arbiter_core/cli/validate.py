@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from arbiter_core.cli.options import add_set
+from arbiter_core.cli.options import add_set, notes_unless_refused
 from arbiter_core.experiments.loading import load_experiment
 from arbiter_core.experiments.estimate import estimate
 from arbiter_core.experiments.replications import Replications
@@ -30,7 +30,8 @@ def plural(n: int, word: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Load and validate the file (every component created, every world opened); print what it plans."""
-    exp = load_experiment(args.config, overrides=args.overrides or ())
+    with notes_unless_refused():
+        exp = load_experiment(args.config, overrides=args.overrides or ())
     if isinstance(exp, Replications):
         print(f"{args.config}: ok: {plural(exp.count, 'replication')} of experiment {exp.name!r} from seed "
               f"{exp.base_seed}, {plural(exp.total_runs, 'run')} in all; {WORLDS_CHECKED.format(robot=exp.base.robot)}")
