@@ -16,6 +16,7 @@ from arbiter_core.experiments import ConfigError, ExecutorSettings, parse_experi
 from arbiter_core.experiments.planning import plan
 from arbiter_core.experiments.replications import Replications, replication_seed
 from arbiter_core.results.stats import analyse
+from arbiter_core.results.tables import table6_csv_keys
 from arbiter_core.views.report import build_report
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -101,3 +102,33 @@ def test_the_paper_replications_file_reduced_runs_through_the_cli(tmp_path, caps
     assert cli.main(["report", str(out), "--no-plots"]) == 0                 # the report again, from the directory
     again = capsys.readouterr().out
     assert "m1 I_D: best in" in again and "Table 5 pooled over the replications" in again
+    assert printed.count("Conc. memory") == again.count("Conc. memory") == 1   # pooled Table 5, headed as declared
+    check_tables_as_the_paper_report_shows_them(out)
+
+
+def header(path: Path) -> list[str]:
+    with open(path, newline="") as fh:
+        return next(csv.reader(fh))
+
+
+def check_tables_as_the_paper_report_shows_them(out: Path) -> None:
+    """Tables 5 and 6 of a replications directory under the headings and CSV names of a
+    single experiment's report: the arbiters' statistics under their declared headings in
+    the pooled and every replication's Table 5, Table 6's levels named by their direction."""
+    text = (out / "report.md").read_text()
+    assert "concentration_memory" not in text
+    heads = [line for line in text.splitlines() if line.startswith("| Stage | World | System | T |")]
+    assert len(heads) == 3 and all("| Conc. memory |" in h for h in heads)   # pooled, replications 0 and 1
+    six = [line for line in text.splitlines() if line.startswith("| Stage | World | System | T worse")]
+    assert len(six) == 3 and all("| T worse (raw) |" in h and "| F worse (Holm) |" in h for h in six)
+    assert header(out / "table6.csv") == table6_csv_keys()
+    assert header(out / "replications_table6.csv") == ["replication", *table6_csv_keys()]
+    with open(out / "table6.csv", newline="") as fh:
+        levels = {r["system"]: r["F_worse_level_holm"] for r in csv.DictReader(fh) if r["stage"] == "m1"}
+    assert levels.pop("HAND") == "" and len(levels) == 9 and all(levels.values())  # a baseline: no Holm level
+    for name in ("table5.csv", "replications_table5.csv"):
+        assert "concentration_memory" in header(out / name), name
+    summary = json.loads((out / "summary.json").read_text())
+    pooled = {(r["stage"], r["system"]): r for r in summary["table5"]}
+    assert 0.0 <= pooled[("m1", "I_D")]["statistics"]["concentration_memory"] <= 1.0
+    assert pooled[("m1", "R1")]["statistics"] == {}

@@ -85,7 +85,8 @@ def print_replications(summary: dict[str, Any], out: Path) -> int:
     for r in summary["ranks"]:
         print(f"  {r['stage']} {r['system']}: best in {r['best']} of {r['replications']}, "
               f"median rank {r['median_rank']:g}")
-    print(f"\nTable 5 pooled over the replications\n\n{table5_markdown(summary['table5'])}")
+    pooled5 = table5_markdown(summary["table5"], summary.get("figure_headings"))
+    print(f"\nTable 5 pooled over the replications\n\n{pooled5}")
     print(f"Table 6 pooled over the replications\n\n{table6_markdown(summary['table6'])}")
     print(f"results in {out}")
     return 0

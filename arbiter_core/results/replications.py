@@ -26,7 +26,7 @@ import numpy as np
 
 from arbiter_core.results.intervals import ci_seed, holm, mean_interval, wilson_ci
 from arbiter_core.results.stall_effect import stall_effect
-from arbiter_core.results.stats import METRICS6, analyse, lockin_totals, welch_p
+from arbiter_core.results.stats import METRICS6, analyse, arbiter_statistics, lockin_totals, welch_p
 
 #: The stage coordinate of the pooled intervals' seeds (:func:`~arbiter_core.results.intervals.ci_seed`).
 POOLED = "replications/{stage}"
@@ -105,8 +105,8 @@ def pooled_table5(rows: Sequence[Mapping[str, Any]], stages: Sequence[tuple[str,
                   n_boot: int = 2000) -> list[dict[str, Any]]:
     """Table 5 over the pooled runs: per stage and system the means of T, sigma, F (each run's
     F from its replication) and mu with bootstrap intervals over runs, the shares of good, bad
-    and completed runs with Wilson intervals, the stall effect, the lock-ins and how many
-    replications ran the system there."""
+    and completed runs with Wilson intervals, the arbiters' own statistics (means over the
+    runs), the stall effect, the lock-ins and how many replications ran the system there."""
     base = set(baselines)
     out = []
     for stage, world in stages:
@@ -135,6 +135,7 @@ def pooled_table5(rows: Sequence[Mapping[str, Any]], stages: Sequence[tuple[str,
                 row[key] = 100.0 * float(np.mean(vals)) if vals else None
             row.update(stall_effect(srs, confidence=confidence, n_boot=n_boot,
                                     seed=ci_seed(seed, POOLED.format(stage=stage), label, "stall_ratio")))
+            row["statistics"] = arbiter_statistics(srs)
             row.update(lockin_totals(srs))
             out.append(row)
     return out

@@ -21,9 +21,11 @@ from typing import Any
 from arbiter_core.experiments.metrics import CONFIDENCE, N_BOOT
 from arbiter_core.experiments.provenance import provenance_lines
 from arbiter_core.results import replications as reps_
+from arbiter_core.results.declared import declared_figures
 from arbiter_core.results.files import json_default, write_text
-from arbiter_core.results.tables import (TABLE6_COLUMNS, csv_text, interval_columns, markdown_table,
-                                         table5_csv_keys, table5_markdown, table6_markdown)
+from arbiter_core.results.tables import (csv_text, interval_columns, markdown_table, statistic_names,
+                                         table5_csv_keys, table5_markdown, table6_csv_keys, table6_csv_rows,
+                                         table6_markdown)
 
 RANK_COLUMNS = [("stage", "Stage"), ("system", "System"), ("replications", "Replications"),
                 ("best", "Best"), ("best_pct", "Best (%)"), ("median_rank", "Median rank"),
@@ -46,7 +48,8 @@ def replication_summary(meta: Mapping[str, Any], records: Sequence[Mapping[str, 
     seeds = {int(k): int(v) for k, v in (config.get("seeds") or {}).items()}
     by_rep = reps_.by_replication(r for r in records if r.get("stage") in {s for s, _ in stages})
     tables = reps_.replication_tables(by_rep, seeds, stages=stages, reference=reference, order=order,
-                                      baselines=baselines, confidence=conf, n_boot=n_boot)
+                                      baselines=baselines, confidence=conf, n_boot=n_boot,
+                                      figures=declared_figures(meta, base))
     rows = reps_.run_rows(tables, by_rep)
     seed = int(base.get("seed") or 0)
     claims = reps_.claims(tables, rows, reference, stages, baselines) if reference else []
@@ -55,6 +58,7 @@ def replication_summary(meta: Mapping[str, Any], records: Sequence[Mapping[str, 
         "replications": int(config.get("replications") or len(by_rep)), "replications_run": sorted(by_rep),
         "runs_per_system": {s["name"]: sum((s.get("runs") or {}).values()) for s in base.get("stages", [])},
         "seeds": {str(k): v for k, v in seeds.items()}, "n_runs": len(rows), "reference": reference,
+        "figure_headings": next((t["figure_headings"] for t in tables.values()), {}),
         "ranks": [r for st, _ in stages for r in reps_.rank_distribution(tables, st, baselines)],
         "table5": reps_.pooled_table5(rows, stages, order, seed=seed, baselines=baselines, confidence=conf,
                                       n_boot=n_boot),
@@ -80,19 +84,19 @@ def build_replication_report(out: Path, meta: Mapping[str, Any], records: Sequen
     ranks = [_rank_row(r) for r in summary["ranks"]]
     write_text(out / "ranks.csv", csv_text(ranks, [k for k, _ in RANK_COLUMNS if k != "histogram_text"]
                                            + ["histogram_text"]))
-    write_text(out / "table5.csv", csv_text(interval_columns(summary["table5"]),
-                                            table5_csv_keys() + ["replications"]))
-    write_text(out / "table6.csv", csv_text(summary["table6"], [k for k, _ in TABLE6_COLUMNS]
-                                            + ["reference", "n", "n_reference"]))
+    write_text(out / "table5.csv", csv_text(interval_columns(summary["table5"]), table5_csv_keys()
+                                            + statistic_names(summary["table5"]) + ["replications"]))
+    write_text(out / "table6.csv", csv_text(table6_csv_rows(summary["table6"]), table6_csv_keys()))
     power_rows = [_power_row(p) for p in summary["power"]]
     write_text(out / "power.csv", csv_text(power_rows, ["claim", "stage", "system", "metric", "held", "replications",
                                                         "held_pct", "runs_needed", "resampled_text"]))
     per5, per6 = [], []
     for k, t in summary["per_replication"].items():
         per5 += [{"replication": k, **r} for r in interval_columns(t["table5"])]
-        per6 += [{"replication": k, **r} for r in t["table6"]]
-    write_text(out / "replications_table5.csv", csv_text(per5, ["replication", *table5_csv_keys()]))
-    write_text(out / "replications_table6.csv", csv_text(per6, ["replication", *(k for k, _ in TABLE6_COLUMNS)]))
+        per6 += [{"replication": k, **r} for r in table6_csv_rows(t["table6"])]
+    write_text(out / "replications_table5.csv", csv_text(per5, ["replication", *table5_csv_keys(),
+                                                                *statistic_names(per5)]))
+    write_text(out / "replications_table6.csv", csv_text(per6, ["replication", *table6_csv_keys()]))
     write_text(out / "report.md", report_markdown(summary, ranks, power_rows))
     return summary
 
@@ -132,7 +136,8 @@ def report_markdown(summary: Mapping[str, Any], ranks: Sequence[Mapping[str, Any
              "## Table 5 pooled over the replications", "",
              "Every replication's runs together; each run's F uses its own replication's phi. The last "
              "column is how many replications ran the system in the stage. [table5.csv](table5.csv).", "",
-             table5_markdown([{**r, "n": f"{r['n']} ({r['replications']} rep.)"} for r in summary["table5"]]),
+             table5_markdown([{**r, "n": f"{r['n']} ({r['replications']} rep.)"} for r in summary["table5"]],
+                             summary["figure_headings"]),
              "## Table 6 pooled over the replications", "",
              "One-tailed Welch test that the system's mean is greater (worse) than the reference's, on the "
              "pooled runs, as 100 (1 - p), and after Holm's correction. [table6.csv](table6.csv).", "",
@@ -145,7 +150,8 @@ def report_markdown(summary: Mapping[str, Any], ranks: Sequence[Mapping[str, Any
              "[replications_table5.csv](replications_table5.csv), "
              "[replications_table6.csv](replications_table6.csv).", ""]
     for k, t in summary["per_replication"].items():
-        lines += [f"### Replication {k} (seed {t['seed']})", "", table5_markdown(t["table5"]),
+        lines += [f"### Replication {k} (seed {t['seed']})", "",
+                  table5_markdown(t["table5"], summary["figure_headings"]),
                   table6_markdown(t["table6"])]
     return "\n".join(lines) + "\n"
 
