@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -146,3 +147,82 @@ def test_an_mcap_file_whose_chunk_was_changed_is_refused_not_read(log, tmp_path,
     line = refused(capsys, corrupt, "--robot", BURGER, "-o", tmp_path / "e.mcap")
     assert line.startswith(f"arbiter drive: error: {corrupt}: cannot read it as an MCAP file of ROS 2 messages: ")
     assert "crc" in line.lower() and not (tmp_path / "e.mcap").exists()
+
+
+@pytest.mark.parametrize("q, norm2", [({"x": 0.0, "y": 0.0, "z": 0.0, "w": 0.0}, "0"),
+                                      ({"x": 0.0, "y": 0.0, "z": 0.6, "w": 1.6}, "2.92"),
+                                      ({"x": 0.0, "y": 0.0, "z": math.nan, "w": 1.0}, "nan")])
+def test_an_odometry_orientation_that_is_not_a_unit_quaternion_is_refused(log, tmp_path, capsys, q, norm2):
+    """The yaw of a quaternion that is not a unit one is not the heading it records (a zero
+    one, from an odometry node that never set it, read as heading 0)."""
+    write_rosbag2(tmp_path / "bag", with_value(log, "/odom", ("pose", "pose", "orientation"), q), "mcap")
+    line = refused(capsys, tmp_path / "bag", "--robot", BURGER, "-o", tmp_path / "d.mcap")
+    assert line.startswith(f"arbiter drive: error: {tmp_path / 'bag'}: /odom at t=0.100 s: pose.pose.orientation "
+                           "(x, y, z, w) = (")
+    assert line.endswith(f"is not a unit quaternion (x² + y² + z² + w² = {norm2}); expected 1 within 0.01, "
+                         "as tf2 requires")
+    assert not (tmp_path / "d.mcap").exists()
+
+
+def test_an_orientation_within_tf2s_tolerance_of_unit_is_read(log, tmp_path, capsys):
+    scaled = copy.deepcopy(log)
+    for _, topic, _, msg in scaled:
+        if topic == "/odom":
+            q = msg["pose"]["pose"]["orientation"]
+            q.update({k: v * 1.004 for k, v in q.items()})          # |q|^2 = 1.008: float32 drift
+    write_rosbag2(tmp_path / "bag", scaled, "mcap")
+    code, err = drive(capsys, tmp_path / "bag", "--robot", BURGER, "-o", tmp_path / "d.mcap")
+    assert code == 0, err
+
+
+@pytest.fixture(scope="module")
+def pioneer_log():
+    from fuzz_bags import seed_logs
+    return seed_logs()["pioneer"]
+
+
+def with_cube(log, x, y, width, height):
+    """``log`` with one marker in view in its fourth MarkerArray message."""
+    from arbiter_ros2 import messages as m
+
+    out = copy.deepcopy(log)
+    t, _, _, msg = [e for e in out if e[1] == "/markers"][3]
+    msg["markers"] = [m.sighting_marker(t, 0, x, y, width, height)]
+    return out
+
+
+@pytest.mark.parametrize("cube", [(math.nan, 0.2, 0.3, 0.3), (1.0, math.inf, 0.3, 0.3), (1.0, 0.2, math.nan, 0.3),
+                                  (1.0, 0.2, 0.3, -math.inf)])
+def test_a_marker_cube_whose_position_or_size_is_not_a_finite_one_is_refused(pioneer_log, tmp_path, capsys, cube):
+    write_rosbag2(tmp_path / "ok", with_cube(pioneer_log, 1.0, 0.2, 0.3, 0.3), "mcap")
+    code, err = drive(capsys, tmp_path / "ok", "--robot", "pioneer3dx", "-o", tmp_path / "d.mcap")
+    assert code == 0, err
+    write_rosbag2(tmp_path / "bag", with_cube(pioneer_log, *cube), "mcap")
+    line = refused(capsys, tmp_path / "bag", "--robot", "pioneer3dx", "-o", tmp_path / "e.mcap")
+    assert line.startswith(f"arbiter drive: error: {tmp_path / 'bag'}: /markers at t=0.300 s: marker id 0: position "
+                           "(x, y) = (")
+    assert line.endswith("; expected a finite position and size")
+    assert not (tmp_path / "e.mcap").exists()
+
+
+def test_a_rosbag2_sqlite_storage_that_fails_its_integrity_check_is_refused(log, tmp_path, capsys):
+    """SQLite keeps no checksums: what its integrity check finds (here page 1's header
+    counting 60 fragmented bytes it does not have) is refused; a number changed inside a
+    message's data is not found, and reads as recorded (docs/ros2.md says so)."""
+    write_rosbag2(tmp_path / "good", log, storage="sqlite3")
+    (db,) = (tmp_path / "good").glob("*.db3")
+    raw = bytearray(db.read_bytes())
+    assert raw[100] == 0x0D and raw[107] == 0                  # page 1: a table leaf, no fragmented bytes
+    damaged = tmp_path / "damaged"
+    shutil.copytree(tmp_path / "good", damaged)
+    (damaged / db.name).write_bytes(bytes(raw[:107] + bytes([60]) + raw[108:]))
+    line = refused(capsys, damaged, "--robot", BURGER, "-o", tmp_path / "d.mcap")
+    assert line == (f"arbiter drive: error: {damaged}: {db.name}: the SQLite storage is damaged (Fragmentation of "
+                    "0 bytes reported as 60 on page 1); expected a database that passes SQLite's integrity check")
+    assert not (tmp_path / "d.mcap").exists()
+    changed = tmp_path / "changed"
+    shutil.copytree(tmp_path / "good", changed)
+    at = raw.index(np.float32(0.17).tobytes())                 # a range of the object's beams
+    (changed / db.name).write_bytes(bytes(raw[:at] + np.float32(0.5).tobytes() + raw[at + 4:]))
+    code, err = drive(capsys, changed, "--robot", BURGER, "-o", tmp_path / "d.mcap")
+    assert code == 0, err

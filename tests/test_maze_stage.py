@@ -142,6 +142,10 @@ bot( pose [1 1.75 0 0] )
     while not sim.done and sim.time < 20:
         sim.step(0.5, 0.0)
     assert sim.completed
+    (tmp_path / "w.world").write_text((tmp_path / "w.world").read_text().replace(
+        "marker( pose [5 1.75 0 0] )", "marker( pose [5 1.75 0 0] size [0.2 0.2 -0.5] )"))
+    with pytest.raises(ArbiterInputError, match=r"^w.world:5: size: expected x > 0, y > 0 and z >= 0, got 0.2 0.2 -0.5$"):
+        load_stage_world(tmp_path / "w.world")           # a marker's height below the floor
 
 
 @pytest.mark.parametrize("text, message", [
@@ -154,6 +158,7 @@ bot( pose [1 1.75 0 0] )
     ('floorplan( bitmap "m.png" size [4] )\n', r"w.world:1: size: expected \[x y z\] or \[x y\]"),
     ('floorplan( bitmap "m.png" )\n', r"w.world:1: model 'floorplan' has a bitmap but no size"),
     ('define ( )\n', r"w.world:1: malformed world file: expected a name after define"),
+    ('floorplan( bitmap "m.png" size [4 0 1] )\n', r"w.world:1: size: expected x > 0, y > 0 and z >= 0, got 4 0 1$"),
 ])
 def test_errors_name_the_file_and_line(tmp_path, text, message):
     png(tmp_path / "m.png", ["#."])

@@ -8,7 +8,9 @@ half-written output.
 """
 from __future__ import annotations
 
+import contextlib
 import os
+import sqlite3
 from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
@@ -92,8 +94,26 @@ def check_rosbag2_dir(path: Path) -> None:
                             "expected an .mcap file or a rosbag2 directory")
 
 
+def check_sqlite_storage(path: Path) -> None:
+    """One line for a rosbag2 directory whose SQLite storage (``*.db3``) fails SQLite's own
+    ``PRAGMA integrity_check`` (its pages, b-trees and indexes). SQLite keeps no checksum of
+    the data, so a byte changed inside a message's serialized data is not found here: it
+    reads as recorded (docs/ros2.md)."""
+    for db in sorted(path.glob("*.db3")):
+        try:
+            with contextlib.closing(sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro", uri=True)) as con:
+                found = [str(row[0]) for row in con.execute("PRAGMA integrity_check(1)")]
+        except sqlite3.Error as exc:
+            found = [str(exc)]
+        if found != ["ok"]:
+            what = " ".join(" ".join(found).replace("*** in database main ***", "").split())
+            raise ArbiterInputError(f"{path}: {db.name}: the SQLite storage is damaged ({what}); expected a "
+                                    "database that passes SQLite's integrity check")
+
+
 def _read_rosbag2_dir(path: Path, wanted: Collection[str] | None) -> Bag:
     check_rosbag2_dir(path)
+    check_sqlite_storage(path)
     highlevel = require("rosbags.highlevel")
     try:
         with highlevel.AnyReader([path]) as reader:

@@ -153,11 +153,28 @@ def odom_pose(msg: Any) -> tuple[float, float, float]:
     return float(p.position.x), float(p.position.y), th
 
 
+#: How far |q|^2 of an orientation may be from 1 (tf2's own tolerance, which it refuses beyond).
+QUATERNION_TOLERANCE = 0.01
+
+
+def check_orientation(q: Any, what: str) -> None:
+    """One line naming ``what`` (topic and time) unless the quaternion ``q`` is a unit one
+    within :data:`QUATERNION_TOLERANCE` (the yaw of any other is not the recorded heading)."""
+    x, y, z, w = (float(getattr(q, k)) for k in "xyzw")
+    n2 = x * x + y * y + z * z + w * w
+    if not (math.isfinite(n2) and abs(n2 - 1.0) <= QUATERNION_TOLERANCE):
+        raise ArbiterInputError(f"{what}: pose.pose.orientation (x, y, z, w) = ({x:g}, {y:g}, {z:g}, {w:g}) is "
+                                f"not a unit quaternion (x² + y² + z² + w² = {n2:g}); expected 1 within "
+                                f"{QUATERNION_TOLERANCE:g}, as tf2 requires")
+
+
 def odometry_series(msgs: list, where: str = "") -> Series:
-    """(x, y, theta, path length so far) per Odometry message; a pose that is not finite is
-    one line naming its topic and time (prefixed by ``where``)."""
+    """(x, y, theta, path length so far) per Odometry message; a pose that is not finite, or
+    an orientation that is not a unit quaternion, is one line naming its topic and time
+    (prefixed by ``where``)."""
     out, length, last = [], 0.0, None
     for bm in msgs:
+        check_orientation(bm.msg.pose.pose.orientation, f"{where}{bm.topic} at t={bm.t_ns / 1e9:.3f} s")
         x, y, th = odom_pose(bm.msg)
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
             raise ArbiterInputError(f"{where}{bm.topic} at t={bm.t_ns / 1e9:.3f} s: the pose (x, y, yaw) = "
@@ -184,6 +201,24 @@ def marker_cubes(msg: Any, mount_of: Any = None) -> list[tuple[int, float, float
             x, y = mount.x + r[0][0] * x + r[0][1] * y, mount.y + r[1][0] * x + r[1][1] * y
         out.append((int(mk.id), x, y, float(mk.scale.y), float(mk.scale.z)))
     return out
+
+
+def marker_series(msgs: list, mount_of: Any, where: str) -> Series:
+    """:func:`marker_cubes` of each MarkerArray message; a cube whose position or size
+    (``scale.y``, ``scale.z``) is not finite is one line naming ``where`` (the bag and
+    topic), the time and the marker. (A negative width is taken: ``sighting_cube`` writes
+    one for a camera nearer a marker than its half-width, where it subtends over 180 deg.)"""
+    values = []
+    for bm in msgs:
+        cubes = marker_cubes(bm.msg, mount_of)
+        for ident, x, y, width, height in cubes:
+            if not all(math.isfinite(v) for v in (x, y, width, height)):
+                raise ArbiterInputError(
+                    f"{where} at t={bm.t_ns / 1e9:.3f} s: marker id {ident}: position (x, y) = ({x:g}, {y:g}) "
+                    f"in base_link, size (scale.y, scale.z) = ({width:g}, {height:g}); expected a finite "
+                    "position and size")
+        values.append(cubes)
+    return Series([m.t_ns for m in msgs], values)
 
 
 def frame_of(msgs: list) -> str:

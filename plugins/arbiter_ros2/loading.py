@@ -10,7 +10,7 @@ from arbiter_core.errors import ArbiterInputError
 
 from .bags import Bag
 from .frames import BASE_FRAME, FrameTree, Mount
-from .inputs import (MAX_GAP, ROLES, TF_TYPE, BagInputs, RobotInputs, Series, frame_of, marker_cubes,
+from .inputs import (MAX_GAP, ROLES, TF_TYPE, BagInputs, RobotInputs, Series, frame_of, marker_series,
                      odometry_series, topic_messages)
 from .scans import ScanReader, range_value
 from .windows import drive_windows
@@ -119,7 +119,7 @@ def load_inputs(bag: Bag, robot: RobotInputs, topics: Mapping[str, str | None], 
                 mounts[frame] = None if frame == base_frame else tree.require(frame, base_frame,
                                                                               f"{bag.path}: {topic}")
             return mounts[frame]
-        markers = Series([m.t_ns for m in msgs], [marker_cubes(m.msg, mount_of) for m in msgs])
+        markers = marker_series(msgs, mount_of, f"{bag.path}: {topic}")
     if robot.sonar is not None and robot.sonar[0] not in absent:
         sonar = sonar_series(bag, robot, topics)
         required.update({t: s for t, s in zip(sonar_topics(robot, topics), sonar)})

@@ -282,8 +282,9 @@ def _size(props: dict[str, _Prop]) -> tuple[float, float, float | None] | None:
     if p is None:
         return None
     v = _numbers(p, 2, 3, "[x y z] or [x y]")
-    if v[0] <= 0 or v[1] <= 0:
-        raise ArbiterInputError(f"{p.file}:{p.line}: size: expected positive sizes, got {v}")
+    if v[0] <= 0 or v[1] <= 0 or (len(v) == 3 and v[2] < 0):   # z: a marker's height
+        raise ArbiterInputError(f"{p.file}:{p.line}: size: expected x > 0, y > 0 and z >= 0, "
+                                f"got {' '.join(f'{n:g}' for n in v)}")
     return (v[0], v[1], v[2] if len(v) == 3 else None)
 
 
