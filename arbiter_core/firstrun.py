@@ -30,6 +30,7 @@ import subprocess
 import sys
 import threading
 from collections.abc import Iterator
+from typing import Any
 from importlib import metadata
 from pathlib import Path
 
@@ -41,6 +42,8 @@ except ImportError:         # no flock (Windows): every process compiles in the 
     fcntl = None            # type: ignore[assignment]
 
 LOCK = "arbiter-warm-up.lock"
+#: The environment variable that hands the warm-up the lock its starter took (a file descriptor).
+LOCK_FD = "ARBITER_WARM_UP_LOCK_FD"
 LOG = "arbiter-warm-up.log"
 _KEY: list[str] = []
 
@@ -95,7 +98,12 @@ def state(cache: Path) -> str:
 
 @contextlib.contextmanager
 def holding(cache: Path) -> Iterator[bool]:
-    """The warm-up lock of ``cache`` if free (yields True, held within the block), else False."""
+    """The warm-up lock of ``cache`` if free (yields True, held within the block), else False;
+    True at once in a warm-up handed the lock by its starter (:func:`start`)."""
+    if os.environ.get(LOCK_FD):
+        with open(int(os.environ.pop(LOCK_FD)), "a"):        # closing it releases the lock
+            yield True
+        return
     cache.mkdir(parents=True, exist_ok=True)
     with open(cache / LOCK, "a") as fh:
         try:
@@ -117,14 +125,32 @@ def finish(cache: Path, error: str | None = None) -> None:
     os.replace(tmp, path)
 
 
-def start(cache: Path) -> None:
-    """Start the warm-up process for ``cache`` and say so, in one line on stderr."""
-    env = {**os.environ, "ARBITER_COMPILE": "foreground", "ARBITER_KERNELS": "numba", "ARBITER_FUSED": "1",
-           "NUMBA_CACHE_DIR": str(cache)}
+def claim(cache: Path) -> Any:
+    """The warm-up lock of ``cache``, taken (an open file to hand to :func:`start`), or None
+    when a warm-up holds it or has already finished for these sources."""
+    if fcntl is None or state_marked(cache) is not None:
+        return None
     cache.mkdir(parents=True, exist_ok=True)
-    with open(cache / LOG, "a") as log:
+    fh = open(cache / LOCK, "a")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.close()
+        return None
+    if state_marked(cache) is not None:        # it finished since the first look
+        fh.close()
+        return None
+    return fh
+
+
+def start(cache: Path, lock: Any) -> None:
+    """Start the warm-up process for ``cache``, handing it ``lock`` (from :func:`claim`: no
+    other process sees the cache cold in between), and say so in one line on stderr."""
+    env = {**os.environ, "ARBITER_COMPILE": "foreground", "ARBITER_KERNELS": "numba", "ARBITER_FUSED": "1",
+           "NUMBA_CACHE_DIR": str(cache), LOCK_FD: str(lock.fileno())}
+    with open(cache / LOG, "a") as log, lock:
         proc = subprocess.Popen([sys.executable, "-m", "arbiter_core.warmup"], env=env, stdin=subprocess.DEVNULL,
-                                stdout=log, stderr=log, start_new_session=True, close_fds=True)
+                                stdout=log, stderr=log, start_new_session=True, pass_fds=(lock.fileno(),))
     threading.Thread(target=proc.wait, daemon=True).start()     # reaped when it ends, however long we live
     sys.stderr.write(f"arbiter: compiling the fused episode loop into {cache} in the background (pid {proc.pid},"
                      " once, about a minute); until then episodes run on the numpy kernels, with the same results"

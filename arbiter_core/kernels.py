@@ -292,8 +292,10 @@ def settle() -> None:
     state = "ready" if compile_requested() == "foreground" else firstrun.state(cache_dir())
     oracles = state in ("cold", "warming")
     if state == "cold" and not _TIER["spawned"]:
-        _TIER["spawned"] = True
-        firstrun.start(cache_dir())
+        lock = firstrun.claim(cache_dir())     # None: another process just took it, or it just finished
+        if lock is not None:
+            _TIER["spawned"] = True
+            firstrun.start(cache_dir(), lock)
     _TIER["settled"] = not oracles
     if oracles != _TIER["oracles"]:
         _TIER["oracles"] = oracles

@@ -31,7 +31,13 @@ def cache(tmp_path, monkeypatch):
     monkeypatch.setattr(kernels, "FUSED", True)
     monkeypatch.setattr(kernels, "_TIER", {"oracles": False, "settled": False, "spawned": False})
     started: list = []
-    monkeypatch.setattr(firstrun, "start", started.append)
+
+    def start(path, lock):
+        started.append(path)
+        assert firstrun.state(path) == "warming"        # the starter holds the lock it hands over
+        lock.close()
+
+    monkeypatch.setattr(firstrun, "start", start)
     yield tmp_path, started
     monkeypatch.undo()
     with kernels.running("numba"):      # leaving it makes every kernel read the switch again
@@ -71,6 +77,7 @@ def test_a_warm_up_under_way_is_waited_for_not_repeated(cache):
         assert held
         with firstrun.holding(path) as again:
             assert not again
+        assert firstrun.claim(path) is None
         assert firstrun.state(path) == "warming"
         kernels.settle()
         assert kernels.oracles_standing_in() and started == []
