@@ -289,13 +289,16 @@ def settle() -> None:
     if _FORCED or not FUSED or _TIER["settled"]:
         return
     from . import firstrun
-    state = "ready" if compile_requested() == "foreground" else firstrun.state(cache_dir())
+    try:
+        state = "ready" if compile_requested() == "foreground" else firstrun.state(cache_dir())
+        if state == "cold" and not _TIER["spawned"]:
+            lock = firstrun.claim(cache_dir())     # None: another process just took it, or it just finished
+            if lock is not None:
+                _TIER["spawned"] = True
+                firstrun.start(cache_dir(), lock)
+    except OSError:             # a cache directory we cannot write: numba will say so, in the foreground
+        state = "ready"
     oracles = state in ("cold", "warming")
-    if state == "cold" and not _TIER["spawned"]:
-        lock = firstrun.claim(cache_dir())     # None: another process just took it, or it just finished
-        if lock is not None:
-            _TIER["spawned"] = True
-            firstrun.start(cache_dir(), lock)
     _TIER["settled"] = not oracles
     if oracles != _TIER["oracles"]:
         _TIER["oracles"] = oracles

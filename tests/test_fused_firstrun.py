@@ -85,6 +85,15 @@ def test_a_warm_up_under_way_is_waited_for_not_repeated(cache):
     assert firstrun.state(path) == "cold"
 
 
+def test_a_cache_directory_that_cannot_be_written_leaves_the_compile_to_the_process(cache, monkeypatch):
+    path, started = cache
+    blocked = path / "a-file"
+    blocked.write_text("not a directory")
+    monkeypatch.setattr(kernels, "cache_dir", lambda: blocked / "numba")
+    kernels.settle()
+    assert kernels.fused_path() and not kernels.oracles_standing_in() and started == []
+
+
 def test_foreground_compiles_in_the_process(cache, monkeypatch):
     path, started = cache
     monkeypatch.setenv("ARBITER_COMPILE", "foreground")
