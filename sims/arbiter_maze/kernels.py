@@ -4,7 +4,7 @@ Each scan and sight kernel has a numpy oracle (``*_numpy``: a handful of numpy c
 arrays of a few hundred elements, in real arithmetic written out, since numpy's complex
 multiply may fuse a multiply and an add that no loop can match) and a compiled twin that
 does the same arithmetic in the same order one edge or one ray at a time. The physics step
-(:func:`advance`, :func:`overlaps`) is scalar code and its own oracle. Cosines and sines of
+(:func:`advance`, :func:`overlaps`) lives in :mod:`arbiter_maze.motion`. Cosines and sines of
 given angles are computed by the caller, so that both paths share them; ``math.atan2`` is
 libm's, as numpy's arctan2.
 """
@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from arbiter_core.doors import update_doors
-from arbiter_core.geometry import dist_point_segment, wrap
 from arbiter_core.kernels import jitable, kernel
+
+from .motion import advance, overlaps  # noqa: F401 - the physics step, with the other kernels
 
 #: Smallest line distance for which an edge is considered (the origin on an edge's
 #: line sees it edge-on: zero width).
@@ -115,51 +115,62 @@ def _beam(B: float, inv_step: float, offset: float, n: int) -> int:
 
 
 @jitable
-def _bearing(px, py, vid, angles, ox, oy, c, d, end, e):
+def _bearing(F, I, angles, ox, oy, c, d, end, e):
     """The bearing (atan2) of edge e's end point from the origin, the scan centre along +x;
-    computed once per vertex (``vid``: each end point's vertex) and kept in ``angles``."""
-    v = vid[end, e]
+    computed once per vertex (``I``'s rows 0, 1: each end point's vertex) and kept in ``angles``."""
+    v = I[end, e]
+    zx, zy = F[end, e] - ox, F[2 + end, e] - oy
     B = angles[v]
     if B != B:
-        zx, zy = px[end, e] - ox, py[end, e] - oy
-        B = angles[v] = math.atan2(zy * c - zx * d, zx * c + zy * d)
+        B = math.atan2(zy * c - zx * d, zx * c + zy * d)
+    angles[v] = B
     return B
 
 
 @jitable
-def _scan_edge(edges, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out):
-    """Edge e (line distance ``s`` from the origin) into ``out`` (2n slots): the beams its
-    bearing interval spans (slots k and k + n are beam k), the nearer hit per slot."""
-    px, py, nx, ny, _, _, vid, _, _ = edge_arrays(edges)
+def divide(s, den):
+    """s / den as numpy divides it (a zero ``den`` gives an infinity of its sign; ``s`` > 0).
+    Without the ZeroDivisionError path of ``/`` numba prunes the reference counting of its
+    caller's arrays (an atomic increment and decrement per array and call)."""
+    return s / den if den != 0.0 else math.copysign(math.inf, den)
+
+
+@jitable
+def _scan_edge(F, I, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out):
+    """Edge e (line distance ``s`` from the origin) into ``out``: the beams its bearing interval
+    spans, the nearer hit per beam. ``out`` has the oracle's 2n slots (k and k + n are beam k),
+    of which the twin writes only the first n (a minimum is the same whichever slot held a
+    hit; one slot per beam halves what the culling reads); the rest stay at R."""
     n = len(out) // 2
-    B0 = _bearing(px, py, vid, angles, ox, oy, c, d, 0, e)
-    B1 = _bearing(px, py, vid, angles, ox, oy, c, d, 1, e)
+    B0 = _bearing(F, I, angles, ox, oy, c, d, 0, e)
+    B1 = _bearing(F, I, angles, ox, oy, c, d, 1, e)
     bot = _beam(B1, inv_step, off_bot, n)
     cnt = _beam(B0, inv_step, off_top, n) - bot
     if B0 < B1:
         cnt += n
-    wx, wy = nx[e] * ch + ny[e] * sh, nx[e] * sh - ny[e] * ch
-    for k in range(bot + 1, bot + cnt + 1):
-        dist = s / (m_x[k] * wx - m_y[k] * wy)
-        if dist < out[k]:
-            out[k] = dist
+    nx, ny = F[4, e], F[5, e]
+    wx, wy = nx * ch + ny * sh, nx * sh - ny * ch
+    last = bot + cnt
+    for k in range(bot + 1, (last if last < n else n - 1) + 1):
+        dist, near = divide(s, m_x[k] * wx - m_y[k] * wy), out[k]
+        out[k] = dist if dist < near else near
+    for k in range(n, last + 1):
+        dist, near = divide(s, m_x[k] * wx - m_y[k] * wy), out[k - n]
+        out[k - n] = dist if dist < near else near
 
 
 @jitable
-def _line_distance(edges, e, ox, oy):
-    F = edges[0]
+def _line_distance(F, e, ox, oy):
     return -(F[4, e] * (F[0, e] - ox)) - F[5, e] * (F[2, e] - oy)
 
 
 @jitable
 def _farthest(out):
-    """The largest over beams of the nearer of a beam's two slots: no edge whose hits are all
+    """The largest hit over the beams (the first half of ``out``): no edge whose hits are all
     farther can change the scan."""
-    n = len(out) // 2
     far = 0.0
-    for k in range(n):
-        v = out[k] if out[k] < out[k + n] else out[k + n]
-        far = v if v > far else far
+    for k in range(len(out) // 2):
+        far = out[k] if out[k] > far else far
     return far
 
 
@@ -168,6 +179,9 @@ def _farthest(out):
 WIDENING = 2e-9
 #: Processed edges between two recomputations of the farthest beam (a stale one is larger: safe).
 REFRESH = 8
+#: Line distance (m) from which an edge's lower bound takes the grid's largest reach in place of
+#: its own (:func:`_reach_slack`): no division per edge; nearer lines take :func:`_lower_bound`.
+S_SAFE = 1e-4
 
 
 @jitable
@@ -177,8 +191,30 @@ def _lower_bound(s, bound, reach, inv_step):
     a beam through the segment hits at least ``bound`` away, one widened past an end (by an
     angle eps) at least bound (1 - eps reach / s)."""
     lb = s * (1.0 - BOUND_SLACK)
-    seg = bound * (1.0 - WIDENING * reach / (inv_step * s)) - BOUND_SLACK
+    seg = bound * (1.0 - divide(WIDENING * reach, inv_step * s)) - BOUND_SLACK
     return seg if seg > lb else lb
+
+
+@jitable
+def _reach_slack(gf, gi, inv_step):
+    """The largest ``WIDENING reach / (inv_step s)`` of :func:`_lower_bound` over the walls whose
+    line is at least S_SAFE from the origin: an end and the origin's cell lie in the grid, so
+    ``reach`` (half the cell's diagonal beyond the farther end) is under its diagonal plus a cell."""
+    reach = divide(math.hypot(gi[0], gi[1]) + 2.0, gf[2])
+    return divide(WIDENING * reach, inv_step * S_SAFE) * (1.0 + 1e-6)
+
+
+@jitable
+def _relative(start, a):
+    """``start - a`` wrapped into [-pi, pi] (both from atan2, so at most 3 pi apart)."""
+    rel = start - a
+    if rel < -math.pi:
+        rel += TWO_PI
+    if rel < -math.pi:
+        rel += TWO_PI
+    if rel > math.pi:
+        rel -= TWO_PI
+    return rel
 
 
 @jitable
@@ -188,7 +224,7 @@ def _hidden(out, lb, start, width, a, inv_step, half):
     if width != width:
         return False
     n = len(out) // 2
-    rel = (start - a + math.pi) % TWO_PI - math.pi
+    rel = _relative(start, a)
     if rel + width > math.pi:
         return False
     k0 = int(math.floor(rel * inv_step + half)) - 1
@@ -196,8 +232,7 @@ def _hidden(out, lb, start, width, a, inv_step, half):
     k0 = 0 if k0 < 0 else k0
     k1 = n - 1 if k1 > n - 1 else k1
     for k in range(k0, k1 + 1):
-        v = out[k] if out[k] < out[k + n] else out[k + n]
-        if not v < lb:
+        if not out[k] < lb:
             return False
     return True
 
@@ -205,60 +240,70 @@ def _hidden(out, lb, start, width, a, inv_step, half):
 @jitable
 def scan_walls(walls, index, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out):
     """The walls into ``out``, nearest first by the index of the origin's cell. An edge none of
-    whose hits can be nearer than what its beams already hold (:func:`_lower_bound` against
-    the farthest beam, or against the beams its cell's bearing hull reaches) is passed over
-    without its bearings (the atan2s that cost most): the same minimum as every edge in order,
-    so the same bits."""
+    whose hits can be nearer than what its beams already hold (a lower bound on its hits
+    against the farthest beam, or against the beams its cell's bearing hull reaches) is passed
+    over without its bearings (the atan2s that cost most): the same minimum as every edge in
+    order, so the same bits. The walls sorted by their distance from the cell, that distance
+    only grows: once it is beyond the farthest beam, only lines within S_SAFE are looked at."""
     gf, gi, order, IF = index
-    bound, reach, start, width = IF[0], IF[1], IF[2], IF[3]
-    E = walls[0].shape[1]
-    angles = np.full(walls[2], np.nan)
+    F, I, nv = walls
+    E = F.shape[1]
+    angles = np.full(nv, np.nan)
     i = math.floor((ox - gf[0]) * gf[2])
     j = math.floor((oy - gf[1]) * gf[2])
     indexed = order.shape[1] == E and 0 <= i < gi[0] and 0 <= j < gi[1]
     row = int(i * gi[1] + j) if indexed else 0
     a, half = math.atan2(d, c), off_top - EPS_BEAM_K
-    far, since = R, 0
+    keep = 1.0 - _reach_slack(gf, gi, inv_step) if indexed else 0.0
+    far, since, beyond = R, 0, False
     for q in range(E):
         e = order[row, q] if indexed else q
-        s = _line_distance(walls, e, ox, oy)
+        s = _line_distance(F, e, ox, oy)
         if not s > S_MIN or (cull and not s <= R):
             continue
         if indexed:
-            lb = _lower_bound(s, bound[row, q], reach[row, q], inv_step)
+            if s >= S_SAFE:
+                if beyond:
+                    continue
+                lb = IF[0, row, q] * keep - BOUND_SLACK
+                lb = lb if lb > s * (1.0 - BOUND_SLACK) else s * (1.0 - BOUND_SLACK)
+            else:
+                lb = _lower_bound(s, IF[0, row, q], IF[1, row, q], inv_step)
             if since >= REFRESH and lb <= far:
                 far, since = _farthest(out), 0
-            if lb > far or _hidden(out, lb, start[row, q], width[row, q], a, inv_step, half):
+            if lb > far:
+                beyond = beyond or IF[0, row, q] * keep - BOUND_SLACK > far
                 continue
-        _scan_edge(walls, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out)
+            if _hidden(out, lb, IF[2, row, q], IF[3, row, q], a, inv_step, half):
+                continue
+        _scan_edge(F, I, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out)
         since += 1
 
 
 @jitable
 def scan_doors(doors, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out):
     """The closed doors' edges into ``out``, in order."""
-    angles = np.full(doors[2], np.nan)
-    owner = doors[1][2]
-    for e in range(doors[0].shape[1]):
-        if not closed[owner[e]]:
+    F, I, nv = doors
+    angles = np.full(nv, np.nan)
+    for e in range(F.shape[1]):
+        if not closed[I[2, e]]:
             continue
-        s = _line_distance(doors, e, ox, oy)
+        s = _line_distance(F, e, ox, oy)
         if s > S_MIN and not (cull and not s <= R):
-            _scan_edge(doors, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out)
+            _scan_edge(F, I, e, s, angles, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, out)
 
 
 @kernel(oracle=scan_uniform_numpy)
 def scan_uniform(walls, index, doors, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot,
                  m_x, m_y, R, cull, res):
-    """:func:`scan_uniform_numpy` one edge at a time (:func:`scan_walls`, :func:`scan_doors`),
-    then the nearer of each beam's two slots. (Arrays are passed in rather than returned:
-    boxing a new array costs more than the arithmetic.)"""
+    """:func:`scan_uniform_numpy` one edge at a time (:func:`scan_walls`, :func:`scan_doors`,
+    which leave the second half of their buffer at R). (Arrays are passed in rather than
+    returned: boxing a new array costs more than the arithmetic.)"""
     n = len(res)
     out = np.full(2 * n, R)
     scan_walls(walls, index, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out)
     scan_doors(doors, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out)
-    for k in range(n):
-        res[k] = out[k] if out[k] < out[k + n] else out[k + n]
+    res[:] = out[:n]
 
 
 # -- dense exact casts (a sonar, a few rays) -----------------------------------------------------
@@ -392,65 +437,3 @@ def clear_edges(edges, closed, ox, oy, dx, dy):
 def clear(walls, doors, closed, ox, oy, dx, dy):
     """:func:`clear_numpy` one edge at a time (:func:`clear_edges`)."""
     return clear_edges(walls, closed, ox, oy, dx, dy) and clear_edges(doors, closed, ox, oy, dx, dy)
-
-
-# -- the physics step ---------------------------------------------------------------------------
-
-@kernel
-def overlaps(x, y, r, grid, starts, entries, closed_lines):
-    """Whether the disc of radius ``r`` at (x, y) comes closer than r to a wall (the packed
-    :class:`~arbiter_maze.geometry.SegmentGrid`: ``grid`` = (1 / cell, first i, first j,
-    cells along i, cells along j), cell c's entries (x1, y1, ex, ey, 1 / |e|^2) at
-    ``entries[starts[c]:starts[c + 1]]``) or to a closed door (``closed_lines``, k x 2 x 2)."""
-    inv, i0, j0, ni, nj = grid
-    i = math.floor(x * inv) - i0
-    j = math.floor(y * inv) - j0
-    if 0 <= i < ni and 0 <= j < nj:
-        c = int(i * nj + j)
-        r2 = r * r
-        for q in range(starts[c], starts[c + 1]):
-            x1, y1, ex, ey, il2 = entries[q, 0], entries[q, 1], entries[q, 2], entries[q, 3], entries[q, 4]
-            dx, dy = x - x1, y - y1
-            t = (dx * ex + dy * ey) * il2
-            if t < 0.0:
-                t = 0.0
-            elif t > 1.0:
-                t = 1.0
-            qx, qy = dx - t * ex, dy - t * ey
-            if qx * qx + qy * qy < r2:
-                return True
-    for s in range(closed_lines.shape[0]):
-        if dist_point_segment(x, y, closed_lines[s, 0, 0], closed_lines[s, 0, 1],
-                              closed_lines[s, 1, 0], closed_lines[s, 1, 1]) < r:
-            return True
-    return False
-
-
-@kernel
-def advance(x, y, th, v, omega, dt, r, grid, starts, entries, closed_lines, doors, closed, transit, closing):
-    """One step of ``dt`` of a unicycle commanded (v, omega) from (x, y, th): the exact arc in
-    sub-steps no longer than ``r``, each tested by :func:`overlaps` (a contact refuses the
-    whole move), then the door rule (:func:`arbiter_core.doors.update_doors` on ``doors``,
-    ``closed``, ``transit``, ``closing``). Returns (collided, x, y, theta, distance, number
-    of doors closed)."""
-    dist = abs(v) * dt
-    parts = 1 if dist <= r else int(math.ceil(dist / r))
-    path = np.empty((parts + 1, 2))
-    path[0, 0], path[0, 1] = x, y
-    for k in range(1, parts + 1):
-        h = dt * k / parts
-        dth = omega * h
-        if abs(dth) < 1e-9:
-            mid = th + 0.5 * dth
-            nx, ny = x + v * h * math.cos(mid), y + v * h * math.sin(mid)
-        else:
-            rad = v / omega
-            nx = x + rad * (math.sin(th + dth) - math.sin(th))
-            ny = y - rad * (math.cos(th + dth) - math.cos(th))
-        if dist > 0.0 and overlaps(nx, ny, r, grid, starts, entries, closed_lines):
-            return True, x, y, th, 0.0, 0
-        path[k, 0], path[k, 1] = nx, ny
-    count = 0
-    if dist > 0.0 and doors.shape[0]:
-        count = update_doors(path, parts + 1, doors, closed, transit, r, closing)
-    return False, path[parts, 0], path[parts, 1], wrap(th + omega * dt), dist, count
