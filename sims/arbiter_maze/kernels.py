@@ -282,7 +282,9 @@ def scan_walls(walls, index, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m
 
 @jitable
 def scan_doors(doors, closed, ox, oy, c, d, ch, sh, inv_step, off_top, off_bot, m_x, m_y, R, cull, out):
-    """The closed doors' edges into ``out``, in order."""
+    """The closed doors' edges into ``out``, in order (nothing to allocate while every door is open)."""
+    if not np.any(closed):
+        return
     F, I, nv = doors
     angles = np.full(nv, np.nan)
     for e in range(F.shape[1]):
