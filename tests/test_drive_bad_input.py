@@ -226,3 +226,18 @@ def test_a_rosbag2_sqlite_storage_that_fails_its_integrity_check_is_refused(log,
     (changed / db.name).write_bytes(bytes(raw[:at] + np.float32(0.5).tobytes() + raw[at + 4:]))
     code, err = drive(capsys, changed, "--robot", BURGER, "-o", tmp_path / "d.mcap")
     assert code == 0, err
+
+
+def test_a_signalling_nan_in_a_scan_is_no_measurement_and_no_warning(log, tmp_path, capsys):
+    """A damaged range whose bits are a signalling NaN made numpy warn while it was read:
+    a line before the refusal, or among the notes of a drive that succeeds."""
+    write_rosbag2(tmp_path / "good", log, storage="mcap")
+    (data,) = (tmp_path / "good").glob("*.mcap")
+    raw = bytearray(data.read_bytes())
+    at = raw.index(np.float32(0.17).tobytes())                 # a range of the object's beams
+    shutil.copytree(tmp_path / "good", tmp_path / "bag")
+    (tmp_path / "bag" / data.name).write_bytes(bytes(raw[:at] + b"\x01\x00\xa0\x7f" + raw[at + 4:]))
+    code, err = drive(capsys, tmp_path / "bag", "--robot", BURGER, "-o", tmp_path / "d.mcap")
+    assert code == 0 and err and all(line.startswith("arbiter drive: note: ") for line in err), err
+    line = refused(capsys, tmp_path / "bag", "--robot", BURGER, "--start=10", "-o", tmp_path / "e.mcap")
+    assert "the bag window is empty (start 10.000 s, end 3.000 s)" in line and not (tmp_path / "e.mcap").exists()

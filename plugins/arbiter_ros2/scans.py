@@ -63,8 +63,10 @@ class ScanCodes:
 
 def clean_ranges(msg: object, max_range: float, codes: ScanCodes) -> np.ndarray | None:
     """The scan's ranges with REP 117 resolved (module docstring); None when no beam has a
-    measurement."""
-    r = np.asarray(msg.ranges, dtype=float)
+    measurement. A signalling NaN (a float32 pattern no driver writes, but damaged data
+    holds) is a NaN like any other, read without numpy's cast warning."""
+    with np.errstate(invalid="ignore"):
+        r = np.asarray(msg.ranges, dtype=float)
     lo, hi = float(msg.range_min), float(msg.range_max)
     no_return = np.isposinf(r)
     too_close = np.isneginf(r)
