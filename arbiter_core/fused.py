@@ -22,7 +22,9 @@ The parts, and the functions each binds (the first argument is the part's own st
   ``robot_command(R, W, chosen, k) -> (v, omega)`` (physics step k of the iteration),
   ``robot_sense(R, W)`` (the readings after the iteration), ``robot_score(R, chosen,
   collided, doors, distance, elapsed, dominant) -> tau``, ``robot_advance(R, W, done)`` (the
-  readings after become the readings before; a new presentation unless done);
+  readings after become the readings before; a new presentation unless done); the paper's
+  robot model gives them to every robot (:mod:`arbiter_core.robotkit.fused`), each robot
+  binding its own sensors' reads beside them;
 * arbiter, from ``arbiter.fused(network)``: ``arbiter_select(A, P, I, C, S1, dominant, presenting,
   last_tau, rng) -> (alpha, chosen, status)``; status 0, or :data:`OVERFLOW`.
 

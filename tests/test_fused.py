@@ -20,10 +20,10 @@ RESULT_FIELDS = ("T", "stalls", "completed", "iterations", "mu_count", "stall_it
                  "final_doors_closed")
 
 
-def episode(path: str, world: str, arbiter, paratope, seed: int, **options):
+def episode(path: str, world: str, arbiter, paratope, seed: int, robot: str = "pioneer3dx", **options):
     """One episode on ``path`` ("fused", "plugin" or "numpy"), run to its end."""
     with kernels.running("numpy" if path == "numpy" else "numba", fused=path == "fused"):
-        ep = Episode(world, arbiter, paratope, seed, robot="pioneer3dx", **options)
+        ep = Episode(world, arbiter, paratope, seed, robot=robot, **options)
         took_fused = fused.parts(ep) is not None
         return ep.run(), took_fused
 
@@ -54,6 +54,17 @@ CASES = [
     ("M1", "R9", {}, P2, {"components": {"laser": {"noise": 0.0}, "camera": {"fov": 90.0},
                                          "wander-max": {"gain": 3.0}, "fast-centre": {"linear": 0.7},
                                          "pioneer-rl": {"object_rule": "grew_by_margin", "collision_fails": False}}}),
+    # The TurtleBot3 Burger: the LDS-01's noise is on by default; its camera is optional.
+    ("M1", "idiotypic", {}, P1, {"robot": "turtlebot3"}),
+    ("M2", "idiotypic", {"b": 40.0}, P2, {"robot": "turtlebot3", "absent": ("tb3-camera",),
+                                          "world_options": {"actuation_noise": 0.05}}),
+    ("M1", "R8", {}, P2, {"robot": "turtlebot3", "absent": ("tb3-camera",)}),
+    ("M2", "R3", {}, P1, {"robot": "turtlebot3", "components": {
+        "lds-01": {"noise_scale": 0.0}, "tb3-camera": {"fov": 90.0}, "tb3-wander-max": {"gain": 3.0},
+        "tb3-rl": {"object_rule": "cleared", "stall_rule": "moved_clear", "marker_rule": "marker_approach"},
+        "tb3-antigens": {"first_iteration_stalled": True}}}),
+    ("M1", "table", {"policy": {0: 6, 1: 0, 2: 7, 3: 11, 4: 12, 5: [14, 15], 6: 3, 7: 13}}, P1,
+     {"robot": "turtlebot3", "components": {"lds-01": {"noise_scale": 2.0}, "tb3-antigens": {"sonar": None}}}),
 ]
 
 
@@ -119,11 +130,14 @@ def test_anything_not_built_in_stays_on_the_plugin_path():
         assert fused.parts(ep) is None
 
 
-@pytest.mark.parametrize("robot, absent", [("turtlebot3", ()), ("pioneer3dx", ("camera",)), ("pioneer3dx", ("sonar",))])
-def test_a_robot_without_a_fused_part_or_with_a_sensor_absent_runs_as_on_the_plugin_path(robot, absent):
-    """A robot that offers no fused part, or the Pioneer run without one of its optional
-    sensors, keeps the plugin path: the same episode with the fused path on and off."""
-    kw = dict(robot=robot, absent=absent, time_limit=120.0)
+@pytest.mark.parametrize("robot, absent, components", [
+    ("turtlebot3", (), {"tb3-camera": {"round_pixels": True}}), ("pioneer3dx", ("camera",), {}),
+    ("pioneer3dx", ("sonar",), {})])
+def test_an_option_a_part_does_not_know_or_a_sensor_absent_runs_as_on_the_plugin_path(robot, absent, components):
+    """An option the robot's part does not reproduce (the TurtleBot3's camera rounding its
+    pixels), or the Pioneer run without one of its optional sensors, keeps the plugin path:
+    the same episode with the fused path on and off."""
+    kw = dict(robot=robot, absent=absent, components=components, time_limit=120.0)
     with kernels.running("numba", fused=True):
         ep = Episode("M1", "idiotypic", P1, 6, **kw)
         assert fused.parts(ep) is None
@@ -169,16 +183,18 @@ def test_the_fused_switch_is_read_from_the_environment(monkeypatch):
     assert kernels.fused_requested() is True
 
 
-@pytest.mark.parametrize("where, threshold, shift", [
-    ("robot", "object distance", 0.05), ("robot", "Z_av threshold", 0.05), ("robot", "stall distance", 0.02),
-    ("robot", "blocked distance", 0.3), ("robot", "open space's forward distance", -0.3), ("arbiter", "k1", 0.05),
+@pytest.mark.parametrize("robot, threshold, shift", [
+    ("pioneer3dx", "object distance", 0.05), ("pioneer3dx", "Z_av threshold", 0.05),
+    ("pioneer3dx", "stall distance", 0.02), ("pioneer3dx", "blocked distance", 0.3),
+    ("pioneer3dx", "open space's forward distance", -0.3), ("pioneer3dx", "k1", 0.05),
+    ("turtlebot3", "object distance", 0.02), ("turtlebot3", "blocked distance", 3.0),
 ])
-def test_the_comparison_fails_when_a_single_threshold_differs(where, threshold, shift):
+def test_the_comparison_fails_when_a_single_threshold_differs(robot, threshold, shift):
     """A fused part with one threshold moved gives another episode: the test above would catch
     a part that differs from its component by one threshold."""
-    from arbiter_pioneer import fused_sensing as L
+    from arbiter_core.robotkit import fused_sensing as L
     with kernels.running("numba", fused=True):
-        ep = Episode("M1", "idiotypic", P1, 4, time_limit=600.0, robot="pioneer3dx")
+        ep = Episode("M1", "idiotypic", P1, 4, time_limit=600.0, robot=robot)
         parts = fused.parts(ep)
         R, A = parts[1].state, parts[2].state
         if threshold == "k1":
@@ -192,7 +208,7 @@ def test_the_comparison_fails_when_a_single_threshold_differs(where, threshold, 
         while not ep.sim.done:
             ep.step()
         moved = ep.result()
-    plugin, _ = episode("plugin", "M1", "idiotypic", P1, 4, time_limit=600.0)
+    plugin, _ = episode("plugin", "M1", "idiotypic", P1, 4, robot=robot, time_limit=600.0)
     assert moved.trace != plugin.trace
 
 

@@ -139,3 +139,13 @@ def test_a_fresh_process_on_a_cache_being_warmed_runs_without_numba(tmp_path):
     assert out.returncode == 0, out.stderr
     assert out.stderr == ""                          # it started no warm-up of its own, so said nothing
     assert json.loads(out.stdout) == {"numba": False, "iterations": 40}
+
+
+def test_the_warm_up_covers_every_robot_that_offers_a_fused_part(monkeypatch):
+    """The warm-up's episodes: each arbiter on the Pioneer and on the TurtleBot3 (both offer a
+    fused part), in the first world of the maze simulator (recorded here, not run)."""
+    ran = []
+    monkeypatch.setattr(warmup, "_episode", lambda world, arbiter, robot: ran.append((world, arbiter, robot)) or True)
+    assert warmup.warm() == ran
+    for robot in ("pioneer3dx", "turtlebot3"):
+        assert {(w, a) for w, a, r in ran if r == robot} >= {("M1", "idiotypic"), ("M1", "R1"), ("M1", "table")}

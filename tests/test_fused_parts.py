@@ -1,6 +1,7 @@
 """Each fused part against the component it stands for, piece by piece, on random inputs:
 the maze's world functions against MazeSim, the Pioneer's sensors, detector, antibodies and
-RL scores against theirs, the arbiters' selections against theirs."""
+RL scores against theirs, the TurtleBot3's LDS-01 against its sensor, the arbiters'
+selections against theirs."""
 from __future__ import annotations
 
 import math
@@ -15,17 +16,19 @@ from arbiter_core import fused, kernels
 from arbiter_core.episode import Episode
 from arbiter_core.experiments import load_builtin_paratope
 from arbiter_core.geometry import hypot
+from arbiter_core.robotkit import fused as model
+from arbiter_core.robotkit import fused_sensing as sensing
 from arbiter_maze import fused as maze_fused
 from arbiter_pioneer import fused as pioneer_fused
-from arbiter_pioneer import fused_sensing as sensing
+from arbiter_turtlebot3 import fused as tb3_fused
 
 pytestmark = pytest.mark.skipif(not kernels.numba_present(), reason="numba is not installed: no fused parts")
 P1 = load_builtin_paratope("D1")
 
 
-def parts(arbiter="idiotypic", seed=1, **options):
+def parts(arbiter="idiotypic", seed=1, robot="pioneer3dx", **options):
     with kernels.running("numba", fused=True):
-        ep = Episode("M1", arbiter, P1, seed, time_limit=1e6, robot="pioneer3dx", **options)
+        ep = Episode("M1", arbiter, P1, seed, time_limit=1e6, robot=robot, **options)
         found = fused.parts(ep)
     assert found is not None
     return ep, found
@@ -45,9 +48,10 @@ def doors_closed(W):
     return tuple(W[2][i[maze_fused.CLOSED]:i[maze_fused.CLOSED] + i[maze_fused.K]].tolist())
 
 
-def call(fn, world):
-    """``fn`` compiled with the world part's functions bound (as the fused loop links it)."""
-    return kernels.compiled(fn, world.functions)
+def call(fn, world, robot=None):
+    """``fn`` compiled with the world part's (and the robot part's) functions bound (as the
+    fused loop links it)."""
+    return kernels.compiled(fn, {**world.functions, **(robot.functions if robot else {})})
 
 
 @settings(max_examples=40, deadline=None)
@@ -115,13 +119,13 @@ def test_the_robot_part_reads_detects_commands_and_scores_as_the_components(
     rl = {"object_rule": object_rule, "open_rule": open_rule, "stall_rule": stall_rule, "marker_rule": marker_rule}
     ep, (world, robot, _) = parts(seed=7, components={"pioneer-rl": rl})
     R, W = robot.state, world.state
-    reads = [call(f, world) for f in (sensing.laser_read, sensing.camera_read, sensing.odometry_read)]
-    detect, command = call(pioneer_fused.detect, world), call(pioneer_fused.robot_command, world)
-    score = call(pioneer_fused.robot_score, world)
+    reads = [call(f, world, robot) for f in (pioneer_fused.laser_read, sensing.camera_read, sensing.odometry_read)]
+    detect, command = call(model.detect, world, robot), call(model.robot_command, world, robot)
+    score = call(model.robot_score, world, robot)
     laser = ep.sensors["laser"]
     n = laser.geometry.n
     ranges, metrics = fused.fview(R, sensing.RANGES, 3 * n).reshape(3, n), sensing.metrics(R)
-    noise = fused.fview(R, sensing.NOISE, 128 * n).reshape(128, n)
+    noise = fused.fview(R, pioneer_fused.NOISE, 128 * n).reshape(128, n)
 
     def both_read(pose, slot):
         """The Python readings at ``pose`` and the fused reads into ``slot``, from the same noise row."""
@@ -130,7 +134,7 @@ def test_the_robot_part_reads_detects_commands_and_scores_as_the_components(
             return None
         laser._k = 0
         noise[...] = laser._noise
-        R[1][sensing.NOISE_K] = 0
+        R[1][pioneer_fused.NOISE_K] = 0
         readings["laser"] = laser.read(ep.sim)
         set_pose(W, ep.sim.pose)
         for read in reads:
@@ -164,6 +168,39 @@ def test_the_robot_part_reads_detects_commands_and_scores_as_the_components(
     outcome = ac.IterationOutcome(chosen, collided, doors, travelled, 0.5)
     assert score(R, chosen, collided, doors, travelled, 0.5, pres.dominant) == \
         ep.reinforcer.score(before, after, pres, outcome)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(poses, min_size=1, max_size=6), st.sampled_from([0.0, 1.0, 3.0]), st.integers(0, 2**32 - 1),
+       st.booleans())
+def test_the_turtlebot3_part_reads_its_lds_as_the_sensor(where, noise_scale, seed, camera):
+    """The LDS-01 read (the 360 beams cast densely, their noise, the half ahead's metrics and
+    the rear arc's E_av) against :meth:`LdsSensor.read` from the same generator, and the camera."""
+    absent = () if camera else ("tb3-camera",)
+    ep, (world, robot, _) = parts(robot="turtlebot3", absent=absent,
+                                  components={"lds-01": {"noise_scale": noise_scale}})
+    R, W = robot.state, world.state
+    lds_read, camera_read = call(tb3_fused.lds_read, world, robot), call(sensing.camera_read, world, robot)
+    lds = ep.sensors["lds-01"]
+    n = lds.geometry.n
+    ranges, metrics = fused.fview(R, sensing.RANGES, 3 * n).reshape(3, n), sensing.metrics(R)
+    for pose in where:
+        try:
+            ep.sim.set_pose(*pose)
+        except ac.ArbiterInputError:
+            continue
+        set_pose(W, ep.sim.pose)
+        lds.reset(np.random.default_rng(seed))
+        scan = lds.read(ep.sim)
+        R = R[:3] + (np.random.default_rng(seed),)
+        lds_read(R, W, 1)
+        camera_read(R, W, 1)
+        assert ranges[1].tolist() == scan.ranges.tolist()
+        assert tuple(metrics[1, :5]) == (scan.z_min, scan.z_av, scan.z_min_index, scan.z_max_bearing,
+                                         scan.z_min_bearing)
+        assert fused.fview(R, tb3_fused.EAV, 3)[1] == scan.e_av
+        blobs = ep.sensors["tb3-camera"].read(ep.sim).blobs if camera else ()
+        assert R[1][sensing.N_BLOBS + 1] == len(blobs)
 
 
 presentations = st.lists(st.sets(st.integers(0, 7), min_size=1, max_size=5), min_size=1, max_size=40)

@@ -15,4 +15,7 @@ imports them from here, never from another robot plugin.
 - :mod:`.antibodies`: Table 2's sixteen behaviours.
 - :mod:`.rules`, :mod:`.reinforcer`: the RL scores (tau of Eq. 14) by the dominant antigen.
 - :mod:`.registration`: a robot's components and spec registered in one call.
+- :mod:`.fused`, :mod:`.fused_sensing`, :mod:`.fused_build`: the detector, antibodies, RL
+  scores and shared readings as the robot functions of a compiled episode
+  (:mod:`arbiter_core.fused`), and what building a robot's part from them shares.
 """

@@ -1,209 +1,74 @@
-"""The Pioneer 3-DX in a compiled episode (:mod:`arbiter_core.fused`): sensors, Table 1's detector,
-Table 2's antibodies and the RL scores, as one robot part.
+"""The Pioneer 3-DX in a compiled episode (:mod:`arbiter_core.fused`): its SICK laser and rear
+sonar ring, bound with the paper's robot model (:mod:`arbiter_core.robotkit.fused`) as one
+robot part.
 
 :func:`arbiter_pioneer.fused_build.robot_part` packs the components' parameters and the
-episode's current readings into the state ``R`` (:mod:`.fused_sensing` names its layout) and
-binds the robot functions below. Each does what its component does, in the same order of
-operations.
+episode's current readings into the state ``R``, laid out as
+:mod:`arbiter_core.robotkit.fused_sensing` says, with the Pioneer's own scalars and arrays
+below after the shared ones. ``R[4]`` is the world's scan plan for the laser. Each read does
+what its sensor does, in the same order of operations; the world is asked through the world
+part's ``world_scan`` and ``world_cast_from``.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from arbiter_core.fused import bview, fview, iview
+from arbiter_core.fused import fview
 from arbiter_core.kernels import jitable
-from arbiter_core.robotkit.rules import OPTIONS
+from arbiter_core.robotkit import fused_sensing as S
+from arbiter_core.robotkit.fused import FUNCTIONS as MODEL
+from arbiter_core.robotkit.fused_sensing import L_OFFX, L_OFFY, L_RANGE, RANGES, laser_metrics, numpy_sum
 
-from .antibodies import TrackBlobs, WanderMax, WanderMin
-from .fused_sensing import (AB_F, AFTER, AREA, BEARING, BEFORE, BLOCKED_D, DOMINANT, FACTOR, FAILS, FAILURE,
-                            FIRST_STALLED, FRESH, GROUP, HAS_CAMERA, HAS_SONAR, IMIN, KIND, LAST_MOVED,
-                            MARKER, N_AB, N, N_AG, N_BLOBS, OBJECT_D, PREV, PRESENTING, PRIO, RULE,
-                            RULE_OPTS, REVERSE, SECTORS, STALL_D, SUCCESS, TOTAL, ZAV, ZAV_T, ZMAX_BEARING,
-                            ZMIN, ZMIN_BEARING, blobs, camera_read, laser_read, metrics, odometry_read,
-                            sonar_eav)
+from .kernels import noisy_ranges
 
-STALLED, BLOCKED_BEHIND, MARKER_SEEN, OPEN, CLOSE, OBJECT_CENTRE = 5, 6, 7, 3, 4, 1
-# Antibody kinds; AB_F's columns are (v, omega) for a fixed antibody, (v, gain, max turn) else.
-FIXED, WANDER_MAX, WANDER_MIN, TRACK_BLOBS = range(4)
-KINDS = {WanderMax: WANDER_MAX, WanderMin: WANDER_MIN, TrackBlobs: TRACK_BLOBS}
-#: The rules reproduced here, by name (rules.RULES); any other keeps the episode on the plugin path.
-RULE_IDS = {name: k for k, name in enumerate((
-    "grew", "grew_not_reversing", "grew_by_margin", "cleared", "grew_reverse_centre_only", "distance",
-    "distance_no_object", "distance_zav", "zav_grew", "moved", "moved_clear", "marker_progress",
-    "marker_approach"))}
-MIN_GROWTH, MARGIN, OBJECT_DISTANCE, FORWARD_DISTANCE, STALL_DISTANCE = (OPTIONS.index(k) for k in (
-    "min_growth", "margin", "object_distance", "forward_distance", "stall_distance"))
+# The Pioneer's float scalars (laser noise, sonar) and int scalars and array slots, after the shared ones.
+L_SIGMA, L_ON_MAX, S_MIN, S_MAX = range(S.N_FLOATS, S.N_FLOATS + 4)
+N_FLOATS = S.N_FLOATS + 4
+NOISE_K, RAYS, N_RAYS, BLOCK, NOISE, SONAR = range(S.N_INTS, S.N_INTS + 6)
+N_INTS = S.N_INTS + 6
 
 
 @jitable
-def robot_presentation(R, presenting):
-    mask = bview(R, PRESENTING, R[1][N_AG])
-    for j in range(len(mask)):
-        presenting[j] = mask[j]
-    return R[1][DOMINANT]
-
-
-@jitable
-def _turn(error, gain, max_turn):
-    """antibodies.turn_law."""
-    w = gain * error
-    return max_turn if w > max_turn else (-max_turn if w < -max_turn else w)
-
-
-@jitable
-def robot_command(R, W, chosen, k):
-    """(v, omega) of antibody ``chosen`` at physics step ``k`` of the iteration: from the
-    readings before it at k = 0, from a fresh reading of what it needs after that."""
-    i = R[1]
-    kind = iview(R, KIND, i[N_AB])[chosen]
-    f = fview(R, AB_F, 3 * i[N_AB]).reshape(i[N_AB], 3)[chosen]
-    if kind == FIXED:
-        return f[0], f[1]
-    slot = i[BEFORE]
-    if k > 0:
-        slot = FRESH
-        if kind == TRACK_BLOBS:
-            camera_read(R, W, FRESH)
-        else:
-            laser_read(R, W, FRESH)
-    m = metrics(R)[slot]
-    if kind == WANDER_MAX:
-        return f[0], _turn(m[ZMAX_BEARING], f[1], f[2])
-    if kind == WANDER_MIN:
-        b = m[ZMIN_BEARING]
-        return f[0], _turn(b - math.pi if b >= 0 else b + math.pi, f[1], f[2])
-    if i[N_BLOBS + slot] == 0:
-        return f[0], 0.0
-    return f[0], _turn(blobs(R)[slot, 0, BEARING], f[1], f[2])
-
-
-@jitable
-def robot_sense(R, W):
-    """The readings after an iteration: laser, camera, odometry (the sonar is cast when E_av is needed)."""
-    after = R[1][AFTER]
-    laser_read(R, W, after)
-    camera_read(R, W, after)
-    odometry_read(R, W, after)
-
-
-@jitable
-def robot_advance(R, W, done):
-    """The readings after become the readings before; unless ``done``, their antigens (:func:`detect`)."""
-    i = R[1]
-    i[BEFORE], i[AFTER] = i[AFTER], i[BEFORE]
-    if not done:
-        detect(R, W)
-
-
-@jitable
-def detect(R, W):
-    """:meth:`PioneerDetector.detect` on the readings before."""
+def laser_read(R, W, slot):
+    """:meth:`LaserSensor.read` into ``slot``: the scan, its noise (blocks of rows drawn from
+    the sensors' generator as the sensor draws them), then the metrics :class:`LaserScan` keeps."""
     f, i = R[0], R[1]
-    slot = i[BEFORE]
-    m = metrics(R)[slot]
-    order = np.empty(5, dtype=np.int64)
-    n = 0
-    if m[ZMIN] < f[OBJECT_D]:
-        order[n] = iview(R, GROUP, 7)[iview(R, SECTORS, i[N])[int(m[IMIN])]]
-        n += 1
-    order[n] = OPEN if m[ZAV] >= f[ZAV_T] else CLOSE
-    n += 1
-    total, prev = m[TOTAL], f[PREV]
-    f[PREV] = total
-    if prev != prev:
-        f[LAST_MOVED] = np.nan
-        stalled = f[FIRST_STALLED] != 0.0
-    else:
-        f[LAST_MOVED] = total - prev
-        stalled = total - prev < f[STALL_D]
-    if stalled:
-        order[n] = STALLED
-        n += 1
-        if i[HAS_SONAR] and sonar_eav(R, W) < f[BLOCKED_D]:
-            order[n] = BLOCKED_BEHIND
-            n += 1
-    if i[HAS_CAMERA] and i[N_BLOBS + slot] > 0:
-        order[n] = MARKER_SEEN
-        n += 1
-    prio, mask = iview(R, PRIO, i[N_AG]), bview(R, PRESENTING, i[N_AG])
-    for j in range(len(mask)):
-        mask[j] = False
-    dom = order[0]
-    for q in range(n):
-        mask[order[q]] = True
-        if prio[order[q]] > prio[dom]:
-            dom = order[q]
-    i[DOMINANT] = dom
+    n = i[S.N]
+    r = fview(R, RANGES, 3 * n).reshape(3, n)[slot]
+    world_scan(W, R[4], f[L_OFFX], f[L_OFFY], f[L_RANGE], r)
+    if f[L_SIGMA] > 0.0:
+        block = fview(R, NOISE, i[BLOCK] * n).reshape(i[BLOCK], n)
+        k = i[NOISE_K]
+        if k >= i[BLOCK]:
+            fresh = R[3].normal(0.0, f[L_SIGMA], (i[BLOCK], n))
+            for a in range(i[BLOCK]):
+                for b in range(n):
+                    block[a, b] = fresh[a, b]
+            k = 0
+        i[NOISE_K] = k + 1
+        noisy_ranges(r, block[k], f[L_RANGE], f[L_ON_MAX] != 0.0, r)
+    laser_metrics(R, slot)
 
 
 @jitable
-def robot_score(R, chosen, collided, doors, distance, elapsed, d):
-    """:meth:`PioneerReinforcer.score`: tau by the rule of the dominant antigen ``d``."""
-    f = R[0]
-    if collided and f[FAILS] != 0.0:
-        return f[FAILURE] * f[FACTOR]
-    if succeeded(R, chosen, doors, d):
-        return f[SUCCESS]
-    return f[FAILURE] * (f[FACTOR] if collided else 1.0)
-
-
-@jitable
-def succeeded(R, chosen, doors, d):
-    """Whether the iteration succeeded by the rule of antigen ``d`` (:data:`rules.RULES`)."""
-    i = R[1]
-    rule = iview(R, RULE, i[N_AG])[d]
-    o = fview(R, RULE_OPTS, 5 * i[N_AG]).reshape(i[N_AG], 5)[d]
-    zb, za = metrics(R)[i[BEFORE]], metrics(R)[i[AFTER]]
-    reversing = bview(R, REVERSE, i[N_AB])[chosen]
-    travelled = za[TOTAL] - zb[TOTAL]
-    grew = za[ZMIN] > zb[ZMIN] + o[MIN_GROWTH]
-    forward = not reversing and travelled >= o[FORWARD_DISTANCE]
-    if rule == 0:
-        return grew
-    if rule == 1:
-        return grew and not reversing
-    if rule == 2:
-        return za[ZMIN] > zb[ZMIN] + o[MARGIN]
-    if rule == 3:
-        return za[ZMIN] >= o[OBJECT_DISTANCE]
-    if rule == 4:
-        return grew and (d == OBJECT_CENTRE or not reversing)
-    if rule == 5:
-        return forward
-    if rule == 6:
-        return forward and za[ZMIN] >= o[OBJECT_DISTANCE]
-    if rule == 7:
-        return forward and za[ZAV] >= zb[ZAV]
-    if rule == 8:
-        return za[ZAV] > zb[ZAV] + o[MIN_GROWTH]
-    if rule == 9:
-        return travelled >= o[STALL_DISTANCE]
-    if rule == 10:
-        return travelled >= o[STALL_DISTANCE] and za[ZMIN] >= o[OBJECT_DISTANCE]
-    return _marker(R, doors, o[MIN_GROWTH], rule == 12)
-
-
-@jitable
-def _marker(R, doors, min_growth, approach):
-    """rules._marker: a door crossed, or the marker tracked before still in view, grown or
-    turned toward the centre (with ``approach``: grown and not turned away)."""
-    if doors > 0:
-        return True
-    i = R[1]
-    before, after = i[BEFORE], i[AFTER]
-    if i[N_BLOBS + before] == 0:
-        return False
-    was, now = blobs(R)[before, 0], blobs(R)[after]
-    for q in range(i[N_BLOBS + after]):
-        if now[q, MARKER] == was[MARKER]:
-            grew = now[q, AREA] > was[AREA] + min_growth
-            if approach:
-                return grew and abs(now[q, BEARING]) <= abs(was[BEARING])
-            return grew or abs(now[q, BEARING]) < abs(was[BEARING])
-    return False
+def sonar_eav(R, W):
+    """E_av of the rear ring now (:class:`SonarScan`): each transducer's nearest return over
+    its rays, clipped to [min range, max range], averaged as numpy sums."""
+    f, i = R[0], R[1]
+    rays, n_rays = i[RAYS], i[N_RAYS]
+    ring = fview(R, SONAR, 3 * n_rays)                     # the rays' bearings, then their origins
+    raw = np.empty(n_rays)
+    world_cast_from(W, ring[:n_rays], ring[n_rays:].reshape(n_rays, 2), f[S_MAX], raw)
+    n = n_rays // rays
+    out = np.empty(n)
+    for t in range(n):
+        low = raw[t * rays]
+        for q in range(1, rays):
+            low = raw[t * rays + q] if raw[t * rays + q] < low else low
+        low = f[S_MIN] if low < f[S_MIN] else low
+        out[t] = f[S_MAX] if low > f[S_MAX] else low
+    return numpy_sum(out) / n
 
 
 #: The robot functions this part binds, by the fused loop's names.
-FUNCTIONS = {f.__name__: f for f in (robot_presentation, robot_command, robot_sense, robot_score, robot_advance)}
+FUNCTIONS = {**MODEL, "laser_read": laser_read, "rear_eav": sonar_eav}

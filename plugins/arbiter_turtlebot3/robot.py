@@ -5,6 +5,7 @@ from arbiter_core import RobotSpec
 
 from . import spec
 from .components import ANTIBODIES, Tb3Camera, Tb3Detector, Tb3Odometry, Tb3Reinforcer
+from .fused_build import robot_part
 from .lds import LdsSensor
 
 SENSORS = (LdsSensor, Tb3Odometry, Tb3Camera)
@@ -20,6 +21,7 @@ TURTLEBOT3 = RobotSpec(
     description="TurtleBot3 Burger: LDS-01 360-degree laser, odometry, an optional camera; Tables 1 and 2 "
                 "scaled to 0.22 m/s and 0.105 m",
     optional={Tb3Camera.name: ("door marker seen",)},
+    fused=robot_part,
 )
 
 

@@ -9,7 +9,10 @@ same bits.
 
 What the robot's sensors ask: ``world_scan(W, plan, offx, offy, max_range, out)`` (a uniform
 fan from the robot-frame point (offx, offy); ``plan`` from ``offers["scan_plan"](bearings)``),
-``world_cast_from(W, bearings, offsets, max_range, out)`` (one robot-frame origin per ray),
+``world_cast(W, bearings, offx, offy, max_range, out)`` (any fan from one robot-frame point, cast
+densely: what the simulator does for a fan that is not uniform over at most 180 degrees, such
+as a 360 degree laser), ``world_cast_from(W, bearings, offsets, max_range, out)`` (one
+robot-frame origin per ray),
 ``world_markers(W, fov, max_range, offx, offy, rows) -> n`` (the visible markers as rows of
 marker, bearing, distance, angular width, angular height, nearest first).
 """
@@ -24,7 +27,7 @@ from arbiter_core.fused import FusedPart, Heaps, bview, fview, iview
 from arbiter_core.geometry import hypot, wrap
 from arbiter_core.kernels import jitable
 
-from .kernels import advance, clear_edges, nearest_from, scan_doors, scan_walls
+from .kernels import advance, cast, clear_edges, nearest_from, scan_doors, scan_walls
 from .raycast import CULL_ABOVE, RayCaster
 
 # The float heap's scalars.
@@ -239,6 +242,22 @@ def world_scan(W, plan, offx, offy, R, out):
 
 
 @jitable
+def world_cast(W, bearings, offx, offy, R, out):
+    """:meth:`MazeSim.range_scan` of a fan from one robot-frame point that the simulator casts
+    densely (:meth:`RayCaster.cast`: bearings not evenly spaced over at most 180 degrees)."""
+    ox, oy = _origin(W, offx, offy)
+    th = W[0][TH]
+    n = len(bearings)
+    ux, uy = np.empty(n), np.empty(n)
+    for r in range(n):
+        a = bearings[r] + th
+        ux[r], uy[r] = math.cos(a), math.sin(a)
+    best = cast(_walls(W), _door_edges(W), bview(W, CLOSED, W[1][K]), ox, oy, ux, uy, R)
+    for r in range(n):
+        out[r] = best[r]
+
+
+@jitable
 def world_cast_from(W, bearings, offsets, R, out):
     """:meth:`MazeSim.range_scan` with one robot-frame origin per ray (``offsets``, n x 2)."""
     f = W[0]
@@ -301,5 +320,5 @@ def world_markers(W, fov, max_range, offx, offy, rows):
 
 #: The world functions this part binds, by the fused loop's names.
 FUNCTIONS = {fn.__name__: fn for fn in (world_step, world_done, world_time, world_pose, world_odometer,
-                                        world_doors_crossed, world_doors_closed, world_scan, world_cast_from,
-                                        world_markers)}
+                                        world_doors_crossed, world_doors_closed, world_scan, world_cast,
+                                        world_cast_from, world_markers)}

@@ -1,38 +1,38 @@
-"""The Pioneer's sensors in a compiled episode (:mod:`arbiter_core.fused`): laser, sonar ring, camera, odometry.
+"""What every robot's compiled part (:mod:`arbiter_core.fused`) shares: the layout of its state,
+and the readings of its camera, its odometry and its laser's metrics.
 
-The robot's state is ``R`` = (float heap, int heap, bool heap, the sensors' generator, the
-world's scan plan for the laser) (:class:`arbiter_core.fused.Heaps`); the constants below
-name the heaps' scalars and the header slots that hold each array's offset, and the views
-below rebuild the arrays. Reading slot ``before`` and ``after`` (``R``'s int heap says which
-of 0 and 1 is which; they swap each iteration) hold the readings before and after an
-iteration, slot :data:`FRESH` those an antibody takes during one.
+A robot's state is ``R`` = (float heap, int heap, bool heap, the sensors' generator, what its
+laser read needs of the world) (:class:`arbiter_core.fused.Heaps`). The constants below name
+the heaps' scalars and the header slots that hold each array's offset that every robot uses; a
+robot's own scalars and slots follow them, from :data:`N_FLOATS` and :data:`N_INTS`. Reading
+slot ``before`` and ``after`` (``R``'s int heap says which of 0 and 1 is which; they swap each
+iteration) hold the readings before and after an iteration, slot :data:`FRESH` those an
+antibody takes during one.
 
 Each read does what the sensor's :meth:`read` and its reading's metrics do, in the same order
-of operations. The world is asked through the world part's functions (``world_scan``,
-``world_cast_from``, ``world_markers``, ``world_odometer``), bound when the loop is compiled.
+of operations. The world is asked through the world part's functions (``world_markers``,
+``world_odometer``, and what a robot's laser read calls), bound when the loop is compiled.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from arbiter_core.fused import fview, iview
-from arbiter_core.kernels import jitable
+from ..fused import fview, iview
+from ..kernels import jitable
 
-from .kernels import noisy_ranges
-
-# The float heap's scalars: laser, camera, sonar, detector, reinforcer.
-L_RANGE, L_SIGMA, L_OFFX, L_OFFY, L_ON_MAX = range(5)
-HFOV, CAM_RANGE, CAM_X, CAM_Y, HALF, PX_H, PX_V, VFOV = range(5, 13)
-S_MIN, S_MAX = range(13, 15)
-OBJECT_D, ZAV_T, STALL_D, BLOCKED_D, FIRST_STALLED, PREV, LAST_MOVED = range(15, 22)
-SUCCESS, FAILURE, FACTOR, FAILS = range(22, 26)
-N_FLOATS = 26
-# The int heap's scalars, then the offset slots of the arrays (float arrays first).
-BEFORE, AFTER, NOISE_K, RAYS, N_RAYS, HAS_SONAR, HAS_CAMERA, DOMINANT, N, K, N_AB, N_AG, BLOCK = range(13)
-N_BLOBS = 13                                      # three slots: the blob counts of reading slots 0, 1, 2
-BEARINGS, RANGES, METRICS, NOISE, SONAR, BLOBS, SIGHTINGS, AB_F, RULE_OPTS = range(16, 25)
-SECTORS, AHEAD, GROUP, PRIO, KIND, RULE, PRESENTING, REVERSE = range(25, 33)
-N_INTS = 33
+# The float heap's scalars: laser, camera, detector, reinforcer.
+L_RANGE, L_OFFX, L_OFFY = range(3)
+HFOV, CAM_RANGE, CAM_X, CAM_Y, HALF, PX_H, PX_V, VFOV = range(3, 11)
+OBJECT_D, ZAV_T, STALL_D, BLOCKED_D, FIRST_STALLED, PREV, LAST_MOVED = range(11, 18)
+SUCCESS, FAILURE, FACTOR, FAILS = range(18, 22)
+N_FLOATS = 22
+# The int heap's scalars (HAS_REAR, HAS_CAMERA: the detector reads a rear E_av, a camera;
+# CAMERA_ON: the robot has its camera), then the offset slots of the arrays.
+BEFORE, AFTER, HAS_REAR, HAS_CAMERA, CAMERA_ON, DOMINANT, N, K, N_AB, N_AG = range(10)
+N_BLOBS = 10                                      # three slots: the blob counts of reading slots 0, 1, 2
+BEARINGS, RANGES, METRICS, BLOBS, SIGHTINGS, AB_F, RULE_OPTS = range(13, 20)
+SECTORS, AHEAD, GROUP, PRIO, KIND, RULE, PRESENTING, REVERSE = range(20, 28)
+N_INTS = 28
 # METRICS columns (per reading slot); BLOBS columns; the fresh reading's slot.
 ZMIN, ZAV, IMIN, ZMAX_BEARING, ZMIN_BEARING, TOTAL = range(6)
 MARKER, BEARING, AREA, DISTANCE = range(4)
@@ -103,28 +103,6 @@ def _block(a, lo, n):
 
 
 @jitable
-def laser_read(R, W, slot):
-    """:meth:`LaserSensor.read` into ``slot``: the scan, its noise (blocks of rows drawn from
-    the sensors' generator as the sensor draws them), then the metrics :class:`LaserScan` keeps."""
-    f, i = R[0], R[1]
-    n = i[N]
-    r = fview(R, RANGES, 3 * n).reshape(3, n)[slot]
-    world_scan(W, R[4], f[L_OFFX], f[L_OFFY], f[L_RANGE], r)
-    if f[L_SIGMA] > 0.0:
-        block = fview(R, NOISE, i[BLOCK] * n).reshape(i[BLOCK], n)
-        k = i[NOISE_K]
-        if k >= i[BLOCK]:
-            fresh = R[3].normal(0.0, f[L_SIGMA], (i[BLOCK], n))
-            for a in range(i[BLOCK]):
-                for b in range(n):
-                    block[a, b] = fresh[a, b]
-            k = 0
-        i[NOISE_K] = k + 1
-        noisy_ranges(r, block[k], f[L_RANGE], f[L_ON_MAX] != 0.0, r)
-    laser_metrics(R, slot)
-
-
-@jitable
 def laser_metrics(R, slot):
     """Z_min (the first minimum), Z_av (numpy's sum over n), the bearings of Z_min and of
     Z_max (the first maximum nearest straight ahead) of the ranges in ``slot``."""
@@ -144,26 +122,6 @@ def laser_metrics(R, slot):
 
 
 @jitable
-def sonar_eav(R, W):
-    """E_av of the rear ring now (:class:`SonarScan`): each transducer's nearest return over
-    its rays, clipped to [min range, max range], averaged as numpy sums."""
-    f, i = R[0], R[1]
-    rays, n_rays = i[RAYS], i[N_RAYS]
-    ring = fview(R, SONAR, 3 * n_rays)                     # the rays' bearings, then their origins
-    raw = np.empty(n_rays)
-    world_cast_from(W, ring[:n_rays], ring[n_rays:].reshape(n_rays, 2), f[S_MAX], raw)
-    n = n_rays // rays
-    out = np.empty(n)
-    for t in range(n):
-        low = raw[t * rays]
-        for q in range(1, rays):
-            low = raw[t * rays + q] if raw[t * rays + q] < low else low
-        low = f[S_MIN] if low < f[S_MIN] else low
-        out[t] = f[S_MAX] if low > f[S_MAX] else low
-    return numpy_sum(out) / n
-
-
-@jitable
 def _max(a, b):
     """Python's max(a, b)."""
     return b if b > a else a
@@ -178,8 +136,12 @@ def _min(a, b):
 @jitable
 def camera_read(R, W, slot):
     """:meth:`BlobCamera.read` into ``slot``: the world's visible markers as blobs (marker,
-    bearing, pixel area, distance), largest first (a stable sort, as the camera's)."""
+    bearing, pixel area, distance), largest first (a stable sort, as the camera's); none
+    for a robot without its camera."""
     f, K_ = R[0], R[1][K]
+    if not R[1][CAMERA_ON]:
+        R[1][N_BLOBS + slot] = 0
+        return
     rows, out = fview(R, SIGHTINGS, 5 * K_).reshape(K_, 5), blobs(R)[slot]
     n = world_markers(W, f[HFOV], f[CAM_RANGE], f[CAM_X], f[CAM_Y], rows)
     for q in range(n):
