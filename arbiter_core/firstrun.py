@@ -17,7 +17,7 @@ in the cache directory tell the processes where the warm-up stands:
 * ``arbiter-warm-up.log``: the warm-up's output.
 
 The warm-up runs at a lower priority (``nice`` 10) in its own session; it outlives the
-command that started it by what is left of its compile (about a minute of CPU at most) and
+command that started it by what is left of its compile (one to two minutes of one core on an idle machine) and
 then exits.
 """
 from __future__ import annotations
@@ -153,6 +153,6 @@ def start(cache: Path, lock: Any) -> None:
                                 stdout=log, stderr=log, start_new_session=True, pass_fds=(lock.fileno(),))
     threading.Thread(target=proc.wait, daemon=True).start()     # reaped when it ends, however long we live
     sys.stderr.write(f"arbiter: compiling the fused episode loop into {cache} in the background (pid {proc.pid},"
-                     " once, about a minute); until then episodes run on the numpy kernels, with the same results"
+                     " once, a minute or two); until then episodes run on the numpy kernels, with the same results"
                      " (ARBITER_COMPILE=foreground compiles here instead)\n")
     sys.stderr.flush()
