@@ -8,8 +8,9 @@ import os
 import pytest
 
 # The suite compiles where a kernel is first needed (as CI's cold cache did before the
-# background warm-up existed): no test process starts a warm-up behind the tests' backs.
-# tests/test_fused_firstrun.py tests the warm-up itself.
+# background warm-up existed): no test process starts a warm-up behind the tests' backs (a
+# whole-suite session starts one of its own, below). tests/test_fused_firstrun.py tests the
+# warm-up itself.
 os.environ["ARBITER_COMPILE"] = "foreground"
 
 #: Every component the project's own plugins register, by kind.
@@ -41,6 +42,37 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     problems = built_in_problems()
     if problems:
         pytest.exit("the built-in plugins did not load: " + "; ".join(problems), returncode=3)
+
+
+#: A session of at least this many tests (the whole suite) compiles the common fused loops in
+#: one background warm-up, on the second core, while the first tests run.
+WARM_UP_FROM = 500
+#: Where the session keeps its warm-up process.
+WARM_UP: pytest.StashKey = pytest.StashKey()
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """On a cold numba cache the suite spends minutes compiling the fused loops, one after
+    another in the test process. A whole-suite session starts the warm-up
+    (``python -m arbiter_core.warmup``: the default loops of every robot and arbiter kind) beside
+    it, so that the tests that need a loop later load it from the cache instead; a test that
+    needs one sooner compiles it as before. The results do not depend on it."""
+    from arbiter_core import kernels
+    if len(session.items) < WARM_UP_FROM or not kernels.COMPILED or not kernels.FUSED:
+        return
+    import subprocess
+    import sys
+    session.config.stash[WARM_UP] = subprocess.Popen(
+        [sys.executable, "-m", "arbiter_core.warmup"], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL, env={**os.environ, "NUMBA_CACHE_DIR": str(kernels.cache_dir())})
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """The warm-up does not outlive the session."""
+    proc = session.config.stash.get(WARM_UP, None)
+    if proc is not None and proc.poll() is None:
+        proc.terminate()
+        proc.wait(timeout=30)
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
