@@ -58,7 +58,7 @@ CASES = [
     ("M1", "idiotypic", {}, P1, {"robot": "turtlebot3"}),
     ("M2", "idiotypic", {"b": 40.0}, P2, {"robot": "turtlebot3", "absent": ("tb3-camera",),
                                           "world_options": {"actuation_noise": 0.05}}),
-    ("M1", "R8", {}, P2, {"robot": "turtlebot3"}),      # the loop of R3's case below: no compile of its own
+    ("M1", "R8", {}, P2, {"robot": "turtlebot3", "absent": ("tb3-camera",)}),
     ("M2", "R3", {}, P1, {"robot": "turtlebot3", "components": {
         "lds-01": {"noise_scale": 0.0}, "tb3-camera": {"fov": 90.0}, "tb3-wander-max": {"gain": 3.0},
         "tb3-rl": {"object_rule": "cleared", "stall_rule": "moved_clear", "marker_rule": "marker_approach"},
