@@ -4,6 +4,8 @@ instead of being skipped by the registry and hiding behind skipped tests."""
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 
 import pytest
 
@@ -60,8 +62,6 @@ def pytest_collection_finish(session: pytest.Session) -> None:
     from arbiter_core import kernels
     if len(session.items) < WARM_UP_FROM or not kernels.COMPILED or not kernels.FUSED:
         return
-    import subprocess
-    import sys
     session.config.stash[WARM_UP] = subprocess.Popen(
         [sys.executable, "-m", "arbiter_core.warmup"], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL, env={**os.environ, "NUMBA_CACHE_DIR": str(kernels.cache_dir())})
@@ -72,7 +72,11 @@ def pytest_sessionfinish(session: pytest.Session) -> None:
     proc = session.config.stash.get(WARM_UP, None)
     if proc is not None and proc.poll() is None:
         proc.terminate()
-        proc.wait(timeout=30)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
